@@ -1,0 +1,276 @@
+//! Expressions → values with dimensions: `let` bindings, arithmetic on quantities, unit resolution.
+
+use crate::lang::ast::{BinOp, Expr, ExprKind};
+use crate::lang::diagnostics::{suggest, Code, Diagnostic};
+use crate::lang::source::Span;
+use crate::lang::units::{self, Dim};
+use std::collections::BTreeMap;
+
+/// A value: a scalar or a vector, with one dimension.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A scalar quantity in SI.
+    Scalar(f64, Dim),
+    /// A vector quantity in SI (2 or 3 components, all of one dimension).
+    Vector(Vec<f64>, Dim),
+}
+
+impl Value {
+    /// The dimension.
+    pub fn dim(&self) -> Dim {
+        match self {
+            Value::Scalar(_, d) | Value::Vector(_, d) => *d,
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Value::Scalar(_, d) => format!("a scalar in {d}"),
+            Value::Vector(c, d) => format!("a {}-component vector in {d}", c.len()),
+        }
+    }
+}
+
+/// A bound name.
+#[derive(Clone, Debug)]
+pub struct Binding {
+    /// Its value.
+    pub value: Value,
+    /// Where it is bound.
+    pub span: Span,
+}
+
+/// The bindings visible to an expression.
+#[derive(Default)]
+pub struct Env {
+    /// Name → binding, ordered so that suggestions are deterministic.
+    pub bindings: BTreeMap<String, Binding>,
+}
+
+impl Env {
+    /// Evaluates an expression.
+    pub fn eval(&self, e: &Expr) -> Result<Value, Diagnostic> {
+        let v = self.eval_inner(e)?;
+        let finite = match &v {
+            Value::Scalar(x, _) => x.is_finite(),
+            Value::Vector(c, _) => c.iter().all(|x| x.is_finite()),
+        };
+        if !finite {
+            return Err(Diagnostic::error(
+                Code::BadArithmetic,
+                e.span,
+                "this value is not a finite number",
+                "overflows or divides by zero",
+            )
+            .with_help("values must be finite: check the exponent and any division"));
+        }
+        Ok(v)
+    }
+
+    fn eval_inner(&self, e: &Expr) -> Result<Value, Diagnostic> {
+        match &e.kind {
+            ExprKind::Number { value, unit } => {
+                let mut factor = 1.0;
+                let mut dim = Dim::NONE;
+                for f in unit {
+                    let Some((uf, ud)) = units::lookup(&f.symbol) else {
+                        return Err(Diagnostic::error(
+                            Code::UnknownUnit,
+                            f.span,
+                            format!("`{}` is not a unit", f.symbol),
+                            "unknown unit",
+                        )
+                        .with_help(suggest(&f.symbol, units::COMMON_SYMBOLS.iter().copied())));
+                    };
+                    factor *= uf.powi(f.power);
+                    dim = dim.mul(ud.powi(f.power));
+                }
+                Ok(Value::Scalar(value * factor, dim))
+            }
+            ExprKind::Name(id) => match self.bindings.get(&id.name) {
+                Some(b) => Ok(b.value.clone()),
+                None => Err(Diagnostic::error(
+                    Code::UnknownName,
+                    id.span,
+                    format!("`{}` is not defined", id.name),
+                    "no `let` binds this name before here",
+                )
+                .with_help(match super::super::diagnostics::closest(&id.name, self.bindings.keys().map(String::as_str)) {
+                    Some(c) => format!("did you mean `{c}`?"),
+                    None => format!("define it first: `let {} = ...`", id.name),
+                })),
+            },
+            ExprKind::Neg(x) => Ok(match self.eval_inner(x)? {
+                Value::Scalar(v, d) => Value::Scalar(-v, d),
+                Value::Vector(c, d) => Value::Vector(c.into_iter().map(|v| -v).collect(), d),
+            }),
+            ExprKind::Tuple(items) => {
+                let mut comps = Vec::new();
+                let mut dim: Option<(Dim, Span)> = None;
+                for it in items {
+                    match self.eval_inner(it)? {
+                        Value::Scalar(v, d) => {
+                            // A bare 0 is zero in any unit: `(2e-4 m/s^2, 0)`.
+                            let bare_zero = v == 0.0 && d.is_none();
+                            match dim {
+                                _ if bare_zero => {}
+                                Some((d0, s0)) if d0 != d => {
+                                    return Err(Diagnostic::error(
+                                        Code::DimensionMismatch,
+                                        it.span,
+                                        format!("vector components differ in dimension: {d0} and {d}"),
+                                        format!("this component is in {d}"),
+                                    )
+                                    .with_label(s0, format!("this one is in {d0}"))
+                                    .with_help("all components of a vector share one unit dimension"));
+                                }
+                                Some(_) => {}
+                                None => dim = Some((d, it.span)),
+                            }
+                            comps.push(v);
+                        }
+                        Value::Vector(..) => {
+                            return Err(Diagnostic::error(
+                                Code::WrongKind,
+                                it.span,
+                                "a vector cannot be a component of a vector",
+                                "this is a vector",
+                            )
+                            .with_help("write each component as a scalar: `(x, y)` or `(x, y, z)`"))
+                        }
+                    }
+                }
+                if !(2..=3).contains(&comps.len()) {
+                    return Err(Diagnostic::error(
+                        Code::VectorSize,
+                        e.span,
+                        format!("a vector has 2 or 3 components, this one has {}", comps.len()),
+                        "vector",
+                    )
+                    .with_help("write `(x, y)` in a 2d space and `(x, y, z)` in a 3d space"));
+                }
+                Ok(Value::Vector(comps, dim.map(|d| d.0).unwrap_or(Dim::NONE)))
+            }
+            ExprKind::Binary(op, a, b) => {
+                let va = self.eval_inner(a)?;
+                if *op == BinOp::Pow {
+                    return self.power(va, a, b);
+                }
+                let vb = self.eval_inner(b)?;
+                self.binary(*op, va, vb, e, a, b)
+            }
+        }
+    }
+
+    fn power(&self, base: Value, a: &Expr, b: &Expr) -> Result<Value, Diagnostic> {
+        let exp = self.eval_inner(b)?;
+        let Value::Scalar(p, pd) = exp else {
+            return Err(Diagnostic::error(Code::WrongKind, b.span, "an exponent must be a number", "vector exponent")
+                .with_help("write a plain number after `^`"));
+        };
+        if !pd.is_none() {
+            return Err(Diagnostic::error(
+                Code::DimensionMismatch,
+                b.span,
+                format!("an exponent must be a plain number, found {pd}"),
+                "has a unit",
+            )
+            .with_help("write a plain number after `^`"));
+        }
+        let Value::Scalar(x, d) = base else {
+            return Err(Diagnostic::error(Code::WrongKind, a.span, "a vector cannot be raised to a power", "vector")
+                .with_help("raise the components, or use a scalar"));
+        };
+        if !d.is_none() && (p.fract() != 0.0 || p.abs() > 16.0) {
+            return Err(Diagnostic::error(
+                Code::BadArithmetic,
+                b.span,
+                "a quantity with a unit can only be raised to a whole power",
+                "not a whole number",
+            )
+            .with_help(format!("{d} to a fractional power has no unit sdpd can express")));
+        }
+        Ok(Value::Scalar(x.powf(p), d.powi(p as i32)))
+    }
+
+    fn binary(&self, op: BinOp, va: Value, vb: Value, e: &Expr, a: &Expr, b: &Expr) -> Result<Value, Diagnostic> {
+        use Value::*;
+        let mismatch = |da: Dim, db: Dim| {
+            Diagnostic::error(
+                Code::DimensionMismatch,
+                e.span,
+                format!("cannot {} {da} and {db}", if op == BinOp::Add { "add" } else { "subtract" }),
+                "dimensions differ",
+            )
+            .with_label(a.span, format!("{da}"))
+            .with_label(b.span, format!("{db}"))
+            .with_help("both sides of + and - must have the same dimension")
+        };
+        let div_zero = || {
+            Diagnostic::error(Code::BadArithmetic, b.span, "division by zero", "this is zero")
+                .with_help("divide by a non-zero value")
+        };
+        match (op, va, vb) {
+            (BinOp::Add | BinOp::Sub, Scalar(x, dx), Scalar(y, dy)) => {
+                // A bare 0 adopts the other side's dimension.
+                let d = if x == 0.0 && dx.is_none() {
+                    dy
+                } else if y == 0.0 && dy.is_none() {
+                    dx
+                } else if dx != dy {
+                    return Err(mismatch(dx, dy));
+                } else {
+                    dx
+                };
+                Ok(Scalar(if op == BinOp::Add { x + y } else { x - y }, d))
+            }
+            (BinOp::Add | BinOp::Sub, Vector(x, dx), Vector(y, dy)) => {
+                if x.len() != y.len() {
+                    return Err(Diagnostic::error(
+                        Code::VectorSize,
+                        e.span,
+                        format!("cannot combine a {}-vector with a {}-vector", x.len(), y.len()),
+                        "sizes differ",
+                    )
+                    .with_help("both vectors need the same number of components"));
+                }
+                if dx != dy && !dx.is_none() && !dy.is_none() {
+                    return Err(mismatch(dx, dy));
+                }
+                let d = if dx.is_none() { dy } else { dx };
+                let s = if op == BinOp::Add { 1.0 } else { -1.0 };
+                Ok(Vector(x.iter().zip(&y).map(|(p, q)| p + s * q).collect(), d))
+            }
+            (BinOp::Add | BinOp::Sub, l, r) => Err(Diagnostic::error(
+                Code::WrongKind,
+                e.span,
+                format!("cannot add or subtract {} and {}", l.describe(), r.describe()),
+                "scalar and vector",
+            )
+            .with_help("add scalars to scalars and vectors to vectors")),
+            (BinOp::Mul, Scalar(x, dx), Scalar(y, dy)) => Ok(Scalar(x * y, dx.mul(dy))),
+            (BinOp::Mul, Scalar(s, ds), Vector(c, dc)) | (BinOp::Mul, Vector(c, dc), Scalar(s, ds)) => {
+                Ok(Vector(c.into_iter().map(|v| v * s).collect(), dc.mul(ds)))
+            }
+            (BinOp::Div, Scalar(x, dx), Scalar(y, dy)) => {
+                if y == 0.0 {
+                    return Err(div_zero());
+                }
+                Ok(Scalar(x / y, dx.div(dy)))
+            }
+            (BinOp::Div, Vector(c, dc), Scalar(s, ds)) => {
+                if s == 0.0 {
+                    return Err(div_zero());
+                }
+                Ok(Vector(c.into_iter().map(|v| v / s).collect(), dc.div(ds)))
+            }
+            (_, l, r) => Err(Diagnostic::error(
+                Code::WrongKind,
+                e.span,
+                format!("cannot multiply or divide {} by {}", l.describe(), r.describe()),
+                "vector arithmetic",
+            )
+            .with_help("vectors can be scaled by scalars, added and subtracted")),
+        }
+    }
+}

@@ -1,0 +1,496 @@
+//! Checked scene → lowered scene: the particle set, the force schedule, the time-step plan, the
+//! memory estimate, and the output plan. A pure, deterministic function of the scene.
+
+pub mod particles;
+pub mod sampling;
+pub mod schedule;
+pub mod summary;
+pub mod timestep;
+
+use crate::lang::diagnostics::{Code, Diagnostic};
+use crate::lang::scene::{Eos, Layers, Output, Reference, Run, Scene, Thermal, TimeStep};
+use crate::lang::source::Sources;
+use crate::math::Vector;
+use crate::physics::kernels::Kernel;
+use glam::{DVec2, DVec3};
+use particles::{Kind, ParticleSet};
+use sampling::{EMPTY, WALL_BIT};
+use schedule::{ForceTerm, Schedule};
+use std::sync::Arc;
+use timestep::TimeStepPlan;
+
+/// Caps that protect the machine; both can be raised by the user.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LowerOptions {
+    /// Most particles a scene may have.
+    pub max_particles: usize,
+    /// Most memory the particle data may take, bytes.
+    pub max_memory: u64,
+}
+
+impl Default for LowerOptions {
+    fn default() -> Self {
+        LowerOptions {
+            max_particles: 50_000_000,
+            max_memory: 8 << 30,
+        }
+    }
+}
+
+/// Constants of one phase, as the solver needs them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseInfo {
+    /// Name.
+    pub name: String,
+    /// ρ0, kg/m³.
+    pub density: f64,
+    /// η, Pa·s.
+    pub viscosity: f64,
+    /// Equation of state.
+    pub eos: Eos,
+    /// Particle mass (per unit depth in 2D).
+    pub mass: f64,
+    /// Total body force on this phase, m/s².
+    pub body_force: DVec3,
+    /// Particles placed.
+    pub count: usize,
+    /// The `phase` statement.
+    pub origin: crate::lang::source::Span,
+}
+
+/// A wall as lowered.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallInfo {
+    /// Name.
+    pub name: String,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Particle layers.
+    pub layers: u32,
+    /// Particles placed.
+    pub count: usize,
+    /// The `wall` statement.
+    pub origin: crate::lang::source::Span,
+}
+
+/// The memory the run's particle data will take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MemoryEstimate {
+    /// Bytes per particle: core arrays plus the fields the schedule needs.
+    pub bytes_per_particle: usize,
+    /// Total, bytes.
+    pub total: u64,
+    /// The cap it was checked against.
+    pub cap: u64,
+}
+
+/// A lowered scene in `V`'s dimension.
+#[derive(Clone, Debug)]
+pub struct Lowered<V: Vector> {
+    /// `scenario "NAME"`.
+    pub name: String,
+    /// The particles, fluid first, then walls.
+    pub particles: ParticleSet<V>,
+    /// Phases in file order.
+    pub phases: Vec<PhaseInfo>,
+    /// Walls in file order.
+    pub walls: Vec<WallInfo>,
+    /// Lattice spacing, m.
+    pub spacing: f64,
+    /// The kernel, with h.
+    pub kernel: Kernel,
+    /// 2D out-of-plane thickness t_z, m.
+    pub thickness: f64,
+    /// The space's box.
+    pub domain_min: V,
+    /// The space's box.
+    pub domain_max: V,
+    /// Periodic axes.
+    pub periodic: [bool; 3],
+    /// Surface tension α per pair (a, b, α) where it is scheduled.
+    pub surface_tension: Vec<(usize, usize, f64)>,
+    /// Thermal fluctuations, if scheduled.
+    pub thermal: Option<Thermal>,
+    /// The stages of one step.
+    pub schedule: Schedule,
+    /// Time-step limits.
+    pub time_step: TimeStepPlan,
+    /// Memory estimate.
+    pub memory: MemoryEstimate,
+    /// The run.
+    pub run: Run,
+    /// The output plan.
+    pub output: Output,
+    /// References.
+    pub references: Vec<Reference>,
+    /// The texts the origins point into.
+    pub sources: Arc<Sources>,
+}
+
+/// A lowered scene of either dimension.
+#[derive(Clone, Debug)]
+pub enum AnyLowered {
+    /// 2D.
+    D2(Lowered<DVec2>),
+    /// 3D.
+    D3(Lowered<DVec3>),
+}
+
+impl AnyLowered {
+    /// The stable text form (`sdpd lower`).
+    pub fn summary(&self) -> String {
+        match self {
+            AnyLowered::D2(l) => summary::summary(l),
+            AnyLowered::D3(l) => summary::summary(l),
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        match self {
+            AnyLowered::D2(l) => l.particles.len(),
+            AnyLowered::D3(l) => l.particles.len(),
+        }
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Lowers a scene. Returns the lowered scene with any warnings, or every diagnostic found.
+pub fn lower(scene: &Scene, opts: &LowerOptions) -> Result<(AnyLowered, Vec<Diagnostic>), Vec<Diagnostic>> {
+    if scene.dim() == 2 {
+        lower_dim::<DVec2>(scene, opts).map(|(l, w)| (AnyLowered::D2(l), w))
+    } else {
+        lower_dim::<DVec3>(scene, opts).map(|(l, w)| (AnyLowered::D3(l), w))
+    }
+}
+
+fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V>, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let dim = scene.dim();
+    let pp = &scene.particles;
+    let dx = pp.spacing;
+    let needed = (pp.support() / dx - 1e-9).ceil().max(1.0) as u32;
+
+    let mut layers = Vec::new();
+    for w in &scene.walls {
+        let n = match w.layers {
+            Layers::Auto => needed,
+            Layers::Fixed(n) => {
+                if n < needed {
+                    diags.push(
+                        Diagnostic::error(
+                            Code::TooFewLayers,
+                            w.layers_span,
+                            format!("wall `{}` has {n} layers, but the kernel support needs {needed}", w.name),
+                            "too few layers",
+                        )
+                        .with_help(format!(
+                            "fluid near the wall would see a truncated kernel; use `layers auto` or `layers {needed}`"
+                        )),
+                    );
+                }
+                n.max(1)
+            }
+        };
+        layers.push(n);
+    }
+    let ext = layers.iter().copied().max().unwrap_or(0) as usize;
+
+    // Refuse absurd lattices before allocating anything for them.
+    let sp = &scene.space;
+    let mut points: f64 = 1.0;
+    for a in 0..dim {
+        let extra = if sp.periodic[a] { 0.0 } else { 2.0 * ext as f64 };
+        points *= (sp.max[a] - sp.min[a]) / dx + extra;
+    }
+    let core_bytes = ParticleSet::<V>::BYTES_PER_PARTICLE;
+    if points > 4.0 * opts.max_particles as f64 || points * 3.0 > opts.max_memory as f64 {
+        diags.push(too_many(scene, points, opts, core_bytes));
+        return Err(diags);
+    }
+    let lattice = match sampling::lattice(scene, ext) {
+        Ok(l) => l,
+        Err((cells, axis)) => {
+            diags.push(
+                Diagnostic::error(
+                    Code::PeriodicMismatch,
+                    sp.origin,
+                    format!(
+                        "the periodic length along {} is {cells:.4} spacings; it must be a whole number",
+                        ["x", "y", "z"][axis]
+                    ),
+                    "the space",
+                )
+                .with_label(pp.origin, "the spacing")
+                .with_help("make the periodic length a multiple of the spacing, e.g. `20 * spacing`, so the lattice closes on itself"),
+            );
+            return Err(diags);
+        }
+    };
+    let sampled = sampling::classify(scene, lattice, ext, &mut diags);
+
+    // Count what each fill and wall won.
+    let nphases = scene.phases.len();
+    let mut fluid_count = vec![0usize; nphases];
+    let mut wall_count = vec![0usize; scene.walls.len()];
+    for (l, &c) in sampled.class.iter().enumerate() {
+        if c == EMPTY {
+            continue;
+        }
+        if c & WALL_BIT != 0 {
+            let w = (c & !WALL_BIT) as usize;
+            if u32::from(sampled.fluid_distance[l]) <= layers[w] {
+                wall_count[w] += 1;
+            }
+        } else {
+            fluid_count[(c - 1) as usize] += 1;
+        }
+    }
+    let total_fluid: usize = fluid_count.iter().sum();
+    let total = total_fluid + wall_count.iter().sum::<usize>();
+    if total_fluid == 0 {
+        let mut d = Diagnostic::error(
+            Code::NoFluid,
+            scene.fills.first().map(|f| f.origin).unwrap_or(sp.origin),
+            "no fluid particle is left",
+            "this fill places nothing",
+        );
+        for w in &scene.walls {
+            d = d.with_label(w.origin, format!("wall `{}` covers the fluid", w.name));
+        }
+        diags.push(d.with_help("walls carve fluid out of fills: check the walls' shapes and sides (`below` / `above`)"));
+        return Err(diags);
+    }
+    for f in &scene.fills {
+        // A fill that wins no point anywhere is almost always a mistake.
+        let won = sampled.class.iter().any(|&c| c != EMPTY && c & WALL_BIT == 0 && (c - 1) as usize == f.phase);
+        if !won || fluid_count[f.phase] == 0 {
+            diags.push(
+                Diagnostic::warning(Code::EmptyFill, f.origin, "this fill places no particle", "empty fill")
+                    .with_help("a later fill or a wall covers it, or it is smaller than the spacing"),
+            );
+        }
+    }
+    let fluid_phases: Vec<bool> = fluid_count.iter().map(|&n| n > 0).collect();
+    let schedule = Schedule::for_scene(scene, &fluid_phases);
+    let st_scheduled = schedule.has_term(ForceTerm::SurfaceTension);
+    if st_scheduled {
+        phases_meet(scene, &sampled, &mut diags);
+    }
+
+    let field_bytes: usize = schedule.fields().iter().map(|f| f.bytes(dim, nphases)).sum();
+    let bpp = core_bytes + field_bytes;
+    let memory = MemoryEstimate {
+        bytes_per_particle: bpp,
+        total: (total as u64) * bpp as u64,
+        cap: opts.max_memory,
+    };
+    if total > opts.max_particles || memory.total > opts.max_memory {
+        diags.push(too_many(scene, total as f64, opts, bpp));
+        return Err(diags);
+    }
+
+    let cell_volume = dx.powi(dim as i32);
+    let mass: Vec<f64> = scene.phases.iter().map(|p| p.density * cell_volume).collect();
+    let mut ps = ParticleSet::<V>::with_capacity(total);
+    let lat = &sampled.lattice;
+    for (l, &c) in sampled.class.iter().enumerate() {
+        if c != EMPTY && c & WALL_BIT == 0 {
+            let ph = (c - 1) as usize;
+            let p = V::from_dvec3(lat.position(lat.split(l)));
+            ps.push(Kind::Fluid, ph as u16, p, V::ZERO, mass[ph]);
+        }
+    }
+    for (l, &c) in sampled.class.iter().enumerate() {
+        if c & WALL_BIT != 0 {
+            let w = (c & !WALL_BIT) as usize;
+            if u32::from(sampled.fluid_distance[l]) <= layers[w] {
+                let ix = lat.split(l);
+                let ph = nearest_phase(&sampled, ix, layers[w] as i64).unwrap_or(0);
+                let p = V::from_dvec3(lat.position(ix));
+                ps.push(Kind::Wall, w as u16, p, V::from_dvec3(scene.walls[w].velocity), mass[ph]);
+            }
+        }
+    }
+
+    let min_real_mass = mass.iter().copied().fold(f64::INFINITY, f64::min) * if dim == 2 { pp.thickness } else { 1.0 };
+    let time_step = timestep::plan(scene, st_scheduled, min_real_mass);
+    if let TimeStep::Fixed(v, span) = scene.run.time_step {
+        if v > time_step.stable {
+            let name = time_step.binding.name();
+            diags.push(
+                Diagnostic::error(
+                    Code::UnstableTimeStep,
+                    span,
+                    format!("time step {v:.4e} s is above the {name} stability limit {:.4e} s", time_step.stable),
+                    format!("{:.1}× the {name} limit", v / time_step.stable),
+                )
+                .with_help(if name == "viscous" {
+                    format!(
+                        "use `time_step auto`, a step of at most {:.4e} s, or `integrator splitting`, which the viscous limit does not bind",
+                        time_step.stable
+                    )
+                } else {
+                    format!("use `time_step auto` or a step of at most {:.4e} s", time_step.stable)
+                }),
+            );
+        }
+    }
+    if diags.iter().any(Diagnostic::is_error) {
+        return Err(diags);
+    }
+
+    let phases = scene
+        .phases
+        .iter()
+        .enumerate()
+        .map(|(i, p)| PhaseInfo {
+            name: p.name.clone(),
+            density: p.density,
+            viscosity: p.viscosity,
+            eos: p.eos,
+            mass: mass[i],
+            body_force: scene.body_force_on(i),
+            count: fluid_count[i],
+            origin: p.origin,
+        })
+        .collect();
+    let walls = scene
+        .walls
+        .iter()
+        .enumerate()
+        .map(|(i, w)| WallInfo {
+            name: w.name.clone(),
+            velocity: w.velocity,
+            layers: layers[i],
+            count: wall_count[i],
+            origin: w.origin,
+        })
+        .collect();
+    let surface_tension = if st_scheduled {
+        scene
+            .surface_tension
+            .iter()
+            .filter(|s| s.alpha > 0.0 && fluid_phases[s.a] && fluid_phases[s.b])
+            .map(|s| (s.a, s.b, s.alpha))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let lowered = Lowered {
+        name: scene.name.clone(),
+        particles: ps,
+        phases,
+        walls,
+        spacing: dx,
+        kernel: Kernel::new(pp.kernel, pp.h(), dim),
+        thickness: pp.thickness,
+        domain_min: V::from_dvec3(sp.min),
+        domain_max: V::from_dvec3(sp.max),
+        periodic: sp.periodic,
+        surface_tension,
+        thermal: scene.thermal.clone(),
+        schedule,
+        time_step,
+        memory,
+        run: scene.run.clone(),
+        output: scene.output.clone(),
+        references: scene.references.clone(),
+        sources: scene.sources.clone(),
+    };
+    Ok((lowered, diags))
+}
+
+fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagnostic {
+    let bytes = count * bpp as f64;
+    Diagnostic::error(
+        Code::TooManyParticles,
+        scene.particles.origin,
+        format!(
+            "this scene needs about {count:.3e} particles ({:.1} GiB), more than the cap of {} particles / {:.1} GiB",
+            bytes / (1u64 << 30) as f64,
+            opts.max_particles,
+            opts.max_memory as f64 / (1u64 << 30) as f64
+        ),
+        "this spacing",
+    )
+    .with_label(scene.space.origin, "over this space")
+    .with_help("use a coarser `spacing` or a smaller space, or raise the caps with `--max-particles N` and `--max-memory GiB`")
+}
+
+/// The phase of the nearest fluid point within `reach` lattice steps (ties: lowest lattice index).
+fn nearest_phase(s: &sampling::Sampled, ix: [usize; 3], reach: i64) -> Option<usize> {
+    let lat = &s.lattice;
+    let mut best: Option<(i64, usize)> = None;
+    let r = |a: usize| if a < lat.dim { reach } else { 0 };
+    for dz in -r(2)..=r(2) {
+        for dy in -r(1)..=r(1) {
+            for dxi in -r(0)..=r(0) {
+                let mut j = Some(ix);
+                for (axis, off) in [(0, dxi), (1, dy), (2, dz)] {
+                    j = j.and_then(|j| if off == 0 { Some(j) } else { lat.step(j, axis, off) });
+                }
+                let Some(j) = j else { continue };
+                let c = s.class[lat.join(j)];
+                if c != EMPTY && c & WALL_BIT == 0 {
+                    let d2 = dxi * dxi + dy * dy + dz * dz;
+                    if best.is_none_or(|(bd, _)| d2 < bd) {
+                        best = Some((d2, (c - 1) as usize));
+                    }
+                }
+            }
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// Surface tension between phases whose particles never come within a kernel support of each other
+/// has no effect, which is almost always a mistake in the geometry.
+fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>) {
+    let lat = &s.lattice;
+    let reach = (scene.particles.support() / scene.particles.spacing).ceil() as i64;
+    for st in &scene.surface_tension {
+        if st.alpha == 0.0 {
+            continue;
+        }
+        let (a, b) = (st.a as u16 + 1, st.b as u16 + 1);
+        let mut met = false;
+        'outer: for (l, &c) in s.class.iter().enumerate() {
+            if c != a {
+                continue;
+            }
+            let ix = lat.split(l);
+            let r = |ax: usize| if ax < lat.dim { reach } else { 0 };
+            for dz in -r(2)..=r(2) {
+                for dy in -r(1)..=r(1) {
+                    for dxi in -r(0)..=r(0) {
+                        let mut j = Some(ix);
+                        for (axis, off) in [(0, dxi), (1, dy), (2, dz)] {
+                            j = j.and_then(|j| if off == 0 { Some(j) } else { lat.step(j, axis, off) });
+                        }
+                        if j.is_some_and(|j| s.class[lat.join(j)] == b) {
+                            met = true;
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        }
+        if !met {
+            let (na, nb) = (&scene.phases[st.a].name, &scene.phases[st.b].name);
+            diags.push(
+                Diagnostic::error(
+                    Code::PhasesApart,
+                    st.origin,
+                    format!("phases `{na}` and `{nb}` never come within a kernel support of each other"),
+                    "this surface tension has no interface to act on",
+                )
+                .with_help("the fills keep these phases apart (or walls separate them): fix the geometry, or remove this line"),
+            );
+        }
+    }
+}

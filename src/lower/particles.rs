@@ -1,0 +1,88 @@
+//! The flat particle set: structure of arrays, persistent ids.
+//!
+//! Arrays are indexed by slot; `id` is the particle's persistent identity, which survives the
+//! reordering the neighbour search does and is what the noise stream and the outputs key on. A set
+//! can be split into the particles inside a region (`select`), which is the operation domain
+//! decomposition across ranks builds on.
+
+use crate::math::Vector;
+
+/// Fluid or wall.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Kind {
+    /// Moves with the flow.
+    Fluid = 0,
+    /// Moves with its wall's prescribed velocity.
+    Wall = 1,
+}
+
+/// Particles as parallel arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleSet<V: Vector> {
+    /// Persistent id.
+    pub id: Vec<u32>,
+    /// Fluid or wall.
+    pub kind: Vec<Kind>,
+    /// Phase index (fluid) or wall index (wall).
+    pub group: Vec<u16>,
+    /// Position, m.
+    pub pos: Vec<V>,
+    /// Velocity, m/s.
+    pub vel: Vec<V>,
+    /// Mass: kg in 3D, kg/m (per unit depth) in 2D.
+    pub mass: Vec<f64>,
+}
+
+impl<V: Vector> ParticleSet<V> {
+    /// An empty set with room for `n` particles.
+    pub fn with_capacity(n: usize) -> Self {
+        ParticleSet {
+            id: Vec::with_capacity(n),
+            kind: Vec::with_capacity(n),
+            group: Vec::with_capacity(n),
+            pos: Vec::with_capacity(n),
+            vel: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Appends one particle; its id is its position in creation order.
+    pub fn push(&mut self, kind: Kind, group: u16, pos: V, vel: V, mass: f64) {
+        self.id.push(self.id.len() as u32);
+        self.kind.push(kind);
+        self.group.push(group);
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.mass.push(mass);
+    }
+
+    /// The particles for which `keep(position)` holds, ids preserved.
+    pub fn select(&self, keep: impl Fn(V) -> bool) -> Self {
+        let mut out = ParticleSet::with_capacity(0);
+        for i in 0..self.len() {
+            if keep(self.pos[i]) {
+                out.id.push(self.id[i]);
+                out.kind.push(self.kind[i]);
+                out.group.push(self.group[i]);
+                out.pos.push(self.pos[i]);
+                out.vel.push(self.vel[i]);
+                out.mass.push(self.mass[i]);
+            }
+        }
+        out
+    }
+
+    /// Bytes per particle of the arrays held here.
+    pub const BYTES_PER_PARTICLE: usize = 4 + 1 + 2 + 2 * 8 * V::DIM + 8;
+}

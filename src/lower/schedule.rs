@@ -1,0 +1,233 @@
+//! The force schedule: the ordered stages of one step, holding only what the scene needs.
+//!
+//! Each term has one inclusion rule (`rule_*`) reading the scene; a term the scene does not need is
+//! simply absent, and so are the per-particle fields only it would use. The solver derives its loop
+//! from this list, so a term that is not here costs nothing at run time.
+
+use crate::lang::scene::{DensityMethod, Integrator, Scene};
+
+/// A per-particle field a stage needs, with its size.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Field {
+    /// Acceleration (d f64).
+    Acceleration,
+    /// Half-step velocity of the Verlet integrator (d f64).
+    HalfVelocity,
+    /// Number density σ (f64).
+    NumberDensity,
+    /// Mass density ρ (f64).
+    Density,
+    /// Density rate dρ/dt (f64).
+    DensityRate,
+    /// Pressure p (f64).
+    Pressure,
+    /// Extrapolated wall velocity ṽ (d f64).
+    WallVelocity,
+    /// Colour gradient per other phase (d f64 each).
+    ColourGradient,
+    /// Interface stress Π (d×d f64).
+    InterfaceStress,
+    /// Cell index and sort permutation for the neighbour search (2 u32).
+    CellIndex,
+}
+
+impl Field {
+    /// Bytes per particle in dimension `dim` with `phases` phases.
+    pub fn bytes(self, dim: usize, phases: usize) -> usize {
+        match self {
+            Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
+            Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
+            Field::ColourGradient => 8 * dim * phases.saturating_sub(1),
+            Field::InterfaceStress => 8 * dim * dim,
+            Field::CellIndex => 8,
+        }
+    }
+
+    /// Name in the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::Acceleration => "acceleration",
+            Field::HalfVelocity => "half_velocity",
+            Field::NumberDensity => "number_density",
+            Field::Density => "density",
+            Field::DensityRate => "density_rate",
+            Field::Pressure => "pressure",
+            Field::WallVelocity => "wall_velocity",
+            Field::ColourGradient => "colour_gradient",
+            Field::InterfaceStress => "interface_stress",
+            Field::CellIndex => "cell_index",
+        }
+    }
+}
+
+/// The force terms of the momentum equation (physics.md), one file each in the solver.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ForceTerm {
+    /// `-(1/m_i) Σ (p_i V_i² + p_j V_j²) W' e_ij` (Hu & Adams 2006).
+    PressureGradient,
+    /// `(1/m_i) Σ η̄ (V_i² + V_j²) (W'/r) v_ij` (Hu & Adams 2006).
+    Viscous,
+    /// `(1/m_i) Σ (Π_i V_i² + Π_j V_j²) · W' e_ij` (CSF in stress form, Hu & Adams 2006).
+    SurfaceTension,
+    /// Constant acceleration g (scene and per phase).
+    BodyForce,
+    /// SDPD random pair forces (Español & Revenga 2003), counter-based stream.
+    ThermalNoise,
+}
+
+impl ForceTerm {
+    /// Name in the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            ForceTerm::PressureGradient => "pressure_gradient",
+            ForceTerm::Viscous => "viscous",
+            ForceTerm::SurfaceTension => "surface_tension",
+            ForceTerm::BodyForce => "body_force",
+            ForceTerm::ThermalNoise => "thermal_noise",
+        }
+    }
+}
+
+/// One stage of a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stage {
+    /// Cell-list build with periodic images, particles reordered by cell.
+    NeighbourSearch,
+    /// `σ_i = Σ_j W_ij`, `ρ_i = m_i σ_i` (Hu & Adams 2006).
+    DensitySummation,
+    /// `dρ/dt = ρ Σ V_j v_ij · ∇W` (free surfaces).
+    Continuity,
+    /// Pressure from density, per phase.
+    EquationOfState,
+    /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours.
+    WallExtrapolation,
+    /// `∇C^{kl}` per pair of phases, then the interface stress Π.
+    ColourGradient,
+    /// The fused pair loop over all force terms listed.
+    Forces(Vec<ForceTerm>),
+    /// Time integration.
+    Integrate(Integrator),
+    /// Walls translate with their velocity.
+    MoveWalls,
+}
+
+impl Stage {
+    /// Name in the summary.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Stage::NeighbourSearch => "neighbour_search",
+            Stage::DensitySummation => "density_summation",
+            Stage::Continuity => "continuity",
+            Stage::EquationOfState => "equation_of_state",
+            Stage::WallExtrapolation => "wall_extrapolation",
+            Stage::ColourGradient => "colour_gradient",
+            Stage::Forces(_) => "forces",
+            Stage::Integrate(_) => "integrate",
+            Stage::MoveWalls => "move_walls",
+        }
+    }
+
+    /// The fields this stage writes or reads beyond the core arrays.
+    pub fn fields(&self) -> &'static [Field] {
+        match self {
+            Stage::NeighbourSearch => &[Field::CellIndex],
+            Stage::DensitySummation => &[Field::NumberDensity, Field::Density],
+            Stage::Continuity => &[Field::NumberDensity, Field::Density, Field::DensityRate],
+            Stage::EquationOfState => &[Field::Pressure],
+            Stage::WallExtrapolation => &[Field::WallVelocity],
+            Stage::ColourGradient => &[Field::ColourGradient, Field::InterfaceStress],
+            Stage::Forces(_) => &[Field::Acceleration],
+            Stage::Integrate(Integrator::Verlet) => &[Field::HalfVelocity],
+            Stage::Integrate(Integrator::Splitting) => &[Field::HalfVelocity],
+            Stage::MoveWalls => &[],
+        }
+    }
+}
+
+/// The ordered stages of one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    /// In execution order.
+    pub stages: Vec<Stage>,
+}
+
+impl Schedule {
+    /// The schedule for a scene: one inclusion rule per term.
+    pub fn for_scene(scene: &Scene, fluid_phases: &[bool]) -> Schedule {
+        let mut stages = vec![Stage::NeighbourSearch];
+        stages.push(match scene.run.density {
+            DensityMethod::Summation => Stage::DensitySummation,
+            DensityMethod::Continuity => Stage::Continuity,
+        });
+        stages.push(Stage::EquationOfState);
+        if rule_walls(scene) {
+            stages.push(Stage::WallExtrapolation);
+        }
+        let surface_tension = rule_surface_tension(scene, fluid_phases);
+        if surface_tension {
+            stages.push(Stage::ColourGradient);
+        }
+        let mut terms = vec![ForceTerm::PressureGradient, ForceTerm::Viscous];
+        if surface_tension {
+            terms.push(ForceTerm::SurfaceTension);
+        }
+        if rule_body_force(scene) {
+            terms.push(ForceTerm::BodyForce);
+        }
+        if rule_thermal_noise(scene) {
+            terms.push(ForceTerm::ThermalNoise);
+        }
+        stages.push(Stage::Forces(terms));
+        stages.push(Stage::Integrate(scene.run.integrator));
+        if rule_move_walls(scene) {
+            stages.push(Stage::MoveWalls);
+        }
+        Schedule { stages }
+    }
+
+    /// True if a force term is scheduled.
+    pub fn has_term(&self, t: ForceTerm) -> bool {
+        self.stages.iter().any(|s| matches!(s, Stage::Forces(ts) if ts.contains(&t)))
+    }
+
+    /// True if a stage of this kind is scheduled.
+    pub fn has(&self, name: &str) -> bool {
+        self.stages.iter().any(|s| s.name() == name)
+    }
+
+    /// The per-particle fields the schedule needs, sorted and without repeats.
+    pub fn fields(&self) -> Vec<Field> {
+        let mut f: Vec<Field> = self.stages.iter().flat_map(|s| s.fields().iter().copied()).collect();
+        f.sort();
+        f.dedup();
+        f
+    }
+}
+
+/// Walls need the extrapolation stage.
+fn rule_walls(scene: &Scene) -> bool {
+    !scene.walls.is_empty()
+}
+
+/// Surface tension needs at least two phases that are filled, with a non-zero coefficient between
+/// two of them.
+fn rule_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
+    scene.surface_tension.iter().any(|st| {
+        st.alpha > 0.0 && fluid_phases.get(st.a).copied().unwrap_or(false) && fluid_phases.get(st.b).copied().unwrap_or(false)
+    })
+}
+
+/// A body force term only where some phase feels a non-zero force.
+fn rule_body_force(scene: &Scene) -> bool {
+    (0..scene.phases.len()).any(|p| scene.body_force_on(p) != glam::DVec3::ZERO)
+}
+
+/// Noise only with `thermal`.
+fn rule_thermal_noise(scene: &Scene) -> bool {
+    scene.thermal.is_some()
+}
+
+/// Walls move only if one has a velocity.
+fn rule_move_walls(scene: &Scene) -> bool {
+    scene.walls.iter().any(|w| w.velocity != glam::DVec3::ZERO)
+}

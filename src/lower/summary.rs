@@ -1,0 +1,272 @@
+//! The stable, human-readable text form of a lowered scene (`sdpd lower`, and the snapshot tests).
+//! Numbers are printed at fixed significant digits so the text only changes when the scene does.
+
+use super::particles::Kind;
+use super::schedule::{ForceTerm, Stage};
+use super::Lowered;
+use crate::lang::scene::{EosKind, ReferenceKind};
+use crate::math::Vector;
+use glam::DVec3;
+use std::fmt::Write;
+
+fn e(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+fn vec3(v: DVec3, dim: usize) -> String {
+    let parts: Vec<String> = (0..dim).map(|i| e(v[i])).collect();
+    format!("({})", parts.join(", "))
+}
+
+/// FNV-1a over the particle data printed at 9 significant digits: portable across platforms, and it
+/// changes whenever a particle moves, changes kind, group or mass.
+fn checksum<V: Vector>(l: &Lowered<V>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut feed = |s: &str| {
+        for b in s.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    let p = &l.particles;
+    for i in 0..p.len() {
+        let mut s = format!("{} {} {} {:.9e}", p.id[i], p.kind[i] as u8, p.group[i], p.mass[i]);
+        for a in 0..V::DIM {
+            let _ = write!(s, " {:.9e} {:.9e}", p.pos[i].get(a), p.vel[i].get(a));
+        }
+        feed(&s);
+    }
+    h
+}
+
+/// The summary text.
+pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
+    let dim = V::DIM;
+    let mut o = String::new();
+    let p = &l.particles;
+    let mass_unit = if dim == 2 { "kg/m" } else { "kg" };
+    let _ = writeln!(
+        o,
+        "scenario \"{}\"  {}d  spacing {} m  kernel {}  h {} m  support {} m",
+        l.name,
+        dim,
+        e(l.spacing),
+        l.kernel.kind.name(),
+        e(l.kernel.h),
+        e(l.kernel.support())
+    );
+    let periodic: Vec<&str> = (0..dim).filter(|&a| l.periodic[a]).map(|a| ["x", "y", "z"][a]).collect();
+    let _ = writeln!(
+        o,
+        "space {} to {} m  periodic {}{}",
+        vec3(l.domain_min.to_dvec3(), dim),
+        vec3(l.domain_max.to_dvec3(), dim),
+        if periodic.is_empty() { "none".to_string() } else { periodic.join(" ") },
+        if dim == 2 { format!("  thickness {} m", e(l.thickness)) } else { String::new() }
+    );
+    let nf = p.kind.iter().filter(|k| **k == Kind::Fluid).count();
+    let _ = writeln!(o, "particles {}: {} fluid + {} wall", p.len(), nf, p.len() - nf);
+    let bbox = |kind: Kind, group: u16| {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for i in 0..p.len() {
+            if p.kind[i] == kind && p.group[i] == group {
+                lo = lo.min(p.pos[i].to_dvec3());
+                hi = hi.max(p.pos[i].to_dvec3());
+            }
+        }
+        if lo.x.is_finite() {
+            format!("{} .. {}", vec3(lo, dim), vec3(hi, dim))
+        } else {
+            "empty".to_string()
+        }
+    };
+    for (i, ph) in l.phases.iter().enumerate() {
+        let eos = match ph.eos.kind {
+            EosKind::Linear => format!("linear c {} m/s", e(ph.eos.sound_speed)),
+            EosKind::Tait { gamma } => format!("tait c {} m/s gamma {}", e(ph.eos.sound_speed), e(gamma)),
+        };
+        let _ = writeln!(
+            o,
+            "  phase {}: {} particles  mass {} {}  rho0 {} kg/m³  eta {} Pa·s  eos {} p_b {} Pa",
+            ph.name,
+            ph.count,
+            e(ph.mass),
+            mass_unit,
+            e(ph.density),
+            e(ph.viscosity),
+            eos,
+            e(ph.eos.background_pressure)
+        );
+        if ph.count > 0 {
+            let _ = writeln!(o, "    bbox {} m", bbox(Kind::Fluid, i as u16));
+        }
+        if ph.body_force != DVec3::ZERO {
+            let _ = writeln!(o, "    body force {} m/s²", vec3(ph.body_force, dim));
+        }
+    }
+    for (i, w) in l.walls.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "  wall {}: {} particles  layers {}  velocity {} m/s",
+            w.name,
+            w.count,
+            w.layers,
+            vec3(w.velocity, dim)
+        );
+        if w.count > 0 {
+            let _ = writeln!(o, "    bbox {} m", bbox(Kind::Wall, i as u16));
+        }
+    }
+    let fluid_mass: f64 = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.mass[i]).sum();
+    let _ = writeln!(o, "  fluid mass {} {}", e(fluid_mass), mass_unit);
+    let _ = writeln!(o, "  checksum {:016x}", checksum(l));
+
+    let _ = writeln!(o, "schedule");
+    let phase_names: Vec<&str> = l.phases.iter().filter(|p| p.count > 0).map(|p| p.name.as_str()).collect();
+    let sources = if l.walls.is_empty() { "fluid" } else { "fluid, walls" };
+    for (n, st) in l.schedule.stages.iter().enumerate() {
+        let detail = match st {
+            Stage::NeighbourSearch => format!(
+                "cell list, cells {} m{}",
+                e(l.kernel.support()),
+                if periodic.is_empty() { String::new() } else { format!(", periodic {}", periodic.join(" ")) }
+            ),
+            Stage::DensitySummation => format!("fluid <- {sources}  (number density, Hu & Adams 2006)"),
+            Stage::Continuity => format!("fluid <- {sources}  (continuity equation)"),
+            Stage::EquationOfState => format!("fluid: {}", phase_names.join(", ")),
+            Stage::WallExtrapolation => "walls <- fluid  (pressure and no-slip velocity, Adami et al. 2012)".to_string(),
+            Stage::ColourGradient => {
+                let pairs: Vec<String> = l
+                    .surface_tension
+                    .iter()
+                    .map(|(a, b, al)| format!("{}/{} alpha {} N/m", l.phases[*a].name, l.phases[*b].name, e(*al)))
+                    .collect();
+                format!("fluid <- other phases: {}", pairs.join(", "))
+            }
+            Stage::Forces(terms) => {
+                let t: Vec<String> = terms
+                    .iter()
+                    .map(|t| match t {
+                        ForceTerm::ThermalNoise => match &l.thermal {
+                            Some(th) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
+                            None => t.name().to_string(),
+                        },
+                        _ => t.name().to_string(),
+                    })
+                    .collect();
+                format!("fluid <- {sources}: {}", t.join(", "))
+            }
+            Stage::Integrate(i) => i.name().to_string(),
+            Stage::MoveWalls => {
+                let moving: Vec<&str> = l.walls.iter().filter(|w| w.velocity != DVec3::ZERO).map(|w| w.name.as_str()).collect();
+                moving.join(", ")
+            }
+        };
+        let _ = writeln!(o, "  {} {:<20} {}", n + 1, st.name(), detail);
+    }
+    let fields: Vec<&str> = l.schedule.fields().iter().map(|f| f.name()).collect();
+    let _ = writeln!(o, "fields {}", fields.join(", "));
+
+    let ts = &l.time_step;
+    let _ = writeln!(
+        o,
+        "time step {} {} s  (stable {} s, bound by {}; v_max estimate {} m/s)",
+        if ts.fixed { "fixed" } else { "auto" },
+        e(ts.dt),
+        e(ts.stable),
+        ts.binding.name(),
+        e(ts.v_max)
+    );
+    for (lim, v) in &ts.limits {
+        let mark = if *lim == ts.binding { "  <- binds" } else { "" };
+        let _ = writeln!(o, "  {:<11} {} s{}", lim.name(), e(*v), mark);
+    }
+    let steps = (l.run.until / ts.dt).ceil();
+    let _ = writeln!(
+        o,
+        "run until {} s  integrator {}  about {} steps  density tolerance {}",
+        e(l.run.until),
+        l.run.integrator.name(),
+        steps,
+        e(l.run.density_tolerance)
+    );
+    for s in &l.run.stop_if {
+        let _ = writeln!(o, "  stop if {} {} {}", s.quantity, if s.above { ">" } else { "<" }, e(s.value));
+    }
+    let _ = writeln!(
+        o,
+        "memory {} particles x {} B = {:.3} MiB  (cap {:.0} MiB)",
+        p.len(),
+        l.memory.bytes_per_particle,
+        l.memory.total as f64 / (1u64 << 20) as f64,
+        l.memory.cap as f64 / (1u64 << 20) as f64
+    );
+    let out = &l.output;
+    let mut items = Vec::new();
+    if out.snapshot {
+        items.push("snapshot hdf5".to_string());
+    }
+    for pr in &out.profiles {
+        let mut s = format!("profile {} along {}", pr.quantity, ["x", "y", "z"][pr.along]);
+        if let Some(at) = pr.at {
+            let _ = write!(s, " at {} m", e(at));
+        }
+        if let Some(b) = pr.bins {
+            let _ = write!(s, " bins {b}");
+        }
+        items.push(s);
+    }
+    for pr in &out.probes {
+        items.push(format!("probe {} at {} m", pr.quantity, vec3(pr.at, dim)));
+    }
+    if out.report {
+        items.push("report".to_string());
+    }
+    for pl in &out.plots {
+        items.push(format!("plot {pl}"));
+    }
+    let _ = writeln!(
+        o,
+        "output every {} s: {}",
+        e(out.every),
+        if items.is_empty() { "nothing".to_string() } else { items.join(", ") }
+    );
+    for r in &l.references {
+        let text = match r.kind {
+            ReferenceKind::Poiseuille { width, force, viscosity } => {
+                format!("width {} m, force {} m/s², viscosity {} m²/s", e(width), e(force), e(viscosity))
+            }
+            ReferenceKind::Couette { width, wall_velocity, viscosity } => {
+                format!("width {} m, wall velocity {} m/s, viscosity {} m²/s", e(width), e(wall_velocity), e(viscosity))
+            }
+            ReferenceKind::TwoLayerCouette { width, interface, wall_velocity, viscosity_lower, viscosity_upper } => format!(
+                "width {} m, interface {} m, wall velocity {} m/s, viscosities {} / {} Pa·s",
+                e(width),
+                e(interface),
+                e(wall_velocity),
+                e(viscosity_lower),
+                e(viscosity_upper)
+            ),
+            ReferenceKind::TwoLayerPoiseuille { width, interface, force, density, viscosity_lower, viscosity_upper } => format!(
+                "width {} m, interface {} m, force {} m/s², density {} kg/m³, viscosities {} / {} Pa·s",
+                e(width),
+                e(interface),
+                e(force),
+                e(density),
+                e(viscosity_lower),
+                e(viscosity_upper)
+            ),
+            ReferenceKind::Laplace { radius, surface_tension } => {
+                format!("radius {} m, surface tension {} N/m", e(radius), e(surface_tension))
+            }
+            ReferenceKind::Equipartition { temperature } => format!("temperature {} K", e(temperature)),
+        };
+        let _ = writeln!(o, "reference {}: {}", r.kind.name(), text);
+    }
+    o
+}

@@ -1,0 +1,99 @@
+//! The time-step limits of physics.md, evaluated on the scene as lowered.
+
+use crate::lang::scene::{Integrator, Scene, TimeStep};
+use std::f64::consts::PI;
+
+/// Boltzmann's constant, J/K.
+pub const K_B: f64 = 1.380649e-23;
+
+/// One stability limit.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Limit {
+    /// `0.25 h / (c + v_max)`
+    Acoustic,
+    /// `0.125 h² ρ / η`
+    Viscous,
+    /// `0.25 sqrt(h / |g|)`
+    BodyForce,
+    /// `0.25 sqrt(ρ_min h³ / (2π α_max))`
+    Capillary,
+}
+
+impl Limit {
+    /// Name in the summary and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Acoustic => "acoustic",
+            Limit::Viscous => "viscous",
+            Limit::BodyForce => "body_force",
+            Limit::Capillary => "capillary",
+        }
+    }
+}
+
+/// The limits and the step chosen from them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeStepPlan {
+    /// Each limit that applies, with its value in s.
+    pub limits: Vec<(Limit, f64)>,
+    /// The smallest limit that the integrator must respect.
+    pub binding: Limit,
+    /// Its value, s.
+    pub stable: f64,
+    /// The step the run starts with: the stable one, or the fixed one.
+    pub dt: f64,
+    /// True when the scene fixes the step.
+    pub fixed: bool,
+    /// The speed used in the acoustic limit, m/s.
+    pub v_max: f64,
+}
+
+/// Evaluates the limits. `min_mass` is the smallest real particle mass (kg, depth included in 2D),
+/// used for the thermal speed.
+pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan {
+    let h = scene.particles.h();
+    let mut v_max: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+    for r in &scene.references {
+        v_max = v_max.max(r.kind.peak_speed().unwrap_or(0.0));
+    }
+    if let Some(t) = &scene.thermal {
+        if min_mass > 0.0 {
+            v_max = v_max.max((K_B * t.temperature / min_mass).sqrt());
+        }
+    }
+    let c_max = scene.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max);
+    let mut limits = vec![(Limit::Acoustic, 0.25 * h / (c_max + v_max))];
+    let nu_ratio = scene.phases.iter().map(|p| p.density / p.viscosity).fold(f64::INFINITY, f64::min);
+    if nu_ratio.is_finite() {
+        limits.push((Limit::Viscous, 0.125 * h * h * nu_ratio));
+    }
+    let g = (0..scene.phases.len()).map(|p| scene.body_force_on(p).length()).fold(0.0, f64::max);
+    if g > 0.0 {
+        limits.push((Limit::BodyForce, 0.25 * (h / g).sqrt()));
+    }
+    if surface_tension {
+        let alpha = scene.surface_tension.iter().map(|s| s.alpha).fold(0.0, f64::max);
+        let rho_min = scene.phases.iter().map(|p| p.density).fold(f64::INFINITY, f64::min);
+        if alpha > 0.0 {
+            limits.push((Limit::Capillary, 0.25 * (rho_min * h * h * h / (2.0 * PI * alpha)).sqrt()));
+        }
+    }
+    // The splitting integrator treats the dissipative pair terms exactly: the viscous limit does not
+    // bind it.
+    let (binding, stable) = limits
+        .iter()
+        .filter(|(l, _)| !(scene.run.integrator == Integrator::Splitting && *l == Limit::Viscous))
+        .fold((Limit::Acoustic, f64::INFINITY), |acc, &(l, v)| if v < acc.1 { (l, v) } else { acc });
+    let (dt, fixed) = match scene.run.time_step {
+        TimeStep::Auto => (stable, false),
+        TimeStep::Fixed(v, _) => (v, true),
+    };
+    TimeStepPlan {
+        limits,
+        binding,
+        stable,
+        dt,
+        fixed,
+        v_max,
+    }
+}

@@ -1,0 +1,106 @@
+//! The dimension-generic vector: one trait over glam's `DVec2` and `DVec3`, so that lowering and
+//! the solver are written once for 2D and 3D.
+
+use glam::{DVec2, DVec3};
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A position or velocity in a `DIM`-dimensional space.
+pub trait Vector:
+    Copy
+    + Debug
+    + PartialEq
+    + Send
+    + Sync
+    + Default
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + 'static
+{
+    /// Number of components.
+    const DIM: usize;
+    /// The zero vector.
+    const ZERO: Self;
+
+    /// Component `i`.
+    fn get(self, i: usize) -> f64;
+    /// Sets component `i`.
+    fn set(&mut self, i: usize, v: f64);
+    /// Dot product.
+    fn dot(self, o: Self) -> f64;
+    /// Euclidean length.
+    fn length(self) -> f64 {
+        self.dot(self).sqrt()
+    }
+    /// Squared length.
+    fn length_squared(self) -> f64 {
+        self.dot(self)
+    }
+    /// The first `DIM` components of a 3-vector.
+    fn from_dvec3(v: DVec3) -> Self;
+    /// As a 3-vector (z = 0 in 2D).
+    fn to_dvec3(self) -> DVec3;
+    /// Componentwise minimum.
+    fn min(self, o: Self) -> Self;
+    /// Componentwise maximum.
+    fn max(self, o: Self) -> Self;
+}
+
+impl Vector for DVec2 {
+    const DIM: usize = 2;
+    const ZERO: Self = DVec2::ZERO;
+
+    fn get(self, i: usize) -> f64 {
+        self[i]
+    }
+    fn set(&mut self, i: usize, v: f64) {
+        self[i] = v;
+    }
+    fn dot(self, o: Self) -> f64 {
+        DVec2::dot(self, o)
+    }
+    fn from_dvec3(v: DVec3) -> Self {
+        v.truncate()
+    }
+    fn to_dvec3(self) -> DVec3 {
+        self.extend(0.0)
+    }
+    fn min(self, o: Self) -> Self {
+        DVec2::min(self, o)
+    }
+    fn max(self, o: Self) -> Self {
+        DVec2::max(self, o)
+    }
+}
+
+impl Vector for DVec3 {
+    const DIM: usize = 3;
+    const ZERO: Self = DVec3::ZERO;
+
+    fn get(self, i: usize) -> f64 {
+        self[i]
+    }
+    fn set(&mut self, i: usize, v: f64) {
+        self[i] = v;
+    }
+    fn dot(self, o: Self) -> f64 {
+        DVec3::dot(self, o)
+    }
+    fn from_dvec3(v: DVec3) -> Self {
+        v
+    }
+    fn to_dvec3(self) -> DVec3 {
+        self
+    }
+    fn min(self, o: Self) -> Self {
+        DVec3::min(self, o)
+    }
+    fn max(self, o: Self) -> Self {
+        DVec3::max(self, o)
+    }
+}

@@ -1,0 +1,155 @@
+//! Smoothing kernels `W(r, h)` and their radial derivatives `dW/dr`, in 2D and 3D (physics.md).
+
+use crate::lang::scene::KernelKind;
+use std::f64::consts::PI;
+
+/// A kernel bound to a smoothing length and a dimension.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Kernel {
+    /// Which kernel.
+    pub kind: KernelKind,
+    /// Smoothing length h, m.
+    pub h: f64,
+    /// Dimension, 2 or 3.
+    pub dim: usize,
+    norm: f64,
+}
+
+impl Kernel {
+    /// The kernel of `kind` with smoothing length `h` in `dim` dimensions.
+    pub fn new(kind: KernelKind, h: f64, dim: usize) -> Self {
+        let (a2, a3) = match kind {
+            KernelKind::Quintic => (7.0 / (478.0 * PI), 1.0 / (120.0 * PI)),
+            KernelKind::WendlandC2 => (7.0 / (4.0 * PI), 21.0 / (16.0 * PI)),
+            KernelKind::CubicSpline => (10.0 / (7.0 * PI), 1.0 / PI),
+        };
+        let norm = if dim == 2 { a2 / (h * h) } else { a3 / (h * h * h) };
+        Kernel { kind, h, dim, norm }
+    }
+
+    /// Support radius.
+    pub fn support(&self) -> f64 {
+        self.kind.support_factor() * self.h
+    }
+
+    /// `W(r)`.
+    pub fn w(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        self.norm
+            * match self.kind {
+                KernelKind::Quintic => {
+                    let t3 = (3.0 - q).max(0.0).powi(5);
+                    let t2 = (2.0 - q).max(0.0).powi(5);
+                    let t1 = (1.0 - q).max(0.0).powi(5);
+                    t3 - 6.0 * t2 + 15.0 * t1
+                }
+                KernelKind::WendlandC2 => {
+                    if q >= 2.0 {
+                        0.0
+                    } else {
+                        (1.0 - 0.5 * q).powi(4) * (2.0 * q + 1.0)
+                    }
+                }
+                KernelKind::CubicSpline => {
+                    if q < 1.0 {
+                        1.0 - 1.5 * q * q + 0.75 * q * q * q
+                    } else if q < 2.0 {
+                        0.25 * (2.0 - q).powi(3)
+                    } else {
+                        0.0
+                    }
+                }
+            }
+    }
+
+    /// `dW/dr` (≤ 0).
+    pub fn dw(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        self.norm / self.h
+            * match self.kind {
+                KernelKind::Quintic => {
+                    let t3 = (3.0 - q).max(0.0).powi(4);
+                    let t2 = (2.0 - q).max(0.0).powi(4);
+                    let t1 = (1.0 - q).max(0.0).powi(4);
+                    -5.0 * (t3 - 6.0 * t2 + 15.0 * t1)
+                }
+                KernelKind::WendlandC2 => {
+                    if q >= 2.0 {
+                        0.0
+                    } else {
+                        // d/dq [(1 - q/2)^4 (2q + 1)] = -5 q (1 - q/2)^3
+                        -5.0 * q * (1.0 - 0.5 * q).powi(3)
+                    }
+                }
+                KernelKind::CubicSpline => {
+                    if q < 1.0 {
+                        -3.0 * q + 2.25 * q * q
+                    } else if q < 2.0 {
+                        -0.75 * (2.0 - q).powi(2)
+                    } else {
+                        0.0
+                    }
+                }
+            }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KINDS: [KernelKind; 3] = [KernelKind::Quintic, KernelKind::WendlandC2, KernelKind::CubicSpline];
+
+    /// Sum of W over a fine lattice times the cell volume: a quadrature of the integral.
+    fn lattice_integral(k: &Kernel, dx: f64) -> f64 {
+        let n = (k.support() / dx).ceil() as i64 + 1;
+        let mut s = 0.0;
+        if k.dim == 2 {
+            for i in -n..=n {
+                for j in -n..=n {
+                    s += k.w(((i * i + j * j) as f64).sqrt() * dx);
+                }
+            }
+            s * dx * dx
+        } else {
+            for i in -n..=n {
+                for j in -n..=n {
+                    for l in -n..=n {
+                        s += k.w(((i * i + j * j + l * l) as f64).sqrt() * dx);
+                    }
+                }
+            }
+            s * dx * dx * dx
+        }
+    }
+
+    #[test]
+    fn kernels_integrate_to_one() {
+        for kind in KINDS {
+            for dim in [2, 3] {
+                let k = Kernel::new(kind, 1.3e-5, dim);
+                let dx = k.h / if dim == 2 { 40.0 } else { 12.0 };
+                let i = lattice_integral(&k, dx);
+                assert!((i - 1.0).abs() < 2e-3, "{kind:?} {dim}d integrates to {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn derivative_matches_finite_difference() {
+        for kind in KINDS {
+            for dim in [2, 3] {
+                let k = Kernel::new(kind, 2.0, dim);
+                for i in 1..60 {
+                    let r = i as f64 * k.support() / 60.0;
+                    let e = 1e-6;
+                    let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                    let scale = k.dw(k.h).abs();
+                    assert!((fd - k.dw(r)).abs() < 1e-6 * scale, "{kind:?} at r={r}: {fd} vs {}", k.dw(r));
+                    assert!(k.dw(r) <= 1e-15 * scale);
+                }
+                assert_eq!(k.w(k.support() * 1.0001), 0.0);
+            }
+        }
+    }
+}
