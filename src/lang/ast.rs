@@ -175,7 +175,7 @@ pub enum PhaseItem {
     },
 }
 
-/// One entry of a `wall` block.
+/// One entry of a `wall` or `fill` block.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WallItem {
     /// The region the wall occupies.
@@ -238,6 +238,8 @@ pub enum OutputItem {
     },
     /// `report`
     Report(Span),
+    /// `plot profile` / `plot error`
+    Plot(Ident),
 }
 
 /// A top-level statement.
@@ -277,12 +279,12 @@ pub enum StatementKind {
         /// Its entries.
         items: Vec<PhaseItem>,
     },
-    /// `fill PHASE { SHAPE }`
+    /// `fill PHASE { SHAPE  velocity V }`
     Fill {
         /// The phase placed.
         phase: Ident,
-        /// Where.
-        shape: Shape,
+        /// Its entries (one shape, optional settings).
+        items: Vec<WallItem>,
     },
     /// `wall NAME { ... }`
     Wall {

@@ -94,18 +94,17 @@ impl Builder {
             }
             Rule::fill => {
                 let phase = self.ident(it.next().expect("grammar: fill phase"));
-                let shape = self.shape(it.next().expect("grammar: fill shape"));
-                StatementKind::Fill { phase, shape }
+                StatementKind::Fill {
+                    phase,
+                    items: self.region_items(it),
+                }
             }
             Rule::wall => {
                 let name = self.ident(it.next().expect("grammar: wall name"));
-                let items = it
-                    .map(|item| match item.as_rule() {
-                        Rule::shape => WallItem::Shape(self.shape(item)),
-                        _ => WallItem::Setting(self.setting(item)),
-                    })
-                    .collect();
-                StatementKind::Wall { name, items }
+                StatementKind::Wall {
+                    name,
+                    items: self.region_items(it),
+                }
             }
             Rule::body_force => StatementKind::BodyForce(self.expr(it.next().expect("grammar: force"))),
             Rule::surface_tension => {
@@ -157,6 +156,14 @@ impl Builder {
         Statement { kind, span }
     }
 
+    fn region_items<'i>(&self, it: impl Iterator<Item = Pair<'i, Rule>>) -> Vec<WallItem> {
+        it.map(|item| match item.as_rule() {
+            Rule::shape => WallItem::Shape(self.shape(item)),
+            _ => WallItem::Setting(self.setting(item)),
+        })
+        .collect()
+    }
+
     fn output_item(&self, item: Pair<Rule>) -> OutputItem {
         let span = self.span(&item);
         match item.as_rule() {
@@ -192,6 +199,7 @@ impl Builder {
                 OutputItem::Probe { quantity, at, span }
             }
             Rule::report => OutputItem::Report(span),
+            Rule::plot => OutputItem::Plot(self.ident(inner(item).next().expect("grammar: plot what"))),
             _ => OutputItem::Setting(self.setting(item)),
         }
     }
@@ -353,7 +361,7 @@ impl Builder {
 /// Keyword pairs carry no information the rule around them does not (`kw_below` and `kw_above`
 /// excepted, which tell a half-space's side).
 fn is_keyword(r: Rule) -> bool {
-    matches!(r, Rule::kw_scenario | Rule::kw_include | Rule::kw_let | Rule::kw_space | Rule::kw_periodic | Rule::kw_particles | Rule::kw_phase | Rule::kw_eos | Rule::kw_fill | Rule::kw_wall | Rule::kw_body_force | Rule::kw_surface_tension | Rule::kw_thermal | Rule::kw_run | Rule::kw_stop_if | Rule::kw_time_step | Rule::kw_fixed | Rule::kw_output | Rule::kw_profile | Rule::kw_along | Rule::kw_at | Rule::kw_bins | Rule::kw_probe | Rule::kw_report | Rule::kw_reference | Rule::kw_box | Rule::kw_to | Rule::kw_circle | Rule::kw_sphere | Rule::kw_radius | Rule::kw_polygon | Rule::kw_everywhere | Rule::kw_union | Rule::kw_difference)
+    matches!(r, Rule::kw_scenario | Rule::kw_include | Rule::kw_let | Rule::kw_space | Rule::kw_periodic | Rule::kw_particles | Rule::kw_phase | Rule::kw_eos | Rule::kw_fill | Rule::kw_wall | Rule::kw_body_force | Rule::kw_surface_tension | Rule::kw_thermal | Rule::kw_run | Rule::kw_stop_if | Rule::kw_time_step | Rule::kw_fixed | Rule::kw_output | Rule::kw_profile | Rule::kw_along | Rule::kw_at | Rule::kw_bins | Rule::kw_probe | Rule::kw_report | Rule::kw_plot | Rule::kw_reference | Rule::kw_box | Rule::kw_to | Rule::kw_circle | Rule::kw_sphere | Rule::kw_radius | Rule::kw_polygon | Rule::kw_everywhere | Rule::kw_union | Rule::kw_difference)
 }
 
 /// The children of a pair, keywords left out.

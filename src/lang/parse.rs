@@ -295,6 +295,7 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::profile => "`profile`",
         Rule::probe => "`probe`",
         Rule::report => "`report`",
+        Rule::plot => "`plot`",
         Rule::quantity => "a quantity such as `u.x`",
         Rule::setting => "a setting (`name value`)",
         Rule::shape

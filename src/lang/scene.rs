@@ -93,6 +93,8 @@ pub struct Fill {
     pub phase: PhaseId,
     /// Where.
     pub shape: Shape,
+    /// Initial velocity, m/s.
+    pub velocity: DVec3,
     /// The statement.
     pub origin: Span,
 }

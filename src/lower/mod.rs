@@ -265,10 +265,9 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         diags.push(d.with_help("walls carve fluid out of fills: check the walls' shapes and sides (`below` / `above`)"));
         return Err(diags);
     }
-    for f in &scene.fills {
-        // A fill that wins no point anywhere is almost always a mistake.
-        let won = sampled.class.iter().any(|&c| c != EMPTY && c & WALL_BIT == 0 && (c - 1) as usize == f.phase);
-        if !won || fluid_count[f.phase] == 0 {
+    for (f, &won) in scene.fills.iter().zip(&sampled.fill_wins) {
+        // A fill that wins no point is almost always a mistake.
+        if won == 0 {
             diags.push(
                 Diagnostic::warning(Code::EmptyFill, f.origin, "this fill places no particle", "empty fill")
                     .with_help("a later fill or a wall covers it, or it is smaller than the spacing"),
@@ -301,8 +300,16 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     for (l, &c) in sampled.class.iter().enumerate() {
         if c != EMPTY && c & WALL_BIT == 0 {
             let ph = (c - 1) as usize;
-            let p = V::from_dvec3(lat.position(lat.split(l)));
-            ps.push(Kind::Fluid, ph as u16, p, V::ZERO, mass[ph]);
+            let p3 = lat.position(lat.split(l));
+            // The fill that placed this particle sets its initial velocity.
+            let v = scene
+                .fills
+                .iter()
+                .rev()
+                .find(|f| f.phase == ph && f.shape.contains(p3, dim))
+                .map(|f| f.velocity)
+                .unwrap_or(DVec3::ZERO);
+            ps.push(Kind::Fluid, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
         }
     }
     for (l, &c) in sampled.class.iter().enumerate() {

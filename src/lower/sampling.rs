@@ -85,6 +85,8 @@ pub struct Sampled {
     pub class: Vec<u16>,
     /// Lattice (Chebyshev) distance to the nearest fluid point, capped.
     pub fluid_distance: Vec<u8>,
+    /// Points each fill won (after later fills and walls took theirs).
+    pub fill_wins: Vec<usize>,
 }
 
 /// Builds the lattice for a scene with `ext` extra layers on non-periodic axes, or says why not.
@@ -123,6 +125,7 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
     let sp = &scene.space;
     let mut class = vec![EMPTY; lattice.len()];
     let mut overlaps: Vec<(usize, usize)> = Vec::new();
+    let mut fill_wins = vec![0usize; scene.fills.len()];
     for (l, c) in class.iter_mut().enumerate() {
         let ix = lattice.split(l);
         let p = lattice.position(ix);
@@ -148,8 +151,9 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
         if !inside {
             continue;
         }
-        if let Some(f) = scene.fills.iter().rev().find(|f| f.shape.contains(p, dim)) {
-            *c = f.phase as u16 + 1;
+        if let Some(f) = scene.fills.iter().rposition(|f| f.shape.contains(p, dim)) {
+            fill_wins[f] += 1;
+            *c = scene.fills[f].phase as u16 + 1;
         }
     }
     for (a, b) in overlaps {
@@ -170,6 +174,7 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
         lattice,
         class,
         fluid_distance,
+        fill_wins,
     }
 }
 

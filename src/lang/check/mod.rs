@@ -75,6 +75,7 @@ fn example(d: Dim) -> Option<&'static str> {
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
+const PLOTS: &[&str] = &["profile", "error"];
 
 impl Cx {
     fn err(&mut self, d: Diagnostic) {
@@ -363,16 +364,23 @@ impl Cx {
         let mut surface_tension: Vec<SurfaceTension> = Vec::new();
         for st in sts {
             match &st.kind {
-                StatementKind::Fill { phase, shape } => {
+                StatementKind::Fill { phase, items } => {
                     let id = self.phase_id(phase, &phase_names);
-                    let shape = self.shape(shape);
-                    if let (Some(phase), Some(shape)) = (id, shape) {
+                    let what = format!("fill {}", phase.name);
+                    let region = self.region(&what, items, st.span, &["velocity"]);
+                    let Some((shape, _, b)) = region else { continue };
+                    let velocity = match b.get("velocity") {
+                        Some(s) => self.vector("velocity", &s.value, Dim::VELOCITY),
+                        None => Some(DVec3::ZERO),
+                    };
+                    if let (Some(phase), Some(velocity)) = (id, velocity) {
                         if let Some(sp) = &space {
                             self.inside_space(&shape, sp, st.span, "fill");
                         }
                         fills.push(Fill {
                             phase,
                             shape,
+                            velocity,
                             origin: st.span,
                         });
                     }
@@ -782,7 +790,14 @@ impl Cx {
         None
     }
 
-    fn wall(&mut self, name: &Ident, items: &[WallItem], span: Span, space: Option<&Space>) -> Option<Wall> {
+    /// The one shape and the settings of a `fill` or `wall` block.
+    fn region<'a>(
+        &mut self,
+        what: &str,
+        items: &'a [WallItem],
+        span: Span,
+        keys: &[&'static str],
+    ) -> Option<(Shape, Span, Block<'a>)> {
         let shapes: Vec<&crate::lang::ast::Shape> = items
             .iter()
             .filter_map(|i| match i {
@@ -794,8 +809,27 @@ impl Cx {
             WallItem::Setting(s) => Some(s),
             _ => None,
         });
+        let b = self.block(what, settings, keys);
+        if shapes.len() > 1 {
+            self.err(
+                Diagnostic::error(Code::BadShape, shapes[1].span, format!("`{what}` has more than one shape"), "second shape")
+                    .with_help("combine them with `union { ... }`"),
+            );
+        }
+        let Some(ast_shape) = shapes.first() else {
+            self.err(
+                Diagnostic::error(Code::MissingSetting, span, format!("`{what}` needs a shape"), "no shape here")
+                    .with_help("add one, e.g. `box (0, 0) to (1 mm, 1 mm)`, `below y = 0` or `everywhere`"),
+            );
+            return None;
+        };
+        let shape = self.shape(ast_shape)?;
+        Some((shape, ast_shape.span, b))
+    }
+
+    fn wall(&mut self, name: &Ident, items: &[WallItem], span: Span, space: Option<&Space>) -> Option<Wall> {
         let what = format!("wall {}", name.name);
-        let b = self.block(&what, settings, &["velocity", "layers"]);
+        let (shape, shape_span, b) = self.region(&what, items, span, &["velocity", "layers"])?;
         let velocity = match b.get("velocity") {
             Some(s) => self.vector("velocity", &s.value, Dim::VELOCITY),
             None => Some(DVec3::ZERO),
@@ -807,22 +841,8 @@ impl Cx {
             },
             None => (Some(Layers::Auto), span),
         };
-        if shapes.len() > 1 {
-            self.err(
-                Diagnostic::error(Code::BadShape, shapes[1].span, format!("`{what}` has more than one shape"), "second shape")
-                    .with_help("combine them with `union { ... }`"),
-            );
-        }
-        let Some(ast_shape) = shapes.first() else {
-            self.err(
-                Diagnostic::error(Code::MissingSetting, span, format!("`{what}` needs a shape"), "no shape here")
-                    .with_help("add one, e.g. `below y = 0`"),
-            );
-            return None;
-        };
-        let shape = self.shape(ast_shape)?;
         if let Some(sp) = space {
-            self.periodic_wall(&shape, sp, ast_shape.span, &what);
+            self.periodic_wall(&shape, sp, shape_span, &what);
         }
         Some(Wall {
             name: name.name.clone(),
@@ -1100,7 +1120,7 @@ impl Cx {
             OutputItem::Setting(s) => Some(s),
             _ => None,
         });
-        let b = self.block("output", settings, &["every", "snapshot", "plot"]);
+        let b = self.block("output", settings, &["every", "snapshot"]);
         let every = match b.get("every") {
             Some(s) => self.positive("every", &s.value, Dim::TIME),
             None => Some(until / 20.0),
@@ -1109,21 +1129,25 @@ impl Cx {
             Some(s) => self.word("snapshot", &s.value, &["hdf5", "none"], Code::UnknownChoice).map(|i| i == 0),
             None => Some(false),
         };
-        let mut plots = Vec::new();
-        if let Some(s) = b.get("plot") {
-            if let Some(i) = self.word("plot", &s.value, &["profile", "error"], Code::UnknownChoice) {
-                plots.push(["profile", "error"][i].to_string());
-            }
-        }
         let mut out = Output {
             every: every.unwrap_or(until),
             snapshot: snapshot.unwrap_or(false),
-            plots,
             ..Output::default()
         };
         for it in items {
             match it {
                 OutputItem::Report(_) => out.report = true,
+                OutputItem::Plot(what) => {
+                    let e = Expr {
+                        kind: ExprKind::Name(what.clone()),
+                        span: what.span,
+                    };
+                    if let Some(i) = self.word("plot", &e, PLOTS, Code::UnknownChoice) {
+                        if !out.plots.iter().any(|p| p == PLOTS[i]) {
+                            out.plots.push(PLOTS[i].to_string());
+                        }
+                    }
+                }
                 OutputItem::Profile { quantity, along, at, bins, span } => {
                     let q = self.quantity(quantity);
                     let a = self.axis_ok(along);
