@@ -77,21 +77,11 @@ impl Scenario {
         }
     }
 
-    /// Reads and parses a scenario file; includes are resolved against its directory.
-    pub fn load(path: &Path) -> Result<Scenario, Diagnostics> {
+    /// Parses scenario text that came from `origin`, resolving includes against its directory.
+    pub fn parse_at(origin: &Path, text: &str) -> Result<Scenario, Diagnostics> {
         let mut sources = Sources::new();
-        let name = path.display().to_string();
-        let text = match lang::parse::read_source(path) {
-            Ok(t) => t,
-            Err(msg) => {
-                let id = sources.add(name, "");
-                let code = if msg.contains("UTF-8") { Code::NotUtf8 } else { Code::IncludeNotFound };
-                let d = Diagnostic::error(code, lang::source::Span::new(id, 0, 0), msg, "here")
-                    .with_help("pass the path of a `.sdpd` text file");
-                return Err(Diagnostics::new(vec![d], Arc::new(sources)));
-            }
-        };
-        match lang::parse::parse_text(&mut sources, &name, &text, Some(path)) {
+        let name = origin.display().to_string();
+        match lang::parse::parse_text(&mut sources, &name, text, Some(origin)) {
             Ok(ast) => Ok(Scenario {
                 ast,
                 sources,
@@ -100,6 +90,23 @@ impl Scenario {
             }),
             Err(d) => Err(Diagnostics::new(d, Arc::new(sources))),
         }
+    }
+
+    /// Reads and parses a scenario file; includes are resolved against its directory.
+    pub fn load(path: &Path) -> Result<Scenario, Diagnostics> {
+        let name = path.display().to_string();
+        let text = match lang::parse::read_source(path) {
+            Ok(t) => t,
+            Err(msg) => {
+                let mut sources = Sources::new();
+                let id = sources.add(name, "");
+                let code = if msg.contains("UTF-8") { Code::NotUtf8 } else { Code::IncludeNotFound };
+                let d = Diagnostic::error(code, lang::source::Span::new(id, 0, 0), msg, "here")
+                    .with_help("pass the path of a `.sdpd` text file");
+                return Err(Diagnostics::new(vec![d], Arc::new(sources)));
+            }
+        };
+        Self::parse_at(path, &text)
     }
 
     /// The syntax tree.

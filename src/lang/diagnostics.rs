@@ -55,6 +55,7 @@ catalogue! {
     WrongKind => "sdpd::check::wrong_kind", "A vector where a scalar is needed, or the other way round.";
     VectorSize => "sdpd::check::vector_size", "A vector has a number of components other than the space's dimension.";
     NotPositive => "sdpd::check::not_positive", "A value that must be positive is zero or negative.";
+    OutOfRange => "sdpd::check::out_of_range", "A value outside the range the method supports (smoothing ratio, wall layers).";
     NotInteger => "sdpd::check::not_integer", "A count or seed is not a whole number.";
     BadArithmetic => "sdpd::check::bad_arithmetic", "Arithmetic that has no meaning: division by zero, a non-finite result, a dimensional exponent.";
     BadShape => "sdpd::check::bad_shape", "A shape that is empty or does not fit the space's dimension.";

@@ -359,6 +359,15 @@ pub fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Di
         format!("unexpected {found}"),
         format!("expected {expected_text}"),
     );
+    // An unclosed block surfaces as an error on a later line: point at where it opened.
+    if let Some(open) = innermost_open_brace(text, pos) {
+        let line_of = |p: usize| text[..p].matches('\n').count();
+        if open.1 >= 2 && line_of(open.0) < line_of(pos) {
+            return d
+                .with_label(Span::new(file, open.0, open.0 + 1), "this block is still open")
+                .with_help("is a `}` missing before this point?");
+        }
+    }
     d = d.with_help(if token == "}" || token.is_empty() {
         "a block or expression is unfinished just before this point".to_string()
     } else if expected.iter().any(|e| e.starts_with("a statement")) {
@@ -367,6 +376,30 @@ pub fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Di
         "see the language reference in scenarios/README.md".to_string()
     });
     d
+}
+
+/// The innermost `{` still open at `pos` and the nesting depth there (comments and strings skipped).
+fn innermost_open_brace(text: &str, pos: usize) -> Option<(usize, usize)> {
+    let mut stack = Vec::new();
+    let (mut in_comment, mut in_string) = (false, false);
+    for (i, c) in text[..pos].char_indices() {
+        match c {
+            '\n' => {
+                in_comment = false;
+                in_string = false;
+            }
+            _ if in_comment => {}
+            '"' => in_string = !in_string,
+            _ if in_string => {}
+            '#' => in_comment = true,
+            '{' => stack.push(i),
+            '}' => {
+                stack.pop();
+            }
+            _ => {}
+        }
+    }
+    stack.last().map(|&i| (i, stack.len()))
 }
 
 /// The word or symbol at a byte offset (at most 24 bytes).

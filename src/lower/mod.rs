@@ -414,8 +414,13 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
 
 fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagnostic {
     let bytes = count * bpp as f64;
+    let code = if count > opts.max_particles as f64 {
+        Code::TooManyParticles
+    } else {
+        Code::OutOfMemory
+    };
     Diagnostic::error(
-        Code::TooManyParticles,
+        code,
         scene.particles.origin,
         format!(
             "this scene needs about {count:.3e} particles ({:.1} GiB), more than the cap of {} particles / {:.1} GiB",

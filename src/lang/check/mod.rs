@@ -75,6 +75,8 @@ fn example(d: Dim) -> Option<&'static str> {
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
+/// Most wall layers accepted: the support of the widest kernel at the largest smoothing is 12 spacings.
+const MAX_LAYERS: u64 = 16;
 const PLOTS: &[&str] = &["profile", "error"];
 
 impl Cx {
@@ -263,7 +265,7 @@ impl Cx {
         }
         self.err(
             Diagnostic::error(code, id.span, format!("unknown {key} `{}`", id.name), format!("not a {key}"))
-                .with_help(format!("{} ({})", suggest(&id.name, choices.iter().copied()), list(choices))),
+                .with_help(choice_help(&id.name, choices)),
         );
         None
     }
@@ -349,14 +351,16 @@ impl Cx {
         }
         let particles = particle_blocks.first().and_then(|s| self.particles(s));
 
-        let phases = self.phases(sts);
-        if phases.is_empty() && !sts.iter().any(|s| matches!(s.kind, StatementKind::Phase { .. })) {
+        // Phases keep their index even when their body has errors, so that fills naming them do not
+        // report a second, false "unknown phase".
+        let (phase_names, phases) = self.phases(sts);
+        if phase_names.is_empty() {
             self.err(
                 Diagnostic::error(Code::MissingBlock, ast.name_span, "the scenario defines no phase", "in this scenario")
                     .with_help("add one, e.g. `phase water { density 1000 kg/m^3  viscosity 1e-3 Pa*s  eos linear { sound_speed 1 m/s } }`"),
             );
         }
-        let phase_names: Vec<&str> = phases.iter().map(|p| p.name.as_str()).collect();
+        let phase_names: Vec<&str> = phase_names.iter().map(String::as_str).collect();
 
         let mut fills = Vec::new();
         let mut walls: Vec<Wall> = Vec::new();
@@ -486,6 +490,7 @@ impl Cx {
         };
 
         let (space, particles, run, output) = (space?, particles?, run?, output?);
+        let phases: Vec<Phase> = phases.into_iter().collect::<Option<_>>()?;
         let scene = Scene {
             name: ast.name.clone(),
             space,
@@ -525,8 +530,10 @@ impl Cx {
                 used[i] = true;
                 let o = &overrides[i];
                 let nv = self.eval(&o.value);
+                let mut agrees = true;
                 if let (Some(old), Some(new)) = (&v, &nv) {
                     if old.dim() != new.dim() || std::mem::discriminant(old) != std::mem::discriminant(new) {
+                        agrees = false;
                         self.err(
                             Diagnostic::error(
                                 Code::DimensionMismatch,
@@ -539,7 +546,11 @@ impl Cx {
                         );
                     }
                 }
-                v = nv;
+                // A rejected override leaves the scenario's value, so that its uses do not repeat
+                // the same error.
+                if agrees {
+                    v = nv;
+                }
             }
             if let Some(v) = v {
                 self.env.bindings.insert(name.name.clone(), Binding { value: v, span: name.span });
@@ -630,7 +641,17 @@ impl Cx {
             None => Some(KernelKind::Quintic),
         };
         let smoothing = match b.get("smoothing") {
-            Some(s) => self.positive("smoothing", &s.value, Dim::NONE),
+            Some(s) => self.positive("smoothing", &s.value, Dim::NONE).and_then(|v| {
+                if (0.5..=4.0).contains(&v) {
+                    Some(v)
+                } else {
+                    self.err(
+                        Diagnostic::error(Code::OutOfRange, s.value.span, format!("`smoothing` is h / spacing = {v}, outside 0.5 to 4"), "out of range")
+                            .with_help("SPH needs h between about 1 and 2 spacings; the seed uses 1.0 with the quintic kernel"),
+                    );
+                    None
+                }
+            }),
             None => Some(1.0),
         };
         let thickness = match b.get("thickness") {
@@ -654,8 +675,10 @@ impl Cx {
         })
     }
 
-    fn phases(&mut self, sts: &[Statement]) -> Vec<Phase> {
-        let mut out: Vec<Phase> = Vec::new();
+    /// Every phase name (first definition wins), and each phase's checked body where it is valid.
+    fn phases(&mut self, sts: &[Statement]) -> (Vec<String>, Vec<Option<Phase>>) {
+        let mut names = Vec::new();
+        let mut out: Vec<Option<Phase>> = Vec::new();
         let mut seen: BTreeMap<String, Span> = BTreeMap::new();
         for st in sts {
             let StatementKind::Phase { name, items } = &st.kind else {
@@ -671,6 +694,7 @@ impl Cx {
                 continue;
             }
             seen.insert(name.name.clone(), name.span);
+            names.push(name.name.clone());
             let settings: Vec<&Setting> = items
                 .iter()
                 .filter_map(|i| match i {
@@ -723,8 +747,8 @@ impl Cx {
                     None
                 }
             };
-            if let (Some(density), Some(viscosity), Some(body_force), Some(eos)) = (density, viscosity, body_force, eos) {
-                out.push(Phase {
+            out.push(match (density, viscosity, body_force, eos) {
+                (Some(density), Some(viscosity), Some(body_force), Some(eos)) => Some(Phase {
                     name: name.name.clone(),
                     density,
                     viscosity,
@@ -732,10 +756,11 @@ impl Cx {
                     eos_origin,
                     body_force,
                     origin: st.span,
-                });
-            }
+                }),
+                _ => None,
+            });
         }
-        out
+        (names, out)
     }
 
     fn eos(&mut self, kind: &Ident, settings: &[Setting], span: Span, density: Option<f64>) -> Option<Eos> {
@@ -837,7 +862,20 @@ impl Cx {
         let (layers, layers_span) = match b.get("layers") {
             Some(s) => match &s.value.kind {
                 ExprKind::Name(id) if id.name == "auto" => (Some(Layers::Auto), s.value.span),
-                _ => (self.count("layers", &s.value, 1).map(|n| Layers::Fixed(n.min(1000) as u32)), s.value.span),
+                _ => {
+                    let n = self.count("layers", &s.value, 1).and_then(|n| {
+                        if n <= MAX_LAYERS {
+                            Some(Layers::Fixed(n as u32))
+                        } else {
+                            self.err(
+                                Diagnostic::error(Code::OutOfRange, s.value.span, format!("{n} wall layers is more than the {MAX_LAYERS} sdpd supports"), "too many")
+                                    .with_help("the kernel support needs at most 12 layers; `layers auto` picks the right number"),
+                            );
+                            None
+                        }
+                    });
+                    (n, s.value.span)
+                }
             },
             None => (Some(Layers::Auto), span),
         };
@@ -1041,7 +1079,7 @@ impl Cx {
                     let Some(q) = STOP_QUANTITIES.iter().find(|q| **q == quantity.name) else {
                         self.err(
                             Diagnostic::error(Code::UnknownQuantity, quantity.span, format!("`stop_if` cannot watch `{}`", quantity.name), "unknown quantity")
-                                .with_help(format!("{} ({})", suggest(&quantity.name, STOP_QUANTITIES.iter().copied()), list(STOP_QUANTITIES))),
+                                .with_help(choice_help(&quantity.name, STOP_QUANTITIES)),
                         );
                         continue;
                     };
@@ -1106,7 +1144,7 @@ impl Cx {
         let help = if !axis_ok {
             "a 2d space has no z velocity".to_string()
         } else {
-            format!("{} ({})", suggest(&q.text, OUTPUT_QUANTITIES.iter().copied()), list(OUTPUT_QUANTITIES))
+            choice_help(&q.text, OUTPUT_QUANTITIES)
         };
         self.err(Diagnostic::error(Code::UnknownQuantity, q.span, format!("sdpd does not measure `{}`", q.text), "unknown quantity").with_help(help));
         None
@@ -1329,6 +1367,14 @@ fn describe(v: &Value) -> String {
     match v {
         Value::Scalar(_, d) => format!("a scalar in {d}"),
         Value::Vector(c, d) => format!("a {}-vector in {d}", c.len()),
+    }
+}
+
+/// "did you mean" with the full list of choices, or just the list when nothing is close.
+fn choice_help(word: &str, choices: &[&str]) -> String {
+    match closest(word, choices.iter().copied()) {
+        Some(c) => format!("did you mean `{c}`? The choices are {}", list(choices)),
+        None => format!("expected one of {}", list(choices)),
     }
 }
 

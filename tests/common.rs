@@ -1,0 +1,27 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use sdpd::{AnyLowered, Diagnostics, LowerOptions, Scenario};
+use std::path::{Path, PathBuf};
+
+/// The path relative to the package root (tests run there), so rendered file names are stable.
+pub fn relative(path: &Path) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    path.strip_prefix(root).unwrap_or(path).to_path_buf()
+}
+
+/// parse → check → lower, returning the lowered scene and its warnings, or every diagnostic.
+pub fn pipeline(path: &Path, opts: &LowerOptions) -> Result<(AnyLowered, Diagnostics), Diagnostics> {
+    let checked = Scenario::load(path)?.check()?;
+    let sources = checked.scene.sources.clone();
+    let (lowered, warnings) = checked.lower_with(opts)?;
+    Ok((lowered, Diagnostics::new(warnings, sources)))
+}
+
+/// The codes a file's header expects: `# expect: CODE[, CODE ...]`.
+pub fn expected_codes(text: &str) -> Vec<String> {
+    text.lines()
+        .find_map(|l| l.strip_prefix("# expect:"))
+        .map(|s| s.split(',').map(|c| c.trim().to_string()).filter(|c| !c.is_empty()).collect())
+        .unwrap_or_default()
+}
