@@ -50,31 +50,19 @@ pub struct Aabb {
 
 impl Aabb {
     /// All of space.
-    pub const ALL: Aabb = Aabb {
-        min: DVec3::splat(f64::NEG_INFINITY),
-        max: DVec3::splat(f64::INFINITY),
-    };
+    pub const ALL: Aabb = Aabb { min: DVec3::splat(f64::NEG_INFINITY), max: DVec3::splat(f64::INFINITY) };
 
     /// Nothing.
-    pub const EMPTY: Aabb = Aabb {
-        min: DVec3::splat(f64::INFINITY),
-        max: DVec3::splat(f64::NEG_INFINITY),
-    };
+    pub const EMPTY: Aabb = Aabb { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
 
     /// Intersection.
     pub fn intersect(self, o: Aabb) -> Aabb {
-        Aabb {
-            min: self.min.max(o.min),
-            max: self.max.min(o.max),
-        }
+        Aabb { min: self.min.max(o.min), max: self.max.min(o.max) }
     }
 
     /// Union.
     pub fn union(self, o: Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
     /// True if no point lies inside, looking at the first `dim` axes.
@@ -115,10 +103,9 @@ impl Shape {
     pub fn bounds(&self) -> Aabb {
         match self {
             Shape::Box { min, max } => Aabb { min: *min, max: *max },
-            Shape::Ball { center, radius } => Aabb {
-                min: *center - DVec3::splat(*radius),
-                max: *center + DVec3::splat(*radius),
-            },
+            Shape::Ball { center, radius } => {
+                Aabb { min: *center - DVec3::splat(*radius), max: *center + DVec3::splat(*radius) }
+            }
             Shape::Polygon(v) => {
                 let mut b = Aabb {
                     min: DVec3::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY),
@@ -171,29 +158,16 @@ mod tests {
 
     #[test]
     fn membership() {
-        let b = Shape::Box {
-            min: DVec3::ZERO,
-            max: DVec3::new(1.0, 1.0, 0.0),
-        };
+        let b = Shape::Box { min: DVec3::ZERO, max: DVec3::new(1.0, 1.0, 0.0) };
         assert!(b.contains(DVec3::new(0.5, 0.5, 0.0), 2));
         assert!(!b.contains(DVec3::new(1.0, 0.5, 0.0), 2));
         let tri = Shape::Polygon(vec![DVec2::ZERO, DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0)]);
         assert!(tri.contains(DVec3::new(0.2, 0.2, 0.0), 2));
         assert!(!tri.contains(DVec3::new(0.8, 0.8, 0.0), 2));
-        let d = Shape::Difference(vec![
-            b.clone(),
-            Shape::Ball {
-                center: DVec3::new(0.5, 0.5, 0.0),
-                radius: 0.1,
-            },
-        ]);
+        let d = Shape::Difference(vec![b.clone(), Shape::Ball { center: DVec3::new(0.5, 0.5, 0.0), radius: 0.1 }]);
         assert!(!d.contains(DVec3::new(0.5, 0.5, 0.0), 2));
         assert!(d.contains(DVec3::new(0.1, 0.1, 0.0), 2));
-        let h = Shape::HalfSpace {
-            axis: 1,
-            below: true,
-            at: 0.0,
-        };
+        let h = Shape::HalfSpace { axis: 1, below: true, at: 0.0 };
         assert!(h.contains(DVec3::new(3.0, -0.1, 0.0), 2));
         assert!(!h.contains(DVec3::new(3.0, 0.1, 0.0), 2));
     }

@@ -67,12 +67,7 @@ impl Scenario {
     pub fn parse(name: &str, text: &str) -> Result<Scenario, Diagnostics> {
         let mut sources = Sources::new();
         match lang::parse::parse_text(&mut sources, name, text, None) {
-            Ok(ast) => Ok(Scenario {
-                ast,
-                sources,
-                overrides: Vec::new(),
-                warnings: Vec::new(),
-            }),
+            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new(), warnings: Vec::new() }),
             Err(d) => Err(Diagnostics::new(d, Arc::new(sources))),
         }
     }
@@ -82,12 +77,7 @@ impl Scenario {
         let mut sources = Sources::new();
         let name = origin.display().to_string();
         match lang::parse::parse_text(&mut sources, &name, text, Some(origin)) {
-            Ok(ast) => Ok(Scenario {
-                ast,
-                sources,
-                overrides: Vec::new(),
-                warnings: Vec::new(),
-            }),
+            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new(), warnings: Vec::new() }),
             Err(d) => Err(Diagnostics::new(d, Arc::new(sources))),
         }
     }
@@ -119,10 +109,7 @@ impl Scenario {
     pub fn set(mut self, name: &str, value: &str) -> Result<Scenario, Diagnostics> {
         match lang::parse::parse_set_value(&mut self.sources, name, value) {
             Ok(expr) => {
-                self.overrides.push(Override {
-                    name: name.to_string(),
-                    value: expr,
-                });
+                self.overrides.push(Override { name: name.to_string(), value: expr });
                 Ok(self)
             }
             Err(d) => Err(Diagnostics::new(vec![d], Arc::new(self.sources))),

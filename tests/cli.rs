@@ -37,7 +37,8 @@ fn check_accepts_every_scenario() {
 
 #[test]
 fn diagnostics_exit_with_1_and_name_the_code() {
-    let (code, out, err) = sdpd(&["--color", "never", "check", "tests/invalid/unknown_phase.sdpd", "scenarios/poiseuille.sdpd"]);
+    let (code, out, err) =
+        sdpd(&["--color", "never", "check", "tests/invalid/unknown_phase.sdpd", "scenarios/poiseuille.sdpd"]);
     assert_eq!(code, 1);
     assert!(err.contains("sdpd::check::unknown_phase"), "{err}");
     assert!(err.contains("did you mean `water`?"), "{err}");

@@ -40,7 +40,9 @@ fn every_code_in_the_catalogue_has_a_test() {
             covered.extend(common::expected_codes(&std::fs::read_to_string(&p).unwrap()));
         }
     }
-    for c in ["sdpd::parse::not_utf8", "sdpd::parse::too_large", "sdpd::check::unknown_set", "sdpd::lower::out_of_memory"] {
+    for c in
+        ["sdpd::parse::not_utf8", "sdpd::parse::too_large", "sdpd::check::unknown_set", "sdpd::lower::out_of_memory"]
+    {
         covered.insert(c.to_string());
     }
     let missing: Vec<&str> = Code::ALL.iter().map(|c| c.as_str()).filter(|c| !covered.contains(*c)).collect();
@@ -77,7 +79,8 @@ fn too_large_is_reported_before_parsing() {
 
 #[test]
 fn set_overrides_a_binding_and_is_checked_like_the_file() {
-    let l = Scenario::parse("ok.sdpd", GOOD).unwrap().set("spacing", "100 um").unwrap().check().unwrap().lower().unwrap();
+    let l =
+        Scenario::parse("ok.sdpd", GOOD).unwrap().set("spacing", "100 um").unwrap().check().unwrap().lower().unwrap();
     assert_eq!(l.len(), 100);
     let d = Scenario::parse("ok.sdpd", GOOD).unwrap().set("spacing", "3 s").unwrap().check().unwrap_err();
     assert_eq!(d.codes(), ["sdpd::check::dimension_mismatch"]);
@@ -91,10 +94,7 @@ fn set_overrides_a_binding_and_is_checked_like_the_file() {
 
 #[test]
 fn memory_cap_refuses_with_estimate() {
-    let opts = LowerOptions {
-        max_particles: 1_000_000,
-        max_memory: 20_000,
-    };
+    let opts = LowerOptions { max_particles: 1_000_000, max_memory: 20_000 };
     let d = Scenario::parse("ok.sdpd", GOOD).unwrap().check().unwrap().lower_with(&opts).unwrap_err();
     assert_eq!(d.codes(), ["sdpd::lower::out_of_memory"]);
     let text = d.render_plain();

@@ -18,7 +18,8 @@ fn lower(path: &str) -> AnyLowered {
 fn scenarios_lower_to_their_snapshots() {
     insta::glob!("../scenarios", "**/*.sdpd", |path| {
         let rel = common::relative(path);
-        let (l, _) = common::pipeline(&rel, &LowerOptions::default()).unwrap_or_else(|d| panic!("{}", d.render_plain()));
+        let (l, _) =
+            common::pipeline(&rel, &LowerOptions::default()).unwrap_or_else(|d| panic!("{}", d.render_plain()));
         insta::assert_snapshot!(l.summary());
     });
 }
@@ -116,7 +117,7 @@ fn later_fills_override_earlier_ones_and_walls_carve() {
     for i in 0..p.len() {
         if p.kind[i] == fluid {
             let (x, y) = (p.pos[i].x, p.pos[i].y);
-            let inside = x > 1.5e-3 && x < 1.8e-3 && (y < 0.3e-3 || y > 0.7e-3);
+            let inside = x > 1.5e-3 && x < 1.8e-3 && !(0.3e-3..=0.7e-3).contains(&y);
             assert!(!inside, "fluid particle inside the throat at ({x}, {y})");
         }
     }

@@ -59,7 +59,7 @@ fn mutate(text: &str, rng: &mut Rng) -> Vec<u8> {
             }
             v
         }
-        2 | 3 | 4 => {
+        2..=4 => {
             let mut t = tokens(text);
             let i = rng.below(t.len());
             let j = rng.below(t.len());
@@ -108,10 +108,7 @@ fn run(origin: &Path, bytes: &[u8], opts: &LowerOptions) -> bool {
 
 #[test]
 fn mutants_and_junk_never_panic() {
-    let opts = LowerOptions {
-        max_particles: 100_000,
-        max_memory: 64 << 20,
-    };
+    let opts = LowerOptions { max_particles: 100_000, max_memory: 64 << 20 };
     let mut rng = Rng(0x5d9d_2026_1212_0001);
     let mut panics = Vec::new();
     let (mut ok, mut rejected, mut slowest) = (0usize, 0usize, Duration::ZERO);
@@ -135,7 +132,10 @@ fn mutants_and_junk_never_panic() {
             slowest = slowest.max(t0.elapsed());
         }
     }
-    eprintln!("{} inputs: {ok} lowered, {rejected} rejected with diagnostics, slowest {slowest:?}", files.len() * per_file);
+    eprintln!(
+        "{} inputs: {ok} lowered, {rejected} rejected with diagnostics, slowest {slowest:?}",
+        files.len() * per_file
+    );
     assert!(panics.is_empty(), "{} panics; first input:\n{}", panics.len(), panics[0]);
     // A hang guard, not a speed measurement: every input must finish.
     assert!(slowest < Duration::from_secs(10), "an input took {slowest:?}");

@@ -89,10 +89,8 @@ pub fn main() -> ExitCode {
         eprintln!("error: --max-memory must be a positive number of GiB");
         return ExitCode::from(2);
     }
-    let opts = LowerOptions {
-        max_particles: cli.max_particles,
-        max_memory: (cli.max_memory * (1u64 << 30) as f64) as u64,
-    };
+    let opts =
+        LowerOptions { max_particles: cli.max_particles, max_memory: (cli.max_memory * (1u64 << 30) as f64) as u64 };
     let report = |d: &Diagnostics| eprint!("{}", d.render_with(theme.clone()));
     match &cli.command {
         Command::Check { files } => {

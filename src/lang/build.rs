@@ -31,10 +31,7 @@ impl Builder {
     }
 
     fn ident(&self, p: Pair<Rule>) -> Ident {
-        Ident {
-            name: p.as_str().to_string(),
-            span: self.span(&p),
-        }
+        Ident { name: p.as_str().to_string(), span: self.span(&p) }
     }
 
     /// The string literal's contents.
@@ -66,11 +63,7 @@ impl Builder {
                         _ => shapes.push(self.shape(item)),
                     }
                 }
-                StatementKind::Space {
-                    dim,
-                    shapes,
-                    periodic,
-                }
+                StatementKind::Space { dim, shapes, periodic }
             }
             Rule::particles => StatementKind::Particles(it.map(|s| self.setting(s)).collect()),
             Rule::phase => {
@@ -81,11 +74,7 @@ impl Builder {
                             let span = self.span(&item);
                             let mut e = inner(item);
                             let kind = self.ident(e.next().expect("grammar: eos kind"));
-                            PhaseItem::Eos {
-                                kind,
-                                settings: e.map(|s| self.setting(s)).collect(),
-                                span,
-                            }
+                            PhaseItem::Eos { kind, settings: e.map(|s| self.setting(s)).collect(), span }
                         }
                         _ => PhaseItem::Setting(self.setting(item)),
                     })
@@ -94,17 +83,11 @@ impl Builder {
             }
             Rule::fill => {
                 let phase = self.ident(it.next().expect("grammar: fill phase"));
-                StatementKind::Fill {
-                    phase,
-                    items: self.region_items(it),
-                }
+                StatementKind::Fill { phase, items: self.region_items(it) }
             }
             Rule::wall => {
                 let name = self.ident(it.next().expect("grammar: wall name"));
-                StatementKind::Wall {
-                    name,
-                    items: self.region_items(it),
-                }
+                StatementKind::Wall { name, items: self.region_items(it) }
             }
             Rule::body_force => StatementKind::BodyForce(self.expr(it.next().expect("grammar: force"))),
             Rule::surface_tension => {
@@ -127,12 +110,7 @@ impl Builder {
                             _ => Cmp::Ge,
                         };
                         let value = self.expr(s.next().expect("grammar: stop_if value"));
-                        RunItem::StopIf {
-                            quantity,
-                            cmp,
-                            value,
-                            span,
-                        }
+                        RunItem::StopIf { quantity, cmp, value, span }
                     }
                     Rule::fixed_step => {
                         let span = self.span(&item);
@@ -146,10 +124,7 @@ impl Builder {
             Rule::output => StatementKind::Output(it.map(|item| self.output_item(item)).collect()),
             Rule::reference => {
                 let kind = self.ident(it.next().expect("grammar: reference kind"));
-                StatementKind::Reference {
-                    kind,
-                    settings: it.map(|s| self.setting(s)).collect(),
-                }
+                StatementKind::Reference { kind, settings: it.map(|s| self.setting(s)).collect() }
             }
             other => unreachable!("grammar: unexpected statement rule {other:?}"),
         };
@@ -184,13 +159,7 @@ impl Builder {
                         at = Some(ex);
                     }
                 }
-                OutputItem::Profile {
-                    quantity,
-                    along,
-                    at,
-                    bins,
-                    span,
-                }
+                OutputItem::Profile { quantity, along, at, bins, span }
             }
             Rule::probe => {
                 let mut it = inner(item);
@@ -205,10 +174,7 @@ impl Builder {
     }
 
     fn quantity(&self, p: Pair<Rule>) -> QuantityPath {
-        QuantityPath {
-            text: p.as_str().to_string(),
-            span: self.span(&p),
-        }
+        QuantityPath { text: p.as_str().to_string(), span: self.span(&p) }
     }
 
     fn axis(&self, p: Pair<Rule>) -> AxisName {
@@ -217,10 +183,7 @@ impl Builder {
             "y" => 1,
             _ => 2,
         };
-        AxisName {
-            index,
-            span: self.span(&p),
-        }
+        AxisName { index, span: self.span(&p) }
     }
 
     fn setting(&self, p: Pair<Rule>) -> Setting {
@@ -232,11 +195,7 @@ impl Builder {
 
     fn shape(&self, p: Pair<Rule>) -> Shape {
         // `shape` wraps exactly one concrete shape rule.
-        let p = if p.as_rule() == Rule::shape {
-            inner(p).next().expect("grammar: shape body")
-        } else {
-            p
-        };
+        let p = if p.as_rule() == Rule::shape { inner(p).next().expect("grammar: shape body") } else { p };
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = inner(p);
@@ -276,10 +235,7 @@ impl Builder {
             .map_primary(|prim| self.operand(prim))
             .map_prefix(|op, rhs| {
                 let span = self.span(&op).join(rhs.span);
-                Expr {
-                    kind: ExprKind::Neg(Box::new(rhs)),
-                    span,
-                }
+                Expr { kind: ExprKind::Neg(Box::new(rhs)), span }
             })
             .map_infix(|lhs, op, rhs| {
                 let bop = match op.as_rule() {
@@ -290,10 +246,7 @@ impl Builder {
                     _ => BinOp::Pow,
                 };
                 let span = lhs.span.join(rhs.span);
-                Expr {
-                    kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs)),
-                    span,
-                }
+                Expr { kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs)), span }
             })
             .parse(inner(p));
         e.span = span;
@@ -340,16 +293,8 @@ impl Builder {
                     let span = self.span(&part);
                     let mut it = inner(part);
                     let symbol = it.next().expect("grammar: unit symbol").as_str().to_string();
-                    let power = it
-                        .next()
-                        .and_then(|p| p.as_str().parse::<i32>().ok())
-                        .unwrap_or(1)
-                        .clamp(-64, 64);
-                    out.push(UnitFactor {
-                        symbol,
-                        power: sign * power,
-                        span,
-                    });
+                    let power = it.next().and_then(|p| p.as_str().parse::<i32>().ok()).unwrap_or(1).clamp(-64, 64);
+                    out.push(UnitFactor { symbol, power: sign * power, span });
                 }
                 _ => {}
             }
@@ -361,7 +306,44 @@ impl Builder {
 /// Keyword pairs carry no information the rule around them does not (`kw_below` and `kw_above`
 /// excepted, which tell a half-space's side).
 fn is_keyword(r: Rule) -> bool {
-    matches!(r, Rule::kw_scenario | Rule::kw_include | Rule::kw_let | Rule::kw_space | Rule::kw_periodic | Rule::kw_particles | Rule::kw_phase | Rule::kw_eos | Rule::kw_fill | Rule::kw_wall | Rule::kw_body_force | Rule::kw_surface_tension | Rule::kw_thermal | Rule::kw_run | Rule::kw_stop_if | Rule::kw_time_step | Rule::kw_fixed | Rule::kw_output | Rule::kw_profile | Rule::kw_along | Rule::kw_at | Rule::kw_bins | Rule::kw_probe | Rule::kw_report | Rule::kw_plot | Rule::kw_reference | Rule::kw_box | Rule::kw_to | Rule::kw_circle | Rule::kw_sphere | Rule::kw_radius | Rule::kw_polygon | Rule::kw_everywhere | Rule::kw_union | Rule::kw_difference)
+    matches!(
+        r,
+        Rule::kw_scenario
+            | Rule::kw_include
+            | Rule::kw_let
+            | Rule::kw_space
+            | Rule::kw_periodic
+            | Rule::kw_particles
+            | Rule::kw_phase
+            | Rule::kw_eos
+            | Rule::kw_fill
+            | Rule::kw_wall
+            | Rule::kw_body_force
+            | Rule::kw_surface_tension
+            | Rule::kw_thermal
+            | Rule::kw_run
+            | Rule::kw_stop_if
+            | Rule::kw_time_step
+            | Rule::kw_fixed
+            | Rule::kw_output
+            | Rule::kw_profile
+            | Rule::kw_along
+            | Rule::kw_at
+            | Rule::kw_bins
+            | Rule::kw_probe
+            | Rule::kw_report
+            | Rule::kw_plot
+            | Rule::kw_reference
+            | Rule::kw_box
+            | Rule::kw_to
+            | Rule::kw_circle
+            | Rule::kw_sphere
+            | Rule::kw_radius
+            | Rule::kw_polygon
+            | Rule::kw_everywhere
+            | Rule::kw_union
+            | Rule::kw_difference
+    )
 }
 
 /// The children of a pair, keywords left out.
@@ -373,10 +355,5 @@ pub fn inner(p: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
 fn item_prefix(p: &Pair<Rule>) -> String {
     let input = p.get_input();
     let start = p.as_span().start();
-    input[..start]
-        .trim_end()
-        .rsplit(|c: char| c.is_whitespace())
-        .next()
-        .unwrap_or("")
-        .to_string()
+    input[..start].trim_end().rsplit(|c: char| c.is_whitespace()).next().unwrap_or("").to_string()
 }

@@ -39,11 +39,7 @@ pub fn parse_text(
 pub fn read_source(path: &Path) -> Result<String, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "{} is not UTF-8 text (invalid byte at offset {})",
-            path.display(),
-            e.utf8_error().valid_up_to()
-        )
+        format!("{} is not UTF-8 text (invalid byte at offset {})", path.display(), e.utf8_error().valid_up_to())
     })
 }
 
@@ -116,11 +112,7 @@ fn parse_main(
             _ => {}
         }
     }
-    Some(Ast {
-        name,
-        name_span,
-        statements,
-    })
+    Some(Ast { name, name_span, statements })
 }
 
 /// A statement, or an include still to be expanded.
@@ -159,10 +151,7 @@ fn expand(
             inc_span = span;
         }
     }
-    let base = origin
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    let base = origin.and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
     let path = base.join(&inc_path);
     let canon = canonical(&path);
     if stack.contains(&canon) {
@@ -230,7 +219,9 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
                 format!("the file is {} bytes, more than the {} a scenario may have", text.len(), MAX_FILE_BYTES),
                 "file starts here",
             )
-            .with_help("a scenario describes geometry with shapes, not particle lists; split shared parts with `include`"),
+            .with_help(
+                "a scenario describes geometry with shapes, not particle lists; split shared parts with `include`",
+            ),
         );
     }
     let mut depth = 0usize;
@@ -343,22 +334,14 @@ pub fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Di
     if let Some(d) = unknown_unit(file, text, pos) {
         return d;
     }
-    let found = if token.is_empty() {
-        "end of file".to_string()
-    } else {
-        format!("`{token}`")
-    };
+    let found = if token.is_empty() { "end of file".to_string() } else { format!("`{token}`") };
     let expected_text = match expected.len() {
         0 => "something else".to_string(),
         1 => expected[0].to_string(),
         n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
     };
-    let mut d = Diagnostic::error(
-        Code::Syntax,
-        span,
-        format!("unexpected {found}"),
-        format!("expected {expected_text}"),
-    );
+    let mut d =
+        Diagnostic::error(Code::Syntax, span, format!("unexpected {found}"), format!("expected {expected_text}"));
     // An unclosed block surfaces as an error on a later line: point at where it opened.
     if let Some(open) = innermost_open_brace(text, pos) {
         let line_of = |p: usize| text[..p].matches('\n').count();
@@ -424,8 +407,8 @@ fn unknown_unit(file: FileId, text: &str, pos: usize) -> Option<Diagnostic> {
     let words = words_before(text, pos, 4);
     for pair in words.windows(2) {
         let (num, (ws, we, w)) = (&pair[0].2, pair[1]);
-        let is_number = num.chars().next().is_some_and(|c| c.is_ascii_digit() || c == '.')
-            && num.parse::<f64>().is_ok();
+        let is_number =
+            num.chars().next().is_some_and(|c| c.is_ascii_digit() || c == '.') && num.parse::<f64>().is_ok();
         let is_word = w.chars().next().is_some_and(|c| c.is_alphabetic());
         if is_number && is_word && units::lookup(w).is_none() {
             if let Some(c) = super::diagnostics::closest(w, units::COMMON_SYMBOLS.iter().copied()) {
@@ -449,10 +432,7 @@ fn unknown_unit(file: FileId, text: &str, pos: usize) -> Option<Diagnostic> {
 
 /// Up to `n` whitespace-separated words ending before `pos` (plus the word at `pos`), with offsets.
 fn words_before(text: &str, pos: usize, n: usize) -> Vec<(usize, usize, &str)> {
-    let mut end = text[pos..]
-        .find(char::is_whitespace)
-        .map(|i| pos + i)
-        .unwrap_or(text.len());
+    let mut end = text[pos..].find(char::is_whitespace).map(|i| pos + i).unwrap_or(text.len());
     let mut out = Vec::new();
     let bytes = text.as_bytes();
     while out.len() < n + 1 {

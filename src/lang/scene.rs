@@ -226,9 +226,7 @@ pub struct Run {
 }
 
 /// Quantities outputs can measure.
-pub const OUTPUT_QUANTITIES: &[&str] = &[
-    "u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin",
-];
+pub const OUTPUT_QUANTITIES: &[&str] = &["u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin"];
 
 /// A binned profile.
 #[derive(Clone, Debug, PartialEq)]
@@ -338,14 +336,8 @@ pub enum ReferenceKind {
 
 impl ReferenceKind {
     /// The language names.
-    pub const NAMES: &'static [&'static str] = &[
-        "poiseuille",
-        "couette",
-        "two_layer_couette",
-        "two_layer_poiseuille",
-        "laplace",
-        "equipartition",
-    ];
+    pub const NAMES: &'static [&'static str] =
+        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition"];
 
     /// The language name.
     pub fn name(&self) -> &'static str {
@@ -366,14 +358,9 @@ impl ReferenceKind {
             ReferenceKind::Couette { wall_velocity, .. } | ReferenceKind::TwoLayerCouette { wall_velocity, .. } => {
                 Some(wall_velocity.abs())
             }
-            ReferenceKind::TwoLayerPoiseuille {
-                width,
-                force,
-                density,
-                viscosity_lower,
-                viscosity_upper,
-                ..
-            } => Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper))),
+            ReferenceKind::TwoLayerPoiseuille { width, force, density, viscosity_lower, viscosity_upper, .. } => {
+                Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper)))
+            }
             _ => None,
         }
     }

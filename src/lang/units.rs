@@ -57,21 +57,6 @@ impl Dim {
     /// 1/s
     pub const FREQUENCY: Dim = dim(0, 0, -1, 0);
 
-    /// Product.
-    pub fn mul(self, o: Dim) -> Dim {
-        dim(
-            self.m.saturating_add(o.m),
-            self.kg.saturating_add(o.kg),
-            self.s.saturating_add(o.s),
-            self.k.saturating_add(o.k),
-        )
-    }
-
-    /// Quotient.
-    pub fn div(self, o: Dim) -> Dim {
-        self.mul(o.powi(-1))
-    }
-
     /// Integer power (saturating: absurd exponents stay finite and still mismatch).
     pub fn powi(self, p: i32) -> Dim {
         let f = |e: i8| (e as i32 * p).clamp(i8::MIN as i32, i8::MAX as i32) as i8;
@@ -139,6 +124,27 @@ fn superscript(e: i8) -> String {
     s
 }
 
+impl std::ops::Mul for Dim {
+    type Output = Dim;
+    /// Dimension of a product (exponents add, saturating).
+    fn mul(self, o: Dim) -> Dim {
+        dim(
+            self.m.saturating_add(o.m),
+            self.kg.saturating_add(o.kg),
+            self.s.saturating_add(o.s),
+            self.k.saturating_add(o.k),
+        )
+    }
+}
+
+impl std::ops::Div for Dim {
+    type Output = Dim;
+    /// Dimension of a quotient.
+    fn div(self, o: Dim) -> Dim {
+        self * o.powi(-1)
+    }
+}
+
 impl fmt::Display for Dim {
     /// `Pa·s (kg m⁻¹ s⁻¹)`, or just the base units when the dimension has no customary name.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -198,8 +204,8 @@ pub fn lookup(symbol: &str) -> Option<(f64, Dim)> {
 
 /// A few common unit spellings, for "did you mean" on an unknown unit.
 pub const COMMON_SYMBOLS: &[&str] = &[
-    "m", "mm", "um", "nm", "km", "cm", "s", "ms", "us", "ns", "kg", "g", "K", "Pa", "mPa", "kPa", "N",
-    "mN", "J", "W", "Hz", "%",
+    "m", "mm", "um", "nm", "km", "cm", "s", "ms", "us", "ns", "kg", "g", "K", "Pa", "mPa", "kPa", "N", "mN", "J", "W",
+    "Hz", "%",
 ];
 
 #[cfg(test)]
@@ -219,11 +225,11 @@ mod tests {
 
     #[test]
     fn algebra_and_display() {
-        let visc = Dim::PRESSURE.mul(Dim::TIME);
+        let visc = Dim::PRESSURE * Dim::TIME;
         assert_eq!(visc, Dim::VISCOSITY);
         assert_eq!(visc.to_string(), "Pa·s (kg m⁻¹ s⁻¹)");
-        assert_eq!(Dim::LENGTH.div(Dim::TIME).to_string(), "m/s (m s⁻¹)");
+        assert_eq!((Dim::LENGTH / Dim::TIME).to_string(), "m/s (m s⁻¹)");
         assert_eq!(Dim::LENGTH.to_string(), "m");
-        assert_eq!(Dim::LENGTH.powi(3).div(Dim::MASS).to_string(), "kg⁻¹ m³");
+        assert_eq!((Dim::LENGTH.powi(3) / Dim::MASS).to_string(), "kg⁻¹ m³");
     }
 }

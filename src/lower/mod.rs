@@ -30,10 +30,7 @@ pub struct LowerOptions {
 
 impl Default for LowerOptions {
     fn default() -> Self {
-        LowerOptions {
-            max_particles: 50_000_000,
-            max_memory: 8 << 30,
-        }
+        LowerOptions { max_particles: 50_000_000, max_memory: 8 << 30 }
     }
 }
 
@@ -262,7 +259,8 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         for w in &scene.walls {
             d = d.with_label(w.origin, format!("wall `{}` covers the fluid", w.name));
         }
-        diags.push(d.with_help("walls carve fluid out of fills: check the walls' shapes and sides (`below` / `above`)"));
+        diags
+            .push(d.with_help("walls carve fluid out of fills: check the walls' shapes and sides (`below` / `above`)"));
         return Err(diags);
     }
     for (f, &won) in scene.fills.iter().zip(&sampled.fill_wins) {
@@ -283,11 +281,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
 
     let field_bytes: usize = schedule.fields().iter().map(|f| f.bytes(dim, nphases)).sum();
     let bpp = core_bytes + field_bytes;
-    let memory = MemoryEstimate {
-        bytes_per_particle: bpp,
-        total: (total as u64) * bpp as u64,
-        cap: opts.max_memory,
-    };
+    let memory = MemoryEstimate { bytes_per_particle: bpp, total: (total as u64) * bpp as u64, cap: opts.max_memory };
     if total > opts.max_particles || memory.total > opts.max_memory {
         diags.push(too_many(scene, total as f64, opts, bpp));
         return Err(diags);
@@ -414,11 +408,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
 
 fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagnostic {
     let bytes = count * bpp as f64;
-    let code = if count > opts.max_particles as f64 {
-        Code::TooManyParticles
-    } else {
-        Code::OutOfMemory
-    };
+    let code = if count > opts.max_particles as f64 { Code::TooManyParticles } else { Code::OutOfMemory };
     Diagnostic::error(
         code,
         scene.particles.origin,
@@ -431,7 +421,9 @@ fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagn
         "this spacing",
     )
     .with_label(scene.space.origin, "over this space")
-    .with_help("use a coarser `spacing` or a smaller space, or raise the caps with `--max-particles N` and `--max-memory GiB`")
+    .with_help(
+        "use a coarser `spacing` or a smaller space, or raise the caps with `--max-particles N` and `--max-memory GiB`",
+    )
 }
 
 /// The phase of the nearest fluid point within `reach` lattice steps (ties: lowest lattice index).
@@ -501,7 +493,9 @@ fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>
                     format!("phases `{na}` and `{nb}` never come within a kernel support of each other"),
                     "this surface tension has no interface to act on",
                 )
-                .with_help("the fills keep these phases apart (or walls separate them): fix the geometry, or remove this line"),
+                .with_help(
+                    "the fills keep these phases apart (or walls separate them): fix the geometry, or remove this line",
+                ),
             );
         }
     }

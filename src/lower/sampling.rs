@@ -108,14 +108,7 @@ pub fn lattice(scene: &Scene, ext: usize) -> Result<Lattice, (f64, usize)> {
             lo[a] = -(ext as i64);
         }
     }
-    Ok(Lattice {
-        dim: sp.dim,
-        dx,
-        lo,
-        n,
-        min: sp.min,
-        periodic: sp.periodic,
-    })
+    Ok(Lattice { dim: sp.dim, dx, lo, n, min: sp.min, periodic: sp.periodic })
 }
 
 /// Classifies every lattice point. Overlapping walls with different velocities are reported once
@@ -170,22 +163,14 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
         );
     }
     let fluid_distance = fluid_distance(&lattice, &class, max_layers);
-    Sampled {
-        lattice,
-        class,
-        fluid_distance,
-        fill_wins,
-    }
+    Sampled { lattice, class, fluid_distance, fill_wins }
 }
 
 /// Chebyshev distance (in lattice steps, capped at `cap + 1`) from each point to the nearest fluid
 /// point. The L∞ distance transform is separable: one capped min-max pass per axis.
 fn fluid_distance(lat: &Lattice, class: &[u16], cap: usize) -> Vec<u8> {
     let far = (cap + 1).min(254) as u8;
-    let mut d: Vec<u8> = class
-        .iter()
-        .map(|&c| if c != EMPTY && c & WALL_BIT == 0 { 0 } else { far })
-        .collect();
+    let mut d: Vec<u8> = class.iter().map(|&c| if c != EMPTY && c & WALL_BIT == 0 { 0 } else { far }).collect();
     let reach = far as i64;
     for axis in 0..lat.dim {
         let prev = d.clone();

@@ -213,7 +213,9 @@ fn rule_walls(scene: &Scene) -> bool {
 /// two of them.
 fn rule_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
     scene.surface_tension.iter().any(|st| {
-        st.alpha > 0.0 && fluid_phases.get(st.a).copied().unwrap_or(false) && fluid_phases.get(st.b).copied().unwrap_or(false)
+        st.alpha > 0.0
+            && fluid_phases.get(st.a).copied().unwrap_or(false)
+            && fluid_phases.get(st.b).copied().unwrap_or(false)
     })
 }
 

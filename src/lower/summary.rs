@@ -139,7 +139,9 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             Stage::DensitySummation => format!("fluid <- {sources}  (number density, Hu & Adams 2006)"),
             Stage::Continuity => format!("fluid <- {sources}  (continuity equation)"),
             Stage::EquationOfState => format!("fluid: {}", phase_names.join(", ")),
-            Stage::WallExtrapolation => "walls <- fluid  (pressure and no-slip velocity, Adami et al. 2012)".to_string(),
+            Stage::WallExtrapolation => {
+                "walls <- fluid  (pressure and no-slip velocity, Adami et al. 2012)".to_string()
+            }
             Stage::ColourGradient => {
                 let pairs: Vec<String> = l
                     .surface_tension
@@ -163,7 +165,8 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             }
             Stage::Integrate(i) => i.name().to_string(),
             Stage::MoveWalls => {
-                let moving: Vec<&str> = l.walls.iter().filter(|w| w.velocity != DVec3::ZERO).map(|w| w.name.as_str()).collect();
+                let moving: Vec<&str> =
+                    l.walls.iter().filter(|w| w.velocity != DVec3::ZERO).map(|w| w.name.as_str()).collect();
                 moving.join(", ")
             }
         };
@@ -244,15 +247,24 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             ReferenceKind::Couette { width, wall_velocity, viscosity } => {
                 format!("width {} m, wall velocity {} m/s, viscosity {} m²/s", e(width), e(wall_velocity), e(viscosity))
             }
-            ReferenceKind::TwoLayerCouette { width, interface, wall_velocity, viscosity_lower, viscosity_upper } => format!(
-                "width {} m, interface {} m, wall velocity {} m/s, viscosities {} / {} Pa·s",
-                e(width),
-                e(interface),
-                e(wall_velocity),
-                e(viscosity_lower),
-                e(viscosity_upper)
-            ),
-            ReferenceKind::TwoLayerPoiseuille { width, interface, force, density, viscosity_lower, viscosity_upper } => format!(
+            ReferenceKind::TwoLayerCouette { width, interface, wall_velocity, viscosity_lower, viscosity_upper } => {
+                format!(
+                    "width {} m, interface {} m, wall velocity {} m/s, viscosities {} / {} Pa·s",
+                    e(width),
+                    e(interface),
+                    e(wall_velocity),
+                    e(viscosity_lower),
+                    e(viscosity_upper)
+                )
+            }
+            ReferenceKind::TwoLayerPoiseuille {
+                width,
+                interface,
+                force,
+                density,
+                viscosity_lower,
+                viscosity_upper,
+            } => format!(
                 "width {} m, interface {} m, force {} m/s², density {} kg/m³, viscosities {} / {} Pa·s",
                 e(width),
                 e(interface),

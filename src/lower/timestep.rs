@@ -88,12 +88,5 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
         TimeStep::Auto => (stable, false),
         TimeStep::Fixed(v, _) => (v, true),
     };
-    TimeStepPlan {
-        limits,
-        binding,
-        stable,
-        dt,
-        fixed,
-        v_max,
-    }
+    TimeStepPlan { limits, binding, stable, dt, fixed, v_max }
 }

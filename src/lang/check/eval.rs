@@ -83,7 +83,7 @@ impl Env {
                         .with_help(suggest(&f.symbol, units::COMMON_SYMBOLS.iter().copied())));
                     };
                     factor *= uf.powi(f.power);
-                    dim = dim.mul(ud.powi(f.power));
+                    dim = dim * ud.powi(f.power);
                 }
                 Ok(Value::Scalar(value * factor, dim))
             }
@@ -95,10 +95,12 @@ impl Env {
                     format!("`{}` is not defined", id.name),
                     "no `let` binds this name before here",
                 )
-                .with_help(match super::super::diagnostics::closest(&id.name, self.bindings.keys().map(String::as_str)) {
-                    Some(c) => format!("did you mean `{c}`?"),
-                    None => format!("define it first: `let {} = ...`", id.name),
-                })),
+                .with_help(
+                    match super::super::diagnostics::closest(&id.name, self.bindings.keys().map(String::as_str)) {
+                        Some(c) => format!("did you mean `{c}`?"),
+                        None => format!("define it first: `let {} = ...`", id.name),
+                    },
+                )),
             },
             ExprKind::Neg(x) => Ok(match self.eval_inner(x)? {
                 Value::Scalar(v, d) => Value::Scalar(-v, d),
@@ -248,21 +250,21 @@ impl Env {
                 "scalar and vector",
             )
             .with_help("add scalars to scalars and vectors to vectors")),
-            (BinOp::Mul, Scalar(x, dx), Scalar(y, dy)) => Ok(Scalar(x * y, dx.mul(dy))),
+            (BinOp::Mul, Scalar(x, dx), Scalar(y, dy)) => Ok(Scalar(x * y, dx * dy)),
             (BinOp::Mul, Scalar(s, ds), Vector(c, dc)) | (BinOp::Mul, Vector(c, dc), Scalar(s, ds)) => {
-                Ok(Vector(c.into_iter().map(|v| v * s).collect(), dc.mul(ds)))
+                Ok(Vector(c.into_iter().map(|v| v * s).collect(), dc * ds))
             }
             (BinOp::Div, Scalar(x, dx), Scalar(y, dy)) => {
                 if y == 0.0 {
                     return Err(div_zero());
                 }
-                Ok(Scalar(x / y, dx.div(dy)))
+                Ok(Scalar(x / y, dx / dy))
             }
             (BinOp::Div, Vector(c, dc), Scalar(s, ds)) => {
                 if s == 0.0 {
                     return Err(div_zero());
                 }
-                Ok(Vector(c.into_iter().map(|v| v / s).collect(), dc.div(ds)))
+                Ok(Vector(c.into_iter().map(|v| v / s).collect(), dc / ds))
             }
             (_, l, r) => Err(Diagnostic::error(
                 Code::WrongKind,

@@ -26,12 +26,12 @@ pub struct Override {
 
 /// Checks an AST. On success returns the scene and any warnings; on failure every diagnostic found
 /// (warnings included).
-pub fn check(ast: &Ast, sources: Arc<Sources>, overrides: &[Override]) -> Result<(Scene, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut cx = Cx {
-        env: Env::default(),
-        diags: Vec::new(),
-        dim: 2,
-    };
+pub fn check(
+    ast: &Ast,
+    sources: Arc<Sources>,
+    overrides: &[Override],
+) -> Result<(Scene, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let mut cx = Cx { env: Env::default(), diags: Vec::new(), dim: 2 };
     let scene = cx.scenario(ast, sources, overrides);
     let has_errors = cx.diags.iter().any(|d| d.severity == Severity::Error);
     match scene {
@@ -95,7 +95,12 @@ impl Cx {
     }
 
     /// Reads a block's settings: unknown keys get a "did you mean", repeated keys both spans.
-    fn block<'a>(&mut self, what: &str, settings: impl IntoIterator<Item = &'a Setting>, keys: &[&'static str]) -> Block<'a> {
+    fn block<'a>(
+        &mut self,
+        what: &str,
+        settings: impl IntoIterator<Item = &'a Setting>,
+        keys: &[&'static str],
+    ) -> Block<'a> {
         let mut map: BTreeMap<&'static str, &'a Setting> = BTreeMap::new();
         for s in settings {
             let Some(&k) = keys.iter().find(|k| **k == s.key.name) else {
@@ -130,10 +135,8 @@ impl Cx {
     }
 
     fn missing(&mut self, at: Span, what: &str, key: &str, want: Option<Dim>) {
-        let hint = want
-            .and_then(example)
-            .map(|e| format!("add `{key} {e}`"))
-            .unwrap_or_else(|| format!("add `{key} ...`"));
+        let hint =
+            want.and_then(example).map(|e| format!("add `{key} {e}`")).unwrap_or_else(|| format!("add `{key} ...`"));
         self.err(
             Diagnostic::error(Code::MissingSetting, at, format!("`{what}` needs `{key}`"), format!("no `{key}` here"))
                 .with_help(hint),
@@ -141,11 +144,7 @@ impl Cx {
     }
 
     fn dim_mismatch(&mut self, key: &str, span: Span, want: Dim, found: Dim) {
-        let found_text = if found.is_none() {
-            "a plain number".to_string()
-        } else {
-            found.to_string()
-        };
+        let found_text = if found.is_none() { "a plain number".to_string() } else { found.to_string() };
         let help = match example(want) {
             Some(e) if found.is_none() => format!("add a unit, e.g. `{key} {e}`"),
             Some(e) => format!("write it in {}, e.g. `{key} {e}`", want.name().unwrap_or("SI units")),
@@ -180,7 +179,10 @@ impl Cx {
                         format!("`{key}` expects a scalar, found a {}-component vector", c.len()),
                         "a vector",
                     )
-                    .with_help(format!("give one value{}", example(want).map(|x| format!(", e.g. `{key} {x}`")).unwrap_or_default())),
+                    .with_help(format!(
+                        "give one value{}",
+                        example(want).map(|x| format!(", e.g. `{key} {x}`")).unwrap_or_default()
+                    )),
                 );
                 None
             }
@@ -197,7 +199,10 @@ impl Cx {
                     format!("`{key}` must be positive, found {}", fmt_si(v, want)),
                     if v == 0.0 { "zero" } else { "negative" },
                 )
-                .with_help(format!("give a value above zero{}", example(want).map(|x| format!(", e.g. `{key} {x}`")).unwrap_or_default())),
+                .with_help(format!(
+                    "give a value above zero{}",
+                    example(want).map(|x| format!(", e.g. `{key} {x}`")).unwrap_or_default()
+                )),
             );
             return None;
         }
@@ -221,8 +226,13 @@ impl Cx {
         let v = self.eval(e)?;
         let Value::Vector(c, d) = v else {
             self.err(
-                Diagnostic::error(Code::WrongKind, e.span, format!("`{key}` expects a vector, found a scalar"), "a scalar")
-                    .with_help(if self.dim == 2 { "write `(x, y)`" } else { "write `(x, y, z)`" }),
+                Diagnostic::error(
+                    Code::WrongKind,
+                    e.span,
+                    format!("`{key}` expects a vector, found a scalar"),
+                    "a scalar",
+                )
+                .with_help(if self.dim == 2 { "write `(x, y)`" } else { "write `(x, y, z)`" }),
             );
             return None;
         };
@@ -338,9 +348,14 @@ impl Cx {
             }
             for extra in found.iter().skip(1) {
                 self.err(
-                    Diagnostic::error(Code::DuplicateBlock, extra.span, format!("a second `{what}` block"), "again here")
-                        .with_label(found[0].span, "first here")
-                        .with_help(format!("merge them: a scenario has one `{what}`")),
+                    Diagnostic::error(
+                        Code::DuplicateBlock,
+                        extra.span,
+                        format!("a second `{what}` block"),
+                        "again here",
+                    )
+                    .with_label(found[0].span, "first here")
+                    .with_help(format!("merge them: a scenario has one `{what}`")),
                 );
             }
         }
@@ -381,21 +396,21 @@ impl Cx {
                         if let Some(sp) = &space {
                             self.inside_space(&shape, sp, st.span, "fill");
                         }
-                        fills.push(Fill {
-                            phase,
-                            shape,
-                            velocity,
-                            origin: st.span,
-                        });
+                        fills.push(Fill { phase, shape, velocity, origin: st.span });
                     }
                 }
                 StatementKind::Wall { name, items } => {
                     if let Some(prev) = walls.iter().find(|w| w.name == name.name) {
                         let prev = prev.origin;
                         self.err(
-                            Diagnostic::error(Code::DuplicateName, name.span, format!("a second wall called `{}`", name.name), "again here")
-                                .with_label(prev, "first here")
-                                .with_help("give each wall its own name"),
+                            Diagnostic::error(
+                                Code::DuplicateName,
+                                name.span,
+                                format!("a second wall called `{}`", name.name),
+                                "again here",
+                            )
+                            .with_label(prev, "first here")
+                            .with_help("give each wall its own name"),
                         );
                         continue;
                     }
@@ -435,16 +450,23 @@ impl Cx {
                             format!("surface tension between `{}` and itself", a.name),
                             "the same phase twice",
                         )
-                        .with_help("surface tension acts between two different phases: `surface_tension oil water 1e-9 N/m`"),
+                        .with_help(
+                            "surface tension acts between two different phases: `surface_tension oil water 1e-9 N/m`",
+                        ),
                     );
                     continue;
                 }
                 if let Some(prev) = surface_tension.iter().find(|s| (s.a, s.b) == (ia, ib) || (s.a, s.b) == (ib, ia)) {
                     let prev = prev.origin;
                     self.err(
-                        Diagnostic::error(Code::DuplicateSetting, st.span, format!("surface tension for `{}`/`{}` is given twice", a.name, b.name), "again here")
-                            .with_label(prev, "first here")
-                            .with_help("keep one coefficient per pair of phases"),
+                        Diagnostic::error(
+                            Code::DuplicateSetting,
+                            st.span,
+                            format!("surface tension for `{}`/`{}` is given twice", a.name, b.name),
+                            "again here",
+                        )
+                        .with_label(prev, "first here")
+                        .with_help("keep one coefficient per pair of phases"),
                     );
                     continue;
                 }
@@ -462,12 +484,7 @@ impl Cx {
                         );
                     }
                 }
-                surface_tension.push(SurfaceTension {
-                    a: ia,
-                    b: ib,
-                    alpha,
-                    origin: st.span,
-                });
+                surface_tension.push(SurfaceTension { a: ia, b: ib, alpha, origin: st.span });
             }
         }
 
@@ -482,10 +499,7 @@ impl Cx {
         let run = runs.first().and_then(|s| self.run(s));
         let output = match (outputs.first(), &run) {
             (Some(s), Some(r)) => self.output(s, r.until),
-            (None, Some(r)) => Some(Output {
-                every: r.until / 20.0,
-                ..Output::default()
-            }),
+            (None, Some(r)) => Some(Output { every: r.until / 20.0, ..Output::default() }),
             _ => None,
         };
 
@@ -519,9 +533,14 @@ impl Cx {
             if let Some(prev) = self.env.bindings.get(&name.name) {
                 let prev = prev.span;
                 self.err(
-                    Diagnostic::error(Code::DuplicateName, name.span, format!("`{}` is bound twice", name.name), "bound again here")
-                        .with_label(prev, "first bound here")
-                        .with_help("use a new name, or use `--set` to change a value from the command line"),
+                    Diagnostic::error(
+                        Code::DuplicateName,
+                        name.span,
+                        format!("`{}` is bound twice", name.name),
+                        "bound again here",
+                    )
+                    .with_label(prev, "first bound here")
+                    .with_help("use a new name, or use `--set` to change a value from the command line"),
                 );
                 continue;
             }
@@ -538,7 +557,12 @@ impl Cx {
                             Diagnostic::error(
                                 Code::DimensionMismatch,
                                 o.value.span,
-                                format!("`--set {}` gives {}, but the scenario binds {}", name.name, describe(new), describe(old)),
+                                format!(
+                                    "`--set {}` gives {}, but the scenario binds {}",
+                                    name.name,
+                                    describe(new),
+                                    describe(old)
+                                ),
                                 "the new value",
                             )
                             .with_label(value.span, "the scenario's value")
@@ -569,12 +593,19 @@ impl Cx {
                 let help = match closest(&o.name, names.iter().map(String::as_str)) {
                     Some(c) => format!("did you mean `--set {c}=...`?"),
                     None if names.is_empty() => "this scenario has no `let` bindings to override".to_string(),
-                    None => format!("the scenario binds {}", list(&names.iter().map(String::as_str).collect::<Vec<_>>())),
+                    None => {
+                        format!("the scenario binds {}", list(&names.iter().map(String::as_str).collect::<Vec<_>>()))
+                    }
                 };
                 let _ = sources;
                 self.err(
-                    Diagnostic::error(Code::UnknownSet, span, format!("`--set {}`: the scenario has no `let {}`", o.name, o.name), "this value")
-                        .with_help(help),
+                    Diagnostic::error(
+                        Code::UnknownSet,
+                        span,
+                        format!("`--set {}`: the scenario has no `let {}`", o.name, o.name),
+                        "this value",
+                    )
+                    .with_help(help),
                 );
             }
         }
@@ -591,7 +622,9 @@ impl Cx {
                 ShapeKind::Box { .. } if extent.is_none() => extent = Some(s),
                 _ => self.err(
                     Diagnostic::error(Code::BadShape, s.span, "the space's extent must be one `box`", "not the extent")
-                        .with_help("write the space as `box (x0, y0) to (x1, y1)`; put other shapes in fills and walls"),
+                        .with_help(
+                            "write the space as `box (x0, y0) to (x1, y1)`; put other shapes in fills and walls",
+                        ),
                 ),
             }
         }
@@ -611,13 +644,7 @@ impl Cx {
         let Some(Shape::Box { min, max }) = self.shape(ext) else {
             return None;
         };
-        Some(Space {
-            dim: dim.0,
-            min,
-            max,
-            periodic: flags,
-            origin: st.span,
-        })
+        Some(Space { dim: dim.0, min, max, periodic: flags, origin: st.span })
     }
 
     fn particles(&mut self, st: &Statement) -> Option<ParticleParams> {
@@ -646,8 +673,15 @@ impl Cx {
                     Some(v)
                 } else {
                     self.err(
-                        Diagnostic::error(Code::OutOfRange, s.value.span, format!("`smoothing` is h / spacing = {v}, outside 0.5 to 4"), "out of range")
-                            .with_help("SPH needs h between about 1 and 2 spacings; the seed uses 1.0 with the quintic kernel"),
+                        Diagnostic::error(
+                            Code::OutOfRange,
+                            s.value.span,
+                            format!("`smoothing` is h / spacing = {v}, outside 0.5 to 4"),
+                            "out of range",
+                        )
+                        .with_help(
+                            "SPH needs h between about 1 and 2 spacings; the seed uses 1.0 with the quintic kernel",
+                        ),
                     );
                     None
                 }
@@ -657,8 +691,13 @@ impl Cx {
         let thickness = match b.get("thickness") {
             Some(s) if self.dim == 3 => {
                 self.err(
-                    Diagnostic::error(Code::UnknownSetting, s.key.span, "`thickness` applies to 2d spaces only", "in a 3d space")
-                        .with_help("remove it: a 3d space has real depth"),
+                    Diagnostic::error(
+                        Code::UnknownSetting,
+                        s.key.span,
+                        "`thickness` applies to 2d spaces only",
+                        "in a 3d space",
+                    )
+                    .with_help("remove it: a 3d space has real depth"),
                 );
                 None
             }
@@ -687,9 +726,14 @@ impl Cx {
             if let Some(prev) = seen.get(&name.name) {
                 let prev = *prev;
                 self.err(
-                    Diagnostic::error(Code::DuplicateName, name.span, format!("a second phase called `{}`", name.name), "again here")
-                        .with_label(prev, "first here")
-                        .with_help("give each phase its own name"),
+                    Diagnostic::error(
+                        Code::DuplicateName,
+                        name.span,
+                        format!("a second phase called `{}`", name.name),
+                        "again here",
+                    )
+                    .with_label(prev, "first here")
+                    .with_help("give each phase its own name"),
                 );
                 continue;
             }
@@ -731,9 +775,14 @@ impl Cx {
             };
             for extra in eos_items.iter().skip(1) {
                 self.err(
-                    Diagnostic::error(Code::DuplicateSetting, extra.2, format!("`{what}` has two equations of state"), "second `eos`")
-                        .with_label(eos_items[0].2, "first `eos`")
-                        .with_help("keep one"),
+                    Diagnostic::error(
+                        Code::DuplicateSetting,
+                        extra.2,
+                        format!("`{what}` has two equations of state"),
+                        "second `eos`",
+                    )
+                    .with_label(eos_items[0].2, "first `eos`")
+                    .with_help("keep one"),
                 );
             }
             let eos_origin = eos_items.first().map(|e| e.2).unwrap_or(st.span);
@@ -741,8 +790,15 @@ impl Cx {
                 Some((kind, settings, span)) => self.eos(kind, settings, *span, density),
                 None => {
                     self.err(
-                        Diagnostic::error(Code::MissingSetting, st.span, format!("`{what}` needs an equation of state"), "no `eos` here")
-                            .with_help("add `eos linear { sound_speed 2.5e-4 m/s }` (about ten times the fastest flow speed)"),
+                        Diagnostic::error(
+                            Code::MissingSetting,
+                            st.span,
+                            format!("`{what}` needs an equation of state"),
+                            "no `eos` here",
+                        )
+                        .with_help(
+                            "add `eos linear { sound_speed 2.5e-4 m/s }` (about ten times the fastest flow speed)",
+                        ),
                     );
                     None
                 }
@@ -764,7 +820,12 @@ impl Cx {
     }
 
     fn eos(&mut self, kind: &Ident, settings: &[Setting], span: Span, density: Option<f64>) -> Option<Eos> {
-        let k = self.word("eos", &Expr { kind: ExprKind::Name(kind.clone()), span: kind.span }, &["linear", "tait"], Code::UnknownChoice)?;
+        let k = self.word(
+            "eos",
+            &Expr { kind: ExprKind::Name(kind.clone()), span: kind.span },
+            &["linear", "tait"],
+            Code::UnknownChoice,
+        )?;
         let keys: &[&'static str] = if k == 0 {
             &["sound_speed", "background_pressure"]
         } else {
@@ -796,11 +857,7 @@ impl Cx {
                 background_pressure: pb.unwrap_or(c * c * density.unwrap_or(0.0)),
             }
         } else {
-            Eos {
-                kind: EosKind::Tait { gamma },
-                sound_speed: c,
-                background_pressure: pb.unwrap_or(0.0),
-            }
+            Eos { kind: EosKind::Tait { gamma }, sound_speed: c, background_pressure: pb.unwrap_or(0.0) }
         })
     }
 
@@ -809,8 +866,13 @@ impl Cx {
             return Some(i);
         }
         self.err(
-            Diagnostic::error(Code::UnknownPhase, id.span, format!("unknown phase `{}`", id.name), "not a phase of this scenario")
-                .with_help(suggest(&id.name, names.iter().copied())),
+            Diagnostic::error(
+                Code::UnknownPhase,
+                id.span,
+                format!("unknown phase `{}`", id.name),
+                "not a phase of this scenario",
+            )
+            .with_help(suggest(&id.name, names.iter().copied())),
         );
         None
     }
@@ -837,8 +899,13 @@ impl Cx {
         let b = self.block(what, settings, keys);
         if shapes.len() > 1 {
             self.err(
-                Diagnostic::error(Code::BadShape, shapes[1].span, format!("`{what}` has more than one shape"), "second shape")
-                    .with_help("combine them with `union { ... }`"),
+                Diagnostic::error(
+                    Code::BadShape,
+                    shapes[1].span,
+                    format!("`{what}` has more than one shape"),
+                    "second shape",
+                )
+                .with_help("combine them with `union { ... }`"),
             );
         }
         let Some(ast_shape) = shapes.first() else {
@@ -860,10 +927,11 @@ impl Cx {
             None => Some(DVec3::ZERO),
         };
         let (layers, layers_span) = match b.get("layers") {
-            Some(s) => match &s.value.kind {
-                ExprKind::Name(id) if id.name == "auto" => (Some(Layers::Auto), s.value.span),
-                _ => {
-                    let n = self.count("layers", &s.value, 1).and_then(|n| {
+            Some(s) => {
+                match &s.value.kind {
+                    ExprKind::Name(id) if id.name == "auto" => (Some(Layers::Auto), s.value.span),
+                    _ => {
+                        let n = self.count("layers", &s.value, 1).and_then(|n| {
                         if n <= MAX_LAYERS {
                             Some(Layers::Fixed(n as u32))
                         } else {
@@ -874,22 +942,16 @@ impl Cx {
                             None
                         }
                     });
-                    (n, s.value.span)
+                        (n, s.value.span)
+                    }
                 }
-            },
+            }
             None => (Some(Layers::Auto), span),
         };
         if let Some(sp) = space {
             self.periodic_wall(&shape, sp, shape_span, &what);
         }
-        Some(Wall {
-            name: name.name.clone(),
-            shape,
-            velocity: velocity?,
-            layers: layers?,
-            layers_span,
-            origin: span,
-        })
+        Some(Wall { name: name.name.clone(), shape, velocity: velocity?, layers: layers?, layers_span, origin: span })
     }
 
     /// A half-space wall across a periodic axis makes the axis both open and closed.
@@ -925,9 +987,14 @@ impl Cx {
         let space_box = Aabb { min: sp.min, max: sp.max };
         if shape.bounds().intersect(space_box).is_empty(sp.dim) {
             self.err(
-                Diagnostic::error(Code::FillOutsideSpace, span, format!("this {what} lies wholly outside the space"), "outside the space")
-                    .with_label(sp.origin, "the space")
-                    .with_help("move the shape inside the space's box, or enlarge the space"),
+                Diagnostic::error(
+                    Code::FillOutsideSpace,
+                    span,
+                    format!("this {what} lies wholly outside the space"),
+                    "outside the space",
+                )
+                .with_label(sp.origin, "the space")
+                .with_help("move the shape inside the space's box, or enlarge the space"),
             );
         }
     }
@@ -940,8 +1007,13 @@ impl Cx {
                 let (lo, hi) = (lo?, hi?);
                 if (0..self.dim).any(|i| lo[i] >= hi[i]) {
                     self.err(
-                        Diagnostic::error(Code::BadShape, s.span, "this box is empty: its first corner is not below its second on every axis", "empty box")
-                            .with_help("write `box (lowest corner) to (highest corner)`"),
+                        Diagnostic::error(
+                            Code::BadShape,
+                            s.span,
+                            "this box is empty: its first corner is not below its second on every axis",
+                            "empty box",
+                        )
+                        .with_help("write `box (lowest corner) to (highest corner)`"),
                     );
                     return None;
                 }
@@ -952,8 +1024,13 @@ impl Cx {
                 if is_sphere != (self.dim == 3) {
                     let (bad, good) = if is_sphere { ("sphere", "circle") } else { ("circle", "sphere") };
                     self.err(
-                        Diagnostic::error(Code::BadShape, s.span, format!("a {bad} in a {}d space", self.dim), format!("{bad}"))
-                            .with_help(format!("use `{good}` in a {}d space", self.dim)),
+                        Diagnostic::error(
+                            Code::BadShape,
+                            s.span,
+                            format!("a {bad} in a {}d space", self.dim),
+                            bad.to_string(),
+                        )
+                        .with_help(format!("use `{good}` in a {}d space", self.dim)),
                     );
                     return None;
                 }
@@ -964,8 +1041,9 @@ impl Cx {
             ShapeKind::Polygon(points) => {
                 if self.dim != 2 {
                     self.err(
-                        Diagnostic::error(Code::BadShape, s.span, "a polygon in a 3d space", "polygon")
-                            .with_help("polygons are 2d; in 3d use boxes, spheres, half-spaces and their unions and differences"),
+                        Diagnostic::error(Code::BadShape, s.span, "a polygon in a 3d space", "polygon").with_help(
+                            "polygons are 2d; in 3d use boxes, spheres, half-spaces and their unions and differences",
+                        ),
                     );
                     return None;
                 }
@@ -991,21 +1069,13 @@ impl Cx {
                 if !ok {
                     return None;
                 }
-                Some(Shape::HalfSpace {
-                    axis: axis.index,
-                    below: *below,
-                    at: at?,
-                })
+                Some(Shape::HalfSpace { axis: axis.index, below: *below, at: at? })
             }
             ShapeKind::Everywhere => Some(Shape::Everywhere),
             ShapeKind::Union(parts) | ShapeKind::Difference(parts) => {
                 let parts: Vec<Option<Shape>> = parts.iter().map(|p| self.shape(p)).collect();
                 let parts: Vec<Shape> = parts.into_iter().collect::<Option<_>>()?;
-                Some(if matches!(s.kind, ShapeKind::Union(_)) {
-                    Shape::Union(parts)
-                } else {
-                    Shape::Difference(parts)
-                })
+                Some(if matches!(s.kind, ShapeKind::Union(_)) { Shape::Union(parts) } else { Shape::Difference(parts) })
             }
         }
     }
@@ -1026,11 +1096,7 @@ impl Cx {
             Some(s) => self.count("seed", &s.value, 0),
             None => Some(0),
         };
-        Some(Thermal {
-            temperature: t?,
-            seed: seed?,
-            origin: st.span,
-        })
+        Some(Thermal { temperature: t?, seed: seed?, origin: st.span })
     }
 
     fn run(&mut self, st: &Statement) -> Option<Run> {
@@ -1052,10 +1118,15 @@ impl Cx {
         let mut time_step = match b.get("time_step") {
             Some(s) => match &s.value.kind {
                 ExprKind::Name(id) if id.name == "auto" => Some(TimeStep::Auto),
-                ExprKind::Name(id) if self.env.bindings.get(&id.name).is_none() => {
+                ExprKind::Name(id) if !self.env.bindings.contains_key(&id.name) => {
                     self.err(
-                        Diagnostic::error(Code::UnknownChoice, id.span, format!("unknown time_step `{}`", id.name), "not `auto` or a time")
-                            .with_help("write `time_step auto` or `time_step fixed 1e-5 s`"),
+                        Diagnostic::error(
+                            Code::UnknownChoice,
+                            id.span,
+                            format!("unknown time_step `{}`", id.name),
+                            "not `auto` or a time",
+                        )
+                        .with_help("write `time_step auto` or `time_step fixed 1e-5 s`"),
                     );
                     None
                 }
@@ -1069,8 +1140,13 @@ impl Cx {
                 RunItem::FixedStep { value, span } => {
                     if b.get("time_step").is_some() {
                         self.err(
-                            Diagnostic::error(Code::DuplicateSetting, *span, "`time_step` is set twice in `run`", "set again here")
-                                .with_help("keep one of them"),
+                            Diagnostic::error(
+                                Code::DuplicateSetting,
+                                *span,
+                                "`time_step` is set twice in `run`",
+                                "set again here",
+                            )
+                            .with_help("keep one of them"),
                         );
                     }
                     time_step = self.positive("time_step", value, Dim::TIME).map(|v| TimeStep::Fixed(v, value.span));
@@ -1078,8 +1154,13 @@ impl Cx {
                 RunItem::StopIf { quantity, cmp, value, span } => {
                     let Some(q) = STOP_QUANTITIES.iter().find(|q| **q == quantity.name) else {
                         self.err(
-                            Diagnostic::error(Code::UnknownQuantity, quantity.span, format!("`stop_if` cannot watch `{}`", quantity.name), "unknown quantity")
-                                .with_help(choice_help(&quantity.name, STOP_QUANTITIES)),
+                            Diagnostic::error(
+                                Code::UnknownQuantity,
+                                quantity.span,
+                                format!("`stop_if` cannot watch `{}`", quantity.name),
+                                "unknown quantity",
+                            )
+                            .with_help(choice_help(&quantity.name, STOP_QUANTITIES)),
                         );
                         continue;
                     };
@@ -1141,12 +1222,17 @@ impl Cx {
         if ok && axis_ok {
             return Some(q.text.clone());
         }
-        let help = if !axis_ok {
-            "a 2d space has no z velocity".to_string()
-        } else {
-            choice_help(&q.text, OUTPUT_QUANTITIES)
-        };
-        self.err(Diagnostic::error(Code::UnknownQuantity, q.span, format!("sdpd does not measure `{}`", q.text), "unknown quantity").with_help(help));
+        let help =
+            if !axis_ok { "a 2d space has no z velocity".to_string() } else { choice_help(&q.text, OUTPUT_QUANTITIES) };
+        self.err(
+            Diagnostic::error(
+                Code::UnknownQuantity,
+                q.span,
+                format!("sdpd does not measure `{}`", q.text),
+                "unknown quantity",
+            )
+            .with_help(help),
+        );
         None
     }
 
@@ -1167,19 +1253,13 @@ impl Cx {
             Some(s) => self.word("snapshot", &s.value, &["hdf5", "none"], Code::UnknownChoice).map(|i| i == 0),
             None => Some(false),
         };
-        let mut out = Output {
-            every: every.unwrap_or(until),
-            snapshot: snapshot.unwrap_or(false),
-            ..Output::default()
-        };
+        let mut out =
+            Output { every: every.unwrap_or(until), snapshot: snapshot.unwrap_or(false), ..Output::default() };
         for it in items {
             match it {
                 OutputItem::Report(_) => out.report = true,
                 OutputItem::Plot(what) => {
-                    let e = Expr {
-                        kind: ExprKind::Name(what.clone()),
-                        span: what.span,
-                    };
+                    let e = Expr { kind: ExprKind::Name(what.clone()), span: what.span };
                     if let Some(i) = self.word("plot", &e, PLOTS, Code::UnknownChoice) {
                         if !out.plots.iter().any(|p| p == PLOTS[i]) {
                             out.plots.push(PLOTS[i].to_string());
@@ -1191,14 +1271,10 @@ impl Cx {
                     let a = self.axis_ok(along);
                     let at = at.as_ref().map(|e| self.scalar("at", e, Dim::LENGTH));
                     let bins = bins.as_ref().map(|e| self.count("bins", e, 1).map(|n| n.min(1_000_000) as u32));
-                    if let (Some(q), true, Some(at), Some(bins)) = (q, a, at.map_or(Some(None), |v| v.map(Some)), bins.map_or(Some(None), |v| v.map(Some))) {
-                        out.profiles.push(Profile {
-                            quantity: q,
-                            along: along.index,
-                            at,
-                            bins,
-                            origin: *span,
-                        });
+                    if let (Some(q), true, Some(at), Some(bins)) =
+                        (q, a, at.map_or(Some(None), |v| v.map(Some)), bins.map_or(Some(None), |v| v.map(Some)))
+                    {
+                        out.profiles.push(Profile { quantity: q, along: along.index, at, bins, origin: *span });
                     }
                 }
                 OutputItem::Probe { quantity, at, span } => {
@@ -1220,17 +1296,18 @@ impl Cx {
     fn reference(&mut self, kind: &Ident, settings: &[Setting], span: Span) -> Option<Reference> {
         let k = self.word(
             "reference",
-            &Expr {
-                kind: ExprKind::Name(kind.clone()),
-                span: kind.span,
-            },
+            &Expr { kind: ExprKind::Name(kind.clone()), span: kind.span },
             ReferenceKind::NAMES,
             Code::UnknownChoice,
         )?;
         let name = ReferenceKind::NAMES[k];
         let keys: &[(&'static str, Dim)] = match name {
-            "poiseuille" => &[("width", Dim::LENGTH), ("force", Dim::ACCELERATION), ("viscosity", Dim::KINEMATIC_VISCOSITY)],
-            "couette" => &[("width", Dim::LENGTH), ("wall_velocity", Dim::VELOCITY), ("viscosity", Dim::KINEMATIC_VISCOSITY)],
+            "poiseuille" => {
+                &[("width", Dim::LENGTH), ("force", Dim::ACCELERATION), ("viscosity", Dim::KINEMATIC_VISCOSITY)]
+            }
+            "couette" => {
+                &[("width", Dim::LENGTH), ("wall_velocity", Dim::VELOCITY), ("viscosity", Dim::KINEMATIC_VISCOSITY)]
+            }
             "two_layer_couette" => &[
                 ("width", Dim::LENGTH),
                 ("interface", Dim::LENGTH),
@@ -1333,7 +1410,11 @@ impl Cx {
                 }
                 ReferenceKind::Couette { width, wall_velocity, viscosity } => {
                     checks.push(("width", width, height, Dim::LENGTH));
-                    let top = scene.walls.iter().map(|w| w.velocity.x).fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
+                    let top = scene
+                        .walls
+                        .iter()
+                        .map(|w| w.velocity.x)
+                        .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
                     checks.push(("wall_velocity", wall_velocity, top, Dim::VELOCITY));
                     if single {
                         let p = &scene.phases[0];
