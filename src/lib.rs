@@ -32,6 +32,7 @@ pub mod lang;
 pub mod lower;
 pub mod math;
 pub mod physics;
+pub mod solver;
 
 pub use lang::diagnostics::{Code, Diagnostic, Diagnostics, Severity};
 pub use lower::{AnyLowered, LowerOptions};

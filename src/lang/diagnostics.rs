@@ -70,12 +70,19 @@ catalogue! {
     NoFluid => "sdpd::lower::no_fluid", "No fluid particle is left: walls cover all fluid, or nothing is filled.";
     EmptyFill => "sdpd::lower::empty_fill", "Warning: a fill places no particle (overridden, carved out or too small).";
     PeriodicMismatch => "sdpd::lower::periodic_mismatch", "A periodic length is not a whole number of spacings.";
+    PeriodicTooShort => "sdpd::lower::periodic_too_short", "A periodic length is shorter than two kernel supports.";
     PhasesApart => "sdpd::lower::phases_apart", "Two phases with surface tension never come within a kernel support.";
     OverlappingWalls => "sdpd::lower::overlapping_walls", "Two walls with different velocities overlap.";
     TooFewLayers => "sdpd::lower::too_few_layers", "A wall has fewer particle layers than the kernel support needs.";
     TooManyParticles => "sdpd::lower::too_many_particles", "The scene needs more particles than the cap allows.";
     OutOfMemory => "sdpd::lower::out_of_memory", "The scene's memory estimate exceeds the cap.";
     UnstableTimeStep => "sdpd::lower::unstable_time_step", "A fixed time step is above a stability limit.";
+    NonFinite => "sdpd::run::non_finite", "A position, velocity or density became NaN or infinite.";
+    DensityOutOfRange => "sdpd::run::density_out_of_range", "A density left the scene's tolerance around ρ0.";
+    WallPenetration => "sdpd::run::wall_penetration", "A fluid particle entered a wall.";
+    MomentumDrift => "sdpd::run::momentum_drift", "Total momentum drifted in a closed periodic scene.";
+    Unsupported => "sdpd::run::unsupported", "The scene schedules a stage the solver does not run yet.";
+    OutputFailed => "sdpd::run::output_failed", "An output file could not be written.";
 }
 
 /// Error or warning.
@@ -348,7 +355,7 @@ mod tests {
             let parts: Vec<_> = c.as_str().split("::").collect();
             assert_eq!(parts.len(), 3);
             assert_eq!(parts[0], "sdpd");
-            assert!(["parse", "check", "lower"].contains(&parts[1]));
+            assert!(["parse", "check", "lower", "run"].contains(&parts[1]));
         }
     }
 

@@ -53,6 +53,8 @@ pub struct PhaseInfo {
     pub count: usize,
     /// The `phase` statement.
     pub origin: crate::lang::source::Span,
+    /// The `eos` entry (where a too-low sound speed is fixed).
+    pub eos_origin: crate::lang::source::Span,
 }
 
 /// A wall as lowered.
@@ -66,6 +68,8 @@ pub struct WallInfo {
     pub layers: u32,
     /// Particles placed.
     pub count: usize,
+    /// The region it occupies at t = 0 (it translates with `velocity`).
+    pub shape: crate::geometry::Shape,
     /// The `wall` statement.
     pub origin: crate::lang::source::Span,
 }
@@ -228,6 +232,25 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             return Err(diags);
         }
     };
+    for a in 0..dim {
+        let len = sp.max[a] - sp.min[a];
+        if sp.periodic[a] && len < 2.0 * pp.support() {
+            diags.push(
+                Diagnostic::error(
+                    Code::PeriodicTooShort,
+                    sp.origin,
+                    format!(
+                        "the periodic length along {} ({len:.4e} m) is shorter than two kernel supports ({:.4e} m)",
+                        ["x", "y", "z"][a],
+                        2.0 * pp.support()
+                    ),
+                    "the space",
+                )
+                .with_help("a particle would interact with two images of the same neighbour: make the box longer along that axis"),
+            );
+            return Err(diags);
+        }
+    }
     let sampled = sampling::classify(scene, lattice, ext, &mut diags);
 
     // Count what each fill and wall won.
@@ -303,7 +326,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
                 .find(|f| f.phase == ph && f.shape.contains(p3, dim))
                 .map(|f| f.velocity)
                 .unwrap_or(DVec3::ZERO);
-            ps.push(Kind::Fluid, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
+            ps.push(Kind::Fluid, ph as u16, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
         }
     }
     for (l, &c) in sampled.class.iter().enumerate() {
@@ -313,7 +336,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
                 let ix = lat.split(l);
                 let ph = nearest_phase(&sampled, ix, layers[w] as i64).unwrap_or(0);
                 let p = V::from_dvec3(lat.position(ix));
-                ps.push(Kind::Wall, w as u16, p, V::from_dvec3(scene.walls[w].velocity), mass[ph]);
+                ps.push(Kind::Wall, w as u16, ph as u16, p, V::from_dvec3(scene.walls[w].velocity), mass[ph]);
             }
         }
     }
@@ -358,6 +381,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             body_force: scene.body_force_on(i),
             count: fluid_count[i],
             origin: p.origin,
+            eos_origin: p.eos_origin,
         })
         .collect();
     let walls = scene
@@ -369,6 +393,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             velocity: w.velocity,
             layers: layers[i],
             count: wall_count[i],
+            shape: w.shape.clone(),
             origin: w.origin,
         })
         .collect();

@@ -26,6 +26,9 @@ pub struct ParticleSet<V: Vector> {
     pub kind: Vec<Kind>,
     /// Phase index (fluid) or wall index (wall).
     pub group: Vec<u16>,
+    /// The phase whose equation of state applies: its own for fluid, the nearest fluid's for a wall
+    /// particle (Adami 2012 inverts the neighbouring fluid's EOS).
+    pub eos_phase: Vec<u16>,
     /// Position, m.
     pub pos: Vec<V>,
     /// Velocity, m/s.
@@ -41,6 +44,7 @@ impl<V: Vector> ParticleSet<V> {
             id: Vec::with_capacity(n),
             kind: Vec::with_capacity(n),
             group: Vec::with_capacity(n),
+            eos_phase: Vec::with_capacity(n),
             pos: Vec::with_capacity(n),
             vel: Vec::with_capacity(n),
             mass: Vec::with_capacity(n),
@@ -58,10 +62,11 @@ impl<V: Vector> ParticleSet<V> {
     }
 
     /// Appends one particle; its id is its position in creation order.
-    pub fn push(&mut self, kind: Kind, group: u16, pos: V, vel: V, mass: f64) {
+    pub fn push(&mut self, kind: Kind, group: u16, eos_phase: u16, pos: V, vel: V, mass: f64) {
         self.id.push(self.id.len() as u32);
         self.kind.push(kind);
         self.group.push(group);
+        self.eos_phase.push(eos_phase);
         self.pos.push(pos);
         self.vel.push(vel);
         self.mass.push(mass);
@@ -75,6 +80,7 @@ impl<V: Vector> ParticleSet<V> {
                 out.id.push(self.id[i]);
                 out.kind.push(self.kind[i]);
                 out.group.push(self.group[i]);
+                out.eos_phase.push(self.eos_phase[i]);
                 out.pos.push(self.pos[i]);
                 out.vel.push(self.vel[i]);
                 out.mass.push(self.mass[i]);
@@ -84,5 +90,5 @@ impl<V: Vector> ParticleSet<V> {
     }
 
     /// Bytes per particle of the arrays held here.
-    pub const BYTES_PER_PARTICLE: usize = 4 + 1 + 2 + 2 * 8 * V::DIM + 8;
+    pub const BYTES_PER_PARTICLE: usize = 4 + 1 + 2 + 2 + 2 * 8 * V::DIM + 8;
 }

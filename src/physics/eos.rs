@@ -1,0 +1,49 @@
+//! Equations of state (physics.md, seed Eqs. 2-3) and their inverses, which the wall boundary
+//! condition needs to turn an extrapolated pressure back into a density.
+
+use crate::lang::scene::{Eos, EosKind};
+
+/// Pressure from density.
+#[inline]
+pub fn pressure(eos: &Eos, rho0: f64, rho: f64) -> f64 {
+    let c2 = eos.sound_speed * eos.sound_speed;
+    match eos.kind {
+        EosKind::Linear => c2 * (rho - rho0) + eos.background_pressure,
+        EosKind::Tait { gamma } => c2 * rho0 / gamma * ((rho / rho0).powf(gamma) - 1.0) + eos.background_pressure,
+    }
+}
+
+/// Density from pressure (the inverse of [`pressure`]). Pressures below the EOS's floor (Tait's
+/// `-c²ρ0/γ + p_b`) are clamped to a tiny positive density rather than producing NaN.
+#[inline]
+pub fn density(eos: &Eos, rho0: f64, p: f64) -> f64 {
+    let c2 = eos.sound_speed * eos.sound_speed;
+    match eos.kind {
+        EosKind::Linear => (rho0 + (p - eos.background_pressure) / c2).max(1e-6 * rho0),
+        EosKind::Tait { gamma } => {
+            let base = 1.0 + gamma * (p - eos.background_pressure) / (c2 * rho0);
+            rho0 * base.max(1e-12).powf(1.0 / gamma)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_round_trips() {
+        for kind in [EosKind::Linear, EosKind::Tait { gamma: 7.0 }] {
+            let eos = Eos {
+                kind,
+                sound_speed: 2.5e-4,
+                background_pressure: 0.01,
+            };
+            for rho in [990.0, 1000.0, 1012.5] {
+                let p = pressure(&eos, 1000.0, rho);
+                assert!((density(&eos, 1000.0, p) - rho).abs() < 1e-9 * rho);
+            }
+            assert!((pressure(&eos, 1000.0, 1000.0) - 0.01).abs() < 1e-15);
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! Exact solutions a run measures itself against (validation.md §1-§5).
+
+use crate::lang::scene::ReferenceKind;
+use std::f64::consts::PI;
+
+/// Most series terms summed (the series converge fast for t > 0; this bounds t → 0).
+const MAX_TERMS: usize = 200_000;
+
+/// The flow-direction velocity `u(y, t)` of a channel reference, with `y` measured from the lower
+/// wall; `None` for references that are not a velocity profile.
+pub fn velocity(kind: &ReferenceKind, y: f64, t: f64) -> Option<f64> {
+    Some(match *kind {
+        ReferenceKind::Poiseuille { width, force, viscosity } => poiseuille(width, force, viscosity, y, t),
+        ReferenceKind::Couette { width, wall_velocity, viscosity } => couette(width, wall_velocity, viscosity, y, t),
+        ReferenceKind::TwoLayerCouette { width, interface, wall_velocity, viscosity_lower, viscosity_upper } => {
+            two_layer_couette(width, interface, wall_velocity, viscosity_lower, viscosity_upper, y)
+        }
+        ReferenceKind::TwoLayerPoiseuille { width, interface, force, density, viscosity_lower, viscosity_upper } => {
+            two_layer_poiseuille(width, interface, force * density, viscosity_lower, viscosity_upper, y)
+        }
+        ReferenceKind::Laplace { .. } | ReferenceKind::Equipartition { .. } => return None,
+    })
+}
+
+/// Morris, Fox & Zhu (1997) transient Poiseuille flow from rest:
+/// `u = F/(2ν) y (L - y) - Σ_n 4 F L² / (ν π³ (2n+1)³) sin((2n+1) π y / L) exp(-(2n+1)² π² ν t / L²)`.
+pub fn poiseuille(l: f64, f: f64, nu: f64, y: f64, t: f64) -> f64 {
+    let steady = f / (2.0 * nu) * y * (l - y);
+    let mut sum = 0.0;
+    for n in 0..MAX_TERMS {
+        let k = (2 * n + 1) as f64;
+        let decay = (-k * k * PI * PI * nu * t / (l * l)).exp();
+        let term = 4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3)) * (k * PI * y / l).sin() * decay;
+        sum += term;
+        if decay < 1e-18 || (4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3))) < 1e-17 * steady.abs().max(f * l * l / nu) {
+            break;
+        }
+    }
+    steady - sum
+}
+
+/// Morris (1997) transient Couette flow from rest, top wall at `V0`:
+/// `u = V0 y / L + Σ_{n>=1} 2 V0 / (n π) (-1)^n sin(n π y / L) exp(-n² π² ν t / L²)`. At `t = 0` the
+/// fluid is at rest (the series' sum, which converges too slowly to evaluate there).
+pub fn couette(l: f64, v0: f64, nu: f64, y: f64, t: f64) -> f64 {
+    if t <= 0.0 {
+        return if y >= l { v0 } else { 0.0 };
+    }
+    let mut u = v0 * y / l;
+    for n in 1..MAX_TERMS {
+        let k = n as f64;
+        let decay = (-k * k * PI * PI * nu * t / (l * l)).exp();
+        if decay < 1e-18 {
+            break;
+        }
+        let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+        u += 2.0 * v0 / (k * PI) * sign * (k * PI * y / l).sin() * decay;
+    }
+    u
+}
+
+/// Steady two-layer Couette flow: piecewise linear, interface speed
+/// `u_a = V0 (a/η1) / (a/η1 + (L-a)/η2)`.
+pub fn two_layer_couette(l: f64, a: f64, v0: f64, eta1: f64, eta2: f64, y: f64) -> f64 {
+    let ua = v0 * (a / eta1) / (a / eta1 + (l - a) / eta2);
+    if y <= a {
+        ua * y / a
+    } else {
+        ua + (v0 - ua) * (y - a) / (l - a)
+    }
+}
+
+/// Steady two-layer Poiseuille flow under a force per volume `f = ρ F`: the shear stress
+/// `τ = τ0 - f y` is continuous, `η du/dy = τ`, and `u = 0` at both walls.
+pub fn two_layer_poiseuille(l: f64, a: f64, f: f64, eta1: f64, eta2: f64, y: f64) -> f64 {
+    let tau0 = f * (a * a / eta1 + (l * l - a * a) / eta2) / (2.0 * (a / eta1 + (l - a) / eta2));
+    let lower = |y: f64| (tau0 * y - 0.5 * f * y * y) / eta1;
+    if y <= a {
+        lower(y)
+    } else {
+        lower(a) + (tau0 * (y - a) - 0.5 * f * (y * y - a * a)) / eta2
+    }
+}
+
+/// The largest speed of a channel reference (its steady peak), for relative max errors.
+pub fn peak_speed(kind: &ReferenceKind) -> Option<f64> {
+    let l = match *kind {
+        ReferenceKind::Poiseuille { width, .. }
+        | ReferenceKind::Couette { width, .. }
+        | ReferenceKind::TwoLayerCouette { width, .. }
+        | ReferenceKind::TwoLayerPoiseuille { width, .. } => width,
+        _ => return None,
+    };
+    let t = 1e6 * l * l; // long past any transient for ν >= 1e-6 L² per second
+    Some((0..=400).map(|i| velocity(kind, l * i as f64 / 400.0, t).unwrap_or(0.0).abs()).fold(0.0, f64::max))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const L: f64 = 1e-3;
+    const NU: f64 = 1e-6;
+
+    #[test]
+    fn poiseuille_starts_at_rest_and_reaches_the_parabola() {
+        let f = 2e-4;
+        for i in 1..40 {
+            let y = L * i as f64 / 40.0;
+            assert!(poiseuille(L, f, NU, y, 0.0).abs() < 1e-9 * 2.5e-5, "t=0 at y={y}");
+            let steady = f / (2.0 * NU) * y * (L - y);
+            assert!((poiseuille(L, f, NU, y, 10.0) - steady).abs() < 1e-12 * 2.5e-5);
+        }
+        // Peak speed F L² / (8 ν) = 2.5e-5 m/s at the centre.
+        assert!((poiseuille(L, f, NU, 0.5 * L, 10.0) - 2.5e-5).abs() < 1e-15);
+        // The slowest mode decays as exp(-π² ν t / L²): at t = 0.1 s the centre has 1 - 0.37·(32/π³) left.
+        let mid = poiseuille(L, f, NU, 0.5 * L, 0.1) / 2.5e-5;
+        let expected = 1.0 - 32.0 / PI.powi(3) * (-PI * PI * 0.1).exp();
+        assert!((mid - expected).abs() < 1e-3, "{mid} vs {expected}");
+    }
+
+    #[test]
+    fn couette_starts_at_rest_and_reaches_the_line() {
+        let v0 = 2.5e-5;
+        for i in 1..40 {
+            let y = L * i as f64 / 40.0;
+            assert_eq!(couette(L, v0, NU, y, 0.0), 0.0);
+            assert!(couette(L, v0, NU, y, 1e-4).abs() < 0.02 * v0 || y > 0.9 * L);
+            assert!((couette(L, v0, NU, y, 10.0) - v0 * y / L).abs() < 1e-12 * v0);
+        }
+    }
+
+    #[test]
+    fn two_layer_solutions_keep_stress_continuous() {
+        let (a, eta1, eta2) = (0.3 * L, 1e-3, 1e-2);
+        let e = 1e-9;
+        // Couette: η du/dy equal on both sides.
+        let d1 = (two_layer_couette(L, a, 1.0, eta1, eta2, a) - two_layer_couette(L, a, 1.0, eta1, eta2, a - e)) / e;
+        let d2 = (two_layer_couette(L, a, 1.0, eta1, eta2, a + e) - two_layer_couette(L, a, 1.0, eta1, eta2, a)) / e;
+        assert!((eta1 * d1 - eta2 * d2).abs() < 1e-6 * eta1 * d1.abs());
+        assert!((two_layer_couette(L, a, 1.0, eta1, eta2, L) - 1.0).abs() < 1e-12);
+        // Poiseuille: no slip at both walls, stress continuous, one viscosity gives the parabola.
+        let f = 0.2;
+        assert!(two_layer_poiseuille(L, a, f, eta1, eta2, 0.0).abs() < 1e-18);
+        assert!(two_layer_poiseuille(L, a, f, eta1, eta2, L).abs() < 1e-12 * two_layer_poiseuille(L, a, f, eta1, eta2, a));
+        let d1 = (two_layer_poiseuille(L, a, f, eta1, eta2, a) - two_layer_poiseuille(L, a, f, eta1, eta2, a - e)) / e;
+        let d2 = (two_layer_poiseuille(L, a, f, eta1, eta2, a + e) - two_layer_poiseuille(L, a, f, eta1, eta2, a)) / e;
+        assert!((eta1 * d1 - eta2 * d2).abs() < 1e-4 * (eta1 * d1).abs());
+        let y = 0.7 * L;
+        let same = two_layer_poiseuille(L, a, f, 1e-3, 1e-3, y);
+        assert!((same - f / (2.0 * 1e-3) * y * (L - y)).abs() < 1e-9 * same);
+    }
+}

@@ -1,0 +1,43 @@
+//! Generalized wall boundary condition (Adami, Hu & Adams 2012). For a wall particle `w` with fluid
+//! neighbours `f`:
+//! `p_w = (Σ p_f W_wf + (g - a_w) · Σ ρ_f r_wf W_wf) / Σ W_wf`, `ρ_w` from `p_w` by the inverse EOS
+//! of the neighbouring fluid, and the no-slip velocity `ṽ_w = 2 v_w - Σ v_f W_wf / Σ W_wf`, used in
+//! place of `v_w` in the viscous term. A wall particle with no fluid neighbour is inactive.
+
+use crate::math::Vector;
+
+/// Sums over one wall particle's fluid neighbours.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct WallSums<V: Vector> {
+    /// Σ W
+    pub w: f64,
+    /// Σ p W
+    pub pw: f64,
+    /// Σ ρ r_wf W
+    pub rho_r_w: V,
+    /// Σ v W
+    pub vw: V,
+}
+
+impl<V: Vector> WallSums<V> {
+    /// Adds one fluid neighbour at `r_wf = r_w - r_f`.
+    #[inline(always)]
+    pub fn add(&mut self, w: f64, p: f64, rho: f64, r_wf: V, v: V) {
+        self.w += w;
+        self.pw += p * w;
+        self.rho_r_w += r_wf * (rho * w);
+        self.vw += v * w;
+    }
+
+    /// `(p_w, ṽ_w)` for a wall moving at `v_wall` with acceleration `a_wall`, under body force `g`;
+    /// `None` when the particle has no fluid neighbour.
+    #[inline]
+    pub fn finish(&self, g: V, a_wall: V, v_wall: V) -> Option<(f64, V)> {
+        if self.w <= 0.0 {
+            return None;
+        }
+        let p = (self.pw + (g - a_wall).dot(self.rho_r_w)) / self.w;
+        let v = v_wall * 2.0 - self.vw / self.w;
+        Some((p, v))
+    }
+}

@@ -1,0 +1,141 @@
+//! The invariant guard: after every step, NaN or infinite values, density outside the scene's
+//! tolerance, fluid inside a wall, and momentum drift in a closed periodic scene each stop the run
+//! with a diagnostic naming the step, time, particle, quantity, the likely cause and the scenario
+//! text to change.
+
+use super::Simulation;
+use crate::lang::diagnostics::{Code, Diagnostic};
+use crate::lower::particles::Kind;
+use crate::math::Vector;
+use rayon::prelude::*;
+
+/// What went wrong at one particle.
+enum Fault {
+    NonFinite(&'static str),
+    Density(f64),
+    InWall(usize),
+}
+
+/// Checks the invariants of the current state.
+pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
+    let s = &sim.state;
+    let tol = sim.density_tolerance;
+    let dim = V::DIM;
+    // The lowest slot with a fault: a deterministic choice whatever the thread count.
+    let fault = (0..s.len()).into_par_iter().filter_map(|i| {
+        if s.kind[i] != Kind::Fluid {
+            return None;
+        }
+        let finite = |v: V| (0..dim).all(|a| v.get(a).is_finite());
+        if !finite(s.pos[i]) {
+            return Some((i, Fault::NonFinite("position")));
+        }
+        if !finite(s.vel[i]) {
+            return Some((i, Fault::NonFinite("velocity")));
+        }
+        if !s.rho[i].is_finite() {
+            return Some((i, Fault::NonFinite("density")));
+        }
+        let rho0 = sim.phases[s.group[i] as usize].rho0;
+        let err = s.rho[i] / rho0 - 1.0;
+        if err.abs() > tol {
+            return Some((i, Fault::Density(err)));
+        }
+        for (w, wall) in sim.walls.iter().enumerate() {
+            // The wall has moved by v t: test the particle in the wall's own frame.
+            let mut p = (s.pos[i] - wall.velocity * sim.time).to_dvec3();
+            for a in 0..dim {
+                if sim.periodic[a] {
+                    let lo = sim.domain_min.get(a);
+                    let len = sim.domain_max.get(a) - lo;
+                    p[a] = lo + (p[a] - lo).rem_euclid(len);
+                }
+            }
+            if wall.shape.contains(p, dim) {
+                return Some((i, Fault::InWall(w)));
+            }
+        }
+        None
+    });
+    if let Some((i, f)) = fault.min_by_key(|(i, _)| *i) {
+        return Err(describe(sim, i, f));
+    }
+    if sim.walls.is_empty() && sim.phases.iter().all(|p| p.g == V::ZERO) && sim.periodic[..dim].iter().all(|p| *p) {
+        let m = sim.momentum();
+        let scale: f64 = (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| s.mass[i] * s.vel[i].length()).sum();
+        let drift = (m - sim.momentum0).length();
+        if drift > 1e-9 * scale.max(f64::MIN_POSITIVE) && drift > 0.0 {
+            return Err(Diagnostic::error(
+                Code::MomentumDrift,
+                sim.run_origin,
+                format!(
+                    "step {}, t = {:.6e} s: total momentum drifted by {:.3e} (relative {:.3e}) in a closed periodic scene",
+                    sim.steps,
+                    sim.time,
+                    drift,
+                    drift / scale
+                ),
+                "in this run",
+            )
+            .with_help("pair forces conserve momentum exactly; a drift means non-finite or absurd values: lower the time step"));
+        }
+    }
+    Ok(())
+}
+
+fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
+    let s = &sim.state;
+    let ph = &sim.phases[s.group[i] as usize];
+    let at = format!(
+        "step {}, t = {:.6e} s, particle {} (phase {}) at {:?}",
+        sim.steps,
+        sim.time,
+        s.id[i],
+        ph.name,
+        (0..V::DIM).map(|a| format!("{:.4e}", s.pos[i].get(a))).collect::<Vec<_>>()
+    );
+    match f {
+        Fault::NonFinite(q) => Diagnostic::error(
+            Code::NonFinite,
+            sim.run_origin,
+            format!("{at}: the {q} is not finite"),
+            if sim.fixed_dt.is_some() { "this time step" } else { "this run" },
+        )
+        .with_help(format!(
+            "the integration became unstable; the last step was {:.3e} s, bound by the {} limit: use a smaller \
+             fixed time step or `time_step auto`",
+            sim.dt,
+            sim.binding.name()
+        )),
+        Fault::Density(err) => Diagnostic::error(
+            Code::DensityOutOfRange,
+            ph.eos_origin,
+            format!(
+                "{at}: density {:.6e} kg/m³ is {:+.2}% from ρ0 = {:.4e}, beyond the {:.1}% tolerance",
+                s.rho[i],
+                100.0 * err,
+                ph.rho0,
+                100.0 * sim.density_tolerance
+            ),
+            "this phase's equation of state",
+        )
+        .with_help(format!(
+            "the sound speed {:.3e} m/s is too low for the flow (weak compressibility needs c >= 10 × the fastest \
+             speed), or the time step too large; raise `sound_speed`, or widen `density_tolerance` in `run`",
+            ph.eos.sound_speed
+        )),
+        Fault::InWall(w) => {
+            let wall = &sim.walls[w];
+            Diagnostic::error(
+                Code::WallPenetration,
+                wall.origin,
+                format!("{at}: the particle is inside wall `{}`", wall.name),
+                "this wall",
+            )
+            .with_help(
+                "the wall's pressure did not hold the fluid back: the time step is too large or the sound speed too \
+                 low for the impact speed; check also that the wall has `layers auto`",
+            )
+        }
+    }
+}

@@ -1,0 +1,551 @@
+//! The solver: runs the lowered schedule step after step.
+//!
+//! One step is velocity-Verlet (kick-drift-kick): half kick, drift, neighbour search, number
+//! density, equation of state, wall extrapolation, the fused pair loop of the scheduled force terms,
+//! half kick. Every per-particle sum is a gather over that particle's own neighbours in a fixed order
+//! (no atomics, no order dependence), so a run is bit-identical for any thread count.
+
+pub mod guard;
+pub mod measure;
+pub mod neighbours;
+
+use crate::geometry::Shape;
+use crate::lang::diagnostics::{Code, Diagnostic};
+use crate::lang::scene::{DensityMethod, Eos, Integrator, TimeStep};
+use crate::lang::source::Span;
+use crate::lower::particles::Kind;
+use crate::lower::schedule::{ForceTerm, Stage};
+use crate::lower::timestep::Limit;
+use crate::lower::Lowered;
+use crate::math::Vector;
+use crate::physics::kernels::Kernel;
+use crate::physics::eos;
+use crate::physics::terms::wall_adami2012::WallSums;
+use crate::physics::terms::{body_force, density_summation, pressure_gradient, viscous};
+use neighbours::CellList;
+use rayon::prelude::*;
+
+/// Constants of one phase.
+#[derive(Clone, Debug)]
+pub struct PhaseConst<V: Vector> {
+    /// Name.
+    pub name: String,
+    /// ρ0.
+    pub rho0: f64,
+    /// η.
+    pub eta: f64,
+    /// Equation of state.
+    pub eos: Eos,
+    /// Body force.
+    pub g: V,
+    /// The `eos` entry.
+    pub eos_origin: Span,
+}
+
+/// A wall.
+#[derive(Clone, Debug)]
+pub struct WallConst<V: Vector> {
+    /// Name.
+    pub name: String,
+    /// Velocity.
+    pub velocity: V,
+    /// Region at t = 0.
+    pub shape: Shape,
+    /// The `wall` statement.
+    pub origin: Span,
+}
+
+/// The particle state, structure of arrays, in cell order.
+#[derive(Clone, Debug, Default)]
+pub struct State<V: Vector> {
+    /// Persistent ids.
+    pub id: Vec<u32>,
+    /// Fluid or wall.
+    pub kind: Vec<Kind>,
+    /// Phase (fluid) or wall index.
+    pub group: Vec<u16>,
+    /// Phase whose EOS applies.
+    pub eos_phase: Vec<u16>,
+    /// Positions.
+    pub pos: Vec<V>,
+    /// Velocities (half-step velocity between the kicks).
+    pub vel: Vec<V>,
+    /// Masses.
+    pub mass: Vec<f64>,
+    /// Number density σ (fluid).
+    pub sigma: Vec<f64>,
+    /// Density ρ (fluid: m σ; wall: from the extrapolated pressure).
+    pub rho: Vec<f64>,
+    /// Pressure.
+    pub p: Vec<f64>,
+    /// Acceleration of the last force evaluation.
+    pub acc: Vec<V>,
+    /// Velocity the dissipative terms see: the end-of-step estimate for fluid, ṽ for walls.
+    pub vdis: Vec<V>,
+}
+
+impl<V: Vector> State<V> {
+    fn permute(&mut self, perm: &[u32]) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {
+            let out: Vec<T> = perm.iter().map(|&o| v[o as usize]).collect();
+            *v = out;
+        }
+        apply(&mut self.id, perm);
+        apply(&mut self.kind, perm);
+        apply(&mut self.group, perm);
+        apply(&mut self.eos_phase, perm);
+        apply(&mut self.pos, perm);
+        apply(&mut self.vel, perm);
+        apply(&mut self.mass, perm);
+        apply(&mut self.sigma, perm);
+        apply(&mut self.rho, perm);
+        apply(&mut self.p, perm);
+        apply(&mut self.acc, perm);
+        apply(&mut self.vdis, perm);
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Slot of each id: `slots[id] = index`.
+    pub fn slots_by_id(&self) -> Vec<usize> {
+        let mut s = vec![0usize; self.id.len()];
+        for (i, &id) in self.id.iter().enumerate() {
+            s[id as usize] = i;
+        }
+        s
+    }
+}
+
+/// Which scheduled parts the step runs.
+#[derive(Copy, Clone, Debug, Default)]
+struct Flags {
+    walls: bool,
+    body_force: bool,
+}
+
+/// A running simulation of one lowered scene.
+pub struct Simulation<V: Vector> {
+    /// Particle state.
+    pub state: State<V>,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// The last step's size, s.
+    pub dt: f64,
+    /// The limit that bound the last step.
+    pub binding: Limit,
+    /// Pairs within the support in the last neighbour pass (each counted from both sides).
+    pub pairs: u64,
+    /// Phase constants.
+    pub phases: Vec<PhaseConst<V>>,
+    /// Walls.
+    pub walls: Vec<WallConst<V>>,
+    /// The kernel.
+    pub kernel: Kernel,
+    /// The space's box.
+    pub domain_min: V,
+    /// The space's box.
+    pub domain_max: V,
+    /// Periodic axes.
+    pub periodic: [bool; 3],
+    /// Allowed relative density deviation.
+    pub density_tolerance: f64,
+    /// Total momentum at t = 0 (for the drift check in closed scenes).
+    pub momentum0: V,
+    /// The run's `time_step` span or statement, for diagnostics.
+    pub run_origin: Span,
+    fixed_dt: Option<f64>,
+    static_limits: Vec<(Limit, f64)>,
+    c_max: f64,
+    flags: Flags,
+    cells: CellList,
+}
+
+fn unsupported(what: &str, span: Span, help: &str) -> Diagnostic {
+    Diagnostic::error(Code::Unsupported, span, format!("the solver does not run {what} yet"), "scheduled here")
+        .with_help(help.to_string())
+}
+
+impl<V: Vector> Simulation<V> {
+    /// Prepares a run: copies the particles, checks that every scheduled stage is one the solver
+    /// runs, and evaluates the forces at t = 0.
+    pub fn new(l: &Lowered<V>) -> Result<Self, Diagnostic> {
+        let mut flags = Flags::default();
+        for st in &l.schedule.stages {
+            match st {
+                Stage::NeighbourSearch | Stage::DensitySummation | Stage::EquationOfState | Stage::MoveWalls => {}
+                Stage::WallExtrapolation => flags.walls = true,
+                Stage::Continuity => {
+                    return Err(unsupported(
+                        "the continuity equation",
+                        l.run.origin,
+                        "use `density summation` for now; free-surface scenes need the continuity solver",
+                    ))
+                }
+                Stage::ColourGradient => {
+                    return Err(unsupported(
+                        "surface tension (colour gradient and CSF stress)",
+                        l.run.origin,
+                        "remove the `surface_tension` lines to run this scene without it",
+                    ))
+                }
+                Stage::Integrate(Integrator::Splitting) => {
+                    return Err(unsupported(
+                        "the splitting integrator",
+                        l.run.origin,
+                        "use `integrator verlet` with `time_step auto`",
+                    ))
+                }
+                Stage::Integrate(Integrator::Verlet) => {}
+                Stage::Forces(terms) => {
+                    for t in terms {
+                        match t {
+                            ForceTerm::PressureGradient | ForceTerm::Viscous => {}
+                            ForceTerm::BodyForce => flags.body_force = true,
+                            ForceTerm::SurfaceTension => {
+                                return Err(unsupported(
+                                    "surface tension",
+                                    l.run.origin,
+                                    "remove the `surface_tension` lines to run this scene without it",
+                                ))
+                            }
+                            ForceTerm::ThermalNoise => {
+                                return Err(unsupported(
+                                    "thermal noise",
+                                    l.thermal.as_ref().map(|t| t.origin).unwrap_or(l.run.origin),
+                                    "remove the `thermal` block to run the deterministic SPH limit",
+                                ))
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        debug_assert_eq!(l.run.density, DensityMethod::Summation);
+        let p = &l.particles;
+        let n = p.len();
+        let phases: Vec<PhaseConst<V>> = l
+            .phases
+            .iter()
+            .map(|ph| PhaseConst {
+                name: ph.name.clone(),
+                rho0: ph.density,
+                eta: ph.viscosity,
+                eos: ph.eos,
+                g: V::from_dvec3(ph.body_force),
+                eos_origin: ph.eos_origin,
+            })
+            .collect();
+        let walls = l
+            .walls
+            .iter()
+            .map(|w| WallConst {
+                name: w.name.clone(),
+                velocity: V::from_dvec3(w.velocity),
+                shape: w.shape.clone(),
+                origin: w.origin,
+            })
+            .collect();
+        let state = State {
+            id: p.id.clone(),
+            kind: p.kind.clone(),
+            group: p.group.clone(),
+            eos_phase: p.eos_phase.clone(),
+            pos: p.pos.clone(),
+            vel: p.vel.clone(),
+            mass: p.mass.clone(),
+            sigma: vec![0.0; n],
+            rho: (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect(),
+            p: vec![0.0; n],
+            acc: vec![V::ZERO; n],
+            vdis: p.vel.clone(),
+        };
+        let static_limits: Vec<(Limit, f64)> =
+            l.time_step.limits.iter().copied().filter(|(k, _)| *k != Limit::Acoustic).collect();
+        let (fixed_dt, run_origin) = match l.run.time_step {
+            TimeStep::Fixed(v, span) => (Some(v), span),
+            TimeStep::Auto => (None, l.run.origin),
+        };
+        let mut min = [0.0; 3];
+        let mut max = [0.0; 3];
+        for a in 0..V::DIM {
+            min[a] = l.domain_min.get(a);
+            max[a] = l.domain_max.get(a);
+        }
+        let cells = CellList::new(V::DIM, l.kernel.support(), min, max, l.periodic);
+        let momentum0 = (0..n).filter(|&i| p.kind[i] == Kind::Fluid).fold(V::ZERO, |acc, i| acc + p.vel[i] * p.mass[i]);
+        let mut sim = Simulation {
+            state,
+            time: 0.0,
+            steps: 0,
+            dt: l.time_step.dt,
+            binding: l.time_step.binding,
+            pairs: 0,
+            phases,
+            walls,
+            kernel: l.kernel,
+            domain_min: l.domain_min,
+            domain_max: l.domain_max,
+            periodic: l.periodic,
+            density_tolerance: l.run.density_tolerance,
+            momentum0,
+            run_origin,
+            fixed_dt,
+            static_limits,
+            c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
+            flags,
+            cells,
+        };
+        sim.evaluate(0.0);
+        Ok(sim)
+    }
+
+    /// The step size for the current state: the fixed one, or the smallest of the limits with the
+    /// acoustic one at the current peak speed.
+    fn choose_dt(&mut self) -> f64 {
+        if let Some(dt) = self.fixed_dt {
+            return dt;
+        }
+        let s = &self.state;
+        let vmax = (0..s.len())
+            .into_par_iter()
+            .filter(|&i| s.kind[i] == Kind::Fluid)
+            .map(|i| s.vel[i].length())
+            .reduce(|| 0.0, f64::max);
+        let vwall = self.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+        let acoustic = 0.25 * self.kernel.h / (self.c_max + vmax.max(vwall));
+        let (mut binding, mut dt) = (Limit::Acoustic, acoustic);
+        for &(k, v) in &self.static_limits {
+            if v < dt {
+                binding = k;
+                dt = v;
+            }
+        }
+        self.binding = binding;
+        dt
+    }
+
+    /// Advances one velocity-Verlet step. Returns a diagnostic if an invariant broke.
+    pub fn step(&mut self) -> Result<(), Diagnostic> {
+        let dt = self.choose_dt();
+        self.dt = dt;
+        {
+            let s = &mut self.state;
+            let walls = &self.walls;
+            let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
+            s.vel
+                .par_iter_mut()
+                .zip(s.pos.par_iter_mut())
+                .zip(s.acc.par_iter())
+                .zip(s.kind.par_iter().zip(s.group.par_iter()))
+                .for_each(|(((v, x), a), (k, g))| {
+                    if *k == Kind::Fluid {
+                        *v += *a * (0.5 * dt);
+                        *x += *v * dt;
+                    } else {
+                        *x += walls[*g as usize].velocity * dt;
+                    }
+                    for ax in 0..V::DIM {
+                        if periodic[ax] {
+                            let lo = min.get(ax);
+                            let len = max.get(ax) - lo;
+                            let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
+                            if y >= lo + len {
+                                y = lo;
+                            }
+                            x.set(ax, y);
+                        }
+                    }
+                });
+        }
+        self.time += dt;
+        self.evaluate(dt);
+        let s = &mut self.state;
+        s.vel.par_iter_mut().zip(s.acc.par_iter()).zip(s.kind.par_iter()).for_each(|((v, a), k)| {
+            if *k == Kind::Fluid {
+                *v += *a * (0.5 * dt);
+            }
+        });
+        self.steps += 1;
+        guard::check(self)
+    }
+
+    /// Neighbour search, density, EOS, walls and forces at the current positions. `dt` is the
+    /// step just taken (0 at start), used to estimate the end-of-step velocity for the dissipative
+    /// terms.
+    fn evaluate(&mut self, dt: f64) {
+        let support = self.kernel.support();
+        let mut min = [0.0; 3];
+        let mut max = [0.0; 3];
+        for a in 0..V::DIM {
+            min[a] = self.domain_min.get(a);
+            max[a] = self.domain_max.get(a);
+        }
+        if let Some(perm) = self.cells.rebuild(support, min, max, &self.state.pos) {
+            self.state.permute(&perm);
+        }
+        let cells = &self.cells;
+        let kernel = self.kernel;
+        let s2 = support * support;
+        let phases = &self.phases;
+        let walls = &self.walls;
+        let flags = self.flags;
+
+        // Number density of fluid particles, and the dissipative velocity estimate.
+        let st = &mut self.state;
+        let (pos, kind, mass, vel, acc) = (&st.pos, &st.kind, &st.mass, &st.vel, &st.acc);
+        let pairs: u64 = st
+            .sigma
+            .par_iter_mut()
+            .zip(st.rho.par_iter_mut())
+            .zip(st.vdis.par_iter_mut())
+            .enumerate()
+            .map(|(i, ((sigma, rho), vd))| {
+                if kind[i] != Kind::Fluid {
+                    return 0;
+                }
+                *vd = vel[i] + acc[i] * (0.5 * dt);
+                let pi = pos[i];
+                let mut sum = 0.0;
+                let mut count = 0u64;
+                for &c in &cells.stencil[cells.cell_of(pi)] {
+                    for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
+                        let d = cells.delta(pi, pos[j as usize]);
+                        let r2 = d.length_squared();
+                        if r2 < s2 {
+                            sum += kernel.w(r2.sqrt());
+                            count += 1;
+                        }
+                    }
+                }
+                *sigma = sum;
+                *rho = density_summation::density(mass[i], sum);
+                count
+            })
+            .sum();
+        self.pairs = pairs;
+
+        // Equation of state for fluid particles.
+        let st = &mut self.state;
+        let (kind, eos_phase, rho) = (&st.kind, &st.eos_phase, &st.rho);
+        st.p.par_iter_mut().enumerate().for_each(|(i, p)| {
+            if kind[i] == Kind::Fluid {
+                let ph = &phases[eos_phase[i] as usize];
+                *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
+            }
+        });
+
+        // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours. Walls
+        // read only fluid values, so they are computed first and written after.
+        if flags.walls {
+            let st = &mut self.state;
+            let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) =
+                (&st.pos, &st.kind, &st.eos_phase, &st.group, &st.p, &st.rho, &st.vdis);
+            let out: Vec<(usize, f64, f64, V)> = (0..pos.len())
+                .into_par_iter()
+                .filter(|&w| kind[w] == Kind::Wall)
+                .map(|w| {
+                    let pw = pos[w];
+                    let mut sums = WallSums::<V>::default();
+                    for &c in &cells.stencil[cells.cell_of(pw)] {
+                        for f in cells.starts[c as usize]..cells.starts[c as usize + 1] {
+                            let f = f as usize;
+                            if kind[f] != Kind::Fluid {
+                                continue;
+                            }
+                            let d = cells.delta(pw, pos[f]);
+                            let r2 = d.length_squared();
+                            if r2 < s2 {
+                                sums.add(kernel.w(r2.sqrt()), p_in[f], rho_in[f], d, vd_in[f]);
+                            }
+                        }
+                    }
+                    let ph = &phases[eos_phase[w] as usize];
+                    let vwall = walls[group[w] as usize].velocity;
+                    match sums.finish(ph.g, V::ZERO, vwall) {
+                        Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
+                        None => (w, ph.eos.background_pressure, ph.rho0, vwall),
+                    }
+                })
+                .collect();
+            for (w, p, rho, v) in out {
+                st.p[w] = p;
+                st.rho[w] = rho;
+                st.vdis[w] = v;
+            }
+        }
+
+        // The fused pair loop: pressure gradient and viscous force, then the body force.
+        let st = &mut self.state;
+        let (pos, kind, group, mass, sigma, rho, p, vd) =
+            (&st.pos, &st.kind, &st.group, &st.mass, &st.sigma, &st.rho, &st.p, &st.vdis);
+        st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
+            if kind[i] != Kind::Fluid {
+                *a = V::ZERO;
+                return;
+            }
+            let pi = pos[i];
+            let vi = 1.0 / sigma[i];
+            let vi2 = vi * vi;
+            let pvi2 = p[i] * vi2;
+            let ph = &phases[group[i] as usize];
+            let eta_i = ph.eta;
+            let vdi = vd[i];
+            let mut f = V::ZERO;
+            for &c in &cells.stencil[cells.cell_of(pi)] {
+                for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
+                    let j = j as usize;
+                    if j == i {
+                        continue;
+                    }
+                    let d = cells.delta(pi, pos[j]);
+                    let r2 = d.length_squared();
+                    if r2 >= s2 || r2 == 0.0 {
+                        continue;
+                    }
+                    let r = r2.sqrt();
+                    let dwr = kernel.dw(r) / r;
+                    let (vj, eta_j) = if kind[j] == Kind::Fluid {
+                        (1.0 / sigma[j], phases[group[j] as usize].eta)
+                    } else {
+                        (mass[j] / rho[j], eta_i)
+                    };
+                    let vj2 = vj * vj;
+                    f += pressure_gradient::pair(pvi2, p[j] * vj2, dwr, d);
+                    f += viscous::pair(viscous::mean_viscosity(eta_i, eta_j), vi2 + vj2, dwr, vdi - vd[j]);
+                }
+            }
+            let mut acc = f / mass[i];
+            if flags.body_force {
+                acc += body_force::acceleration(ph.g);
+            }
+            *a = acc;
+        });
+    }
+
+    /// Total fluid momentum (fixed-order sum).
+    pub fn momentum(&self) -> V {
+        let s = &self.state;
+        (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).fold(V::ZERO, |acc, i| acc + s.vel[i] * s.mass[i])
+    }
+
+    /// Total fluid kinetic energy (fixed-order sum).
+    pub fn kinetic_energy(&self) -> f64 {
+        let s = &self.state;
+        (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| 0.5 * s.mass[i] * s.vel[i].length_squared()).sum()
+    }
+
+    /// Number of fluid particles.
+    pub fn fluid_count(&self) -> usize {
+        self.state.kind.iter().filter(|k| **k == Kind::Fluid).count()
+    }
+}
