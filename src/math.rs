@@ -34,10 +34,12 @@ pub trait Vector:
     /// Dot product.
     fn dot(self, o: Self) -> f64;
     /// Euclidean length.
+    #[inline(always)]
     fn length(self) -> f64 {
         self.dot(self).sqrt()
     }
     /// Squared length.
+    #[inline(always)]
     fn length_squared(self) -> f64 {
         self.dot(self)
     }
@@ -55,24 +57,31 @@ impl Vector for DVec2 {
     const DIM: usize = 2;
     const ZERO: Self = DVec2::ZERO;
 
+    #[inline(always)]
     fn get(self, i: usize) -> f64 {
         self[i]
     }
+    #[inline(always)]
     fn set(&mut self, i: usize, v: f64) {
         self[i] = v;
     }
+    #[inline(always)]
     fn dot(self, o: Self) -> f64 {
         DVec2::dot(self, o)
     }
+    #[inline(always)]
     fn from_dvec3(v: DVec3) -> Self {
         v.truncate()
     }
+    #[inline(always)]
     fn to_dvec3(self) -> DVec3 {
         self.extend(0.0)
     }
+    #[inline(always)]
     fn min(self, o: Self) -> Self {
         DVec2::min(self, o)
     }
+    #[inline(always)]
     fn max(self, o: Self) -> Self {
         DVec2::max(self, o)
     }
@@ -82,24 +91,31 @@ impl Vector for DVec3 {
     const DIM: usize = 3;
     const ZERO: Self = DVec3::ZERO;
 
+    #[inline(always)]
     fn get(self, i: usize) -> f64 {
         self[i]
     }
+    #[inline(always)]
     fn set(&mut self, i: usize, v: f64) {
         self[i] = v;
     }
+    #[inline(always)]
     fn dot(self, o: Self) -> f64 {
         DVec3::dot(self, o)
     }
+    #[inline(always)]
     fn from_dvec3(v: DVec3) -> Self {
         v
     }
+    #[inline(always)]
     fn to_dvec3(self) -> DVec3 {
         self
     }
+    #[inline(always)]
     fn min(self, o: Self) -> Self {
         DVec3::min(self, o)
     }
+    #[inline(always)]
     fn max(self, o: Self) -> Self {
         DVec3::max(self, o)
     }

@@ -43,3 +43,31 @@ fn couette_coarse_matches_morris() {
         eprintln!("couette L/20 t={:.3} l2={:?} max={:.4}", x.t, x.l2_rel, x.max_rel);
     }
 }
+
+#[test]
+#[ignore]
+fn poiseuille_l40_timing() {
+    let t0 = std::time::Instant::now();
+    let e = run_to("scenarios/poiseuille.sdpd", &[], &[0.05, 0.1, 0.2, 1.0]);
+    for x in &e {
+        eprintln!("poiseuille L/40 t={:.3} l2={:?} max={:.4}", x.t, x.l2_rel, x.max_rel);
+    }
+    eprintln!("wall {:?}", t0.elapsed());
+}
+
+#[test]
+#[ignore]
+fn poiseuille_l40_short() {
+    let l = lowered("scenarios/poiseuille.sdpd", &[]);
+    let threads: usize = std::env::var("T").ok().and_then(|t| t.parse().ok()).unwrap_or(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut sim = Simulation::new(&l).unwrap();
+        let t0 = std::time::Instant::now();
+        for _ in 0..2000 {
+            sim.step().unwrap();
+        }
+        let el = t0.elapsed();
+        eprintln!("2000 steps {:?} pairs {} rate {:.3e}", el, sim.pairs, 2000.0 * 920.0 / el.as_secs_f64());
+    });
+}

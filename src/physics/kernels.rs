@@ -33,6 +33,7 @@ impl Kernel {
     }
 
     /// `W(r)`.
+    #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
         let q = r / self.h;
         self.norm
@@ -63,6 +64,7 @@ impl Kernel {
     }
 
     /// `dW/dr` (≤ 0).
+    #[inline(always)]
     pub fn dw(&self, r: f64) -> f64 {
         let q = r / self.h;
         self.norm / self.h

@@ -22,7 +22,7 @@ use crate::physics::kernels::Kernel;
 use crate::physics::eos;
 use crate::physics::terms::wall_adami2012::WallSums;
 use crate::physics::terms::{body_force, density_summation, pressure_gradient, viscous};
-use neighbours::CellList;
+use neighbours::{CellList, VerletList};
 use rayon::prelude::*;
 
 /// Constants of one phase.
@@ -82,6 +82,11 @@ pub struct State<V: Vector> {
     pub acc: Vec<V>,
     /// Velocity the dissipative terms see: the end-of-step estimate for fluid, ṽ for walls.
     pub vdis: Vec<V>,
+    /// Volume V = 1/σ (fluid) or m/ρ (wall).
+    pub vol: Vec<f64>,
+    /// Dynamic viscosity of a fluid particle's phase; 0 for walls, which take their fluid
+    /// neighbour's.
+    pub eta: Vec<f64>,
 }
 
 impl<V: Vector> State<V> {
@@ -102,6 +107,8 @@ impl<V: Vector> State<V> {
         apply(&mut self.p, perm);
         apply(&mut self.acc, perm);
         apply(&mut self.vdis, perm);
+        apply(&mut self.vol, perm);
+        apply(&mut self.eta, perm);
     }
 
     /// Number of particles.
@@ -168,7 +175,12 @@ pub struct Simulation<V: Vector> {
     c_max: f64,
     flags: Flags,
     cells: CellList,
+    /// The Verlet neighbour lists.
+    pub list: VerletList<V>,
 }
+
+/// Verlet-list skin as a fraction of the kernel support.
+const SKIN: f64 = 0.1;
 
 fn unsupported(what: &str, span: Span, help: &str) -> Diagnostic {
     Diagnostic::error(Code::Unsupported, span, format!("the solver does not run {what} yet"), "scheduled here")
@@ -268,6 +280,8 @@ impl<V: Vector> Simulation<V> {
             p: vec![0.0; n],
             acc: vec![V::ZERO; n],
             vdis: p.vel.clone(),
+            vol: vec![0.0; n],
+            eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
         };
         let static_limits: Vec<(Limit, f64)> =
             l.time_step.limits.iter().copied().filter(|(k, _)| *k != Limit::Acoustic).collect();
@@ -281,7 +295,8 @@ impl<V: Vector> Simulation<V> {
             min[a] = l.domain_min.get(a);
             max[a] = l.domain_max.get(a);
         }
-        let cells = CellList::new(V::DIM, l.kernel.support(), min, max, l.periodic);
+        let skin = SKIN * l.kernel.support();
+        let cells = CellList::new(V::DIM, l.kernel.support() + skin, min, max, l.periodic);
         let momentum0 = (0..n).filter(|&i| p.kind[i] == Kind::Fluid).fold(V::ZERO, |acc, i| acc + p.vel[i] * p.mass[i]);
         let mut sim = Simulation {
             state,
@@ -304,6 +319,7 @@ impl<V: Vector> Simulation<V> {
             c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
             flags,
             cells,
+            list: VerletList::new(skin),
         };
         sim.evaluate(0.0);
         Ok(sim)
@@ -384,18 +400,24 @@ impl<V: Vector> Simulation<V> {
     /// terms.
     fn evaluate(&mut self, dt: f64) {
         let support = self.kernel.support();
-        let mut min = [0.0; 3];
-        let mut max = [0.0; 3];
-        for a in 0..V::DIM {
-            min[a] = self.domain_min.get(a);
-            max[a] = self.domain_max.get(a);
-        }
-        if let Some(perm) = self.cells.rebuild(support, min, max, &self.state.pos) {
-            self.state.permute(&perm);
+        if self.list.stale(&self.cells, &self.state.pos) {
+            let mut min = [0.0; 3];
+            let mut max = [0.0; 3];
+            for a in 0..V::DIM {
+                min[a] = self.domain_min.get(a);
+                max[a] = self.domain_max.get(a);
+            }
+            let radius = support + self.list.skin;
+            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.pos) {
+                self.state.permute(&perm);
+            }
+            self.list.build(&self.cells, &self.state.pos, radius);
         }
         let cells = &self.cells;
+        let list = &self.list;
         let kernel = self.kernel;
         let s2 = support * support;
+        let w0 = kernel.w(0.0);
         let phases = &self.phases;
         let walls = &self.walls;
         let flags = self.flags;
@@ -415,16 +437,13 @@ impl<V: Vector> Simulation<V> {
                 }
                 *vd = vel[i] + acc[i] * (0.5 * dt);
                 let pi = pos[i];
-                let mut sum = 0.0;
+                let mut sum = w0;
                 let mut count = 0u64;
-                for &c in &cells.stencil[cells.cell_of(pi)] {
-                    for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
-                        let d = cells.delta(pi, pos[j as usize]);
-                        let r2 = d.length_squared();
-                        if r2 < s2 {
-                            sum += kernel.w(r2.sqrt());
-                            count += 1;
-                        }
+                for &j in list.of(i) {
+                    let r2 = cells.delta(pi, pos[j as usize]).length_squared();
+                    if r2 < s2 {
+                        sum += kernel.w(r2.sqrt());
+                        count += 1;
                     }
                 }
                 *sigma = sum;
@@ -434,13 +453,14 @@ impl<V: Vector> Simulation<V> {
             .sum();
         self.pairs = pairs;
 
-        // Equation of state for fluid particles.
+        // Equation of state and volume of fluid particles.
         let st = &mut self.state;
-        let (kind, eos_phase, rho) = (&st.kind, &st.eos_phase, &st.rho);
-        st.p.par_iter_mut().enumerate().for_each(|(i, p)| {
+        let (kind, eos_phase, rho, sigma) = (&st.kind, &st.eos_phase, &st.rho, &st.sigma);
+        st.p.par_iter_mut().zip(st.vol.par_iter_mut()).enumerate().for_each(|(i, (p, vol))| {
             if kind[i] == Kind::Fluid {
                 let ph = &phases[eos_phase[i] as usize];
                 *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
+                *vol = 1.0 / sigma[i];
             }
         });
 
@@ -456,17 +476,15 @@ impl<V: Vector> Simulation<V> {
                 .map(|w| {
                     let pw = pos[w];
                     let mut sums = WallSums::<V>::default();
-                    for &c in &cells.stencil[cells.cell_of(pw)] {
-                        for f in cells.starts[c as usize]..cells.starts[c as usize + 1] {
-                            let f = f as usize;
-                            if kind[f] != Kind::Fluid {
-                                continue;
-                            }
-                            let d = cells.delta(pw, pos[f]);
-                            let r2 = d.length_squared();
-                            if r2 < s2 {
-                                sums.add(kernel.w(r2.sqrt()), p_in[f], rho_in[f], d, vd_in[f]);
-                            }
+                    for &f in list.of(w) {
+                        let f = f as usize;
+                        if kind[f] != Kind::Fluid {
+                            continue;
+                        }
+                        let d = cells.delta(pw, pos[f]);
+                        let r2 = d.length_squared();
+                        if r2 < s2 {
+                            sums.add(kernel.w(r2.sqrt()), p_in[f], rho_in[f], d, vd_in[f]);
                         }
                     }
                     let ph = &phases[eos_phase[w] as usize];
@@ -481,52 +499,44 @@ impl<V: Vector> Simulation<V> {
                 st.p[w] = p;
                 st.rho[w] = rho;
                 st.vdis[w] = v;
+                st.vol[w] = st.mass[w] / rho;
             }
         }
 
         // The fused pair loop: pressure gradient and viscous force, then the body force.
         let st = &mut self.state;
-        let (pos, kind, group, mass, sigma, rho, p, vd) =
-            (&st.pos, &st.kind, &st.group, &st.mass, &st.sigma, &st.rho, &st.p, &st.vdis);
+        let (pos, kind, group, mass, vol, eta, p, vd) =
+            (&st.pos, &st.kind, &st.group, &st.mass, &st.vol, &st.eta, &st.p, &st.vdis);
         st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
             if kind[i] != Kind::Fluid {
                 *a = V::ZERO;
                 return;
             }
             let pi = pos[i];
-            let vi = 1.0 / sigma[i];
-            let vi2 = vi * vi;
+            let vi2 = vol[i] * vol[i];
             let pvi2 = p[i] * vi2;
-            let ph = &phases[group[i] as usize];
-            let eta_i = ph.eta;
+            let eta_i = eta[i];
             let vdi = vd[i];
             let mut f = V::ZERO;
-            for &c in &cells.stencil[cells.cell_of(pi)] {
-                for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
-                    let j = j as usize;
-                    if j == i {
-                        continue;
-                    }
-                    let d = cells.delta(pi, pos[j]);
-                    let r2 = d.length_squared();
-                    if r2 >= s2 || r2 == 0.0 {
-                        continue;
-                    }
-                    let r = r2.sqrt();
-                    let dwr = kernel.dw(r) / r;
-                    let (vj, eta_j) = if kind[j] == Kind::Fluid {
-                        (1.0 / sigma[j], phases[group[j] as usize].eta)
-                    } else {
-                        (mass[j] / rho[j], eta_i)
-                    };
-                    let vj2 = vj * vj;
-                    f += pressure_gradient::pair(pvi2, p[j] * vj2, dwr, d);
-                    f += viscous::pair(viscous::mean_viscosity(eta_i, eta_j), vi2 + vj2, dwr, vdi - vd[j]);
+            for &j in list.of(i) {
+                let j = j as usize;
+                let d = cells.delta(pi, pos[j]);
+                let r2 = d.length_squared();
+                if r2 >= s2 {
+                    continue;
                 }
+                let r = r2.sqrt();
+                let dwr = kernel.dw(r) / r;
+                let vj2 = vol[j] * vol[j];
+                // Walls (η = 0 here) take the fluid's viscosity; equal viscosities need no mean.
+                let eta_j = eta[j];
+                let eta_ij = if eta_j == eta_i || eta_j == 0.0 { eta_i } else { viscous::mean_viscosity(eta_i, eta_j) };
+                f += pressure_gradient::pair(pvi2, p[j] * vj2, dwr, d);
+                f += viscous::pair(eta_ij, vi2 + vj2, dwr, vdi - vd[j]);
             }
             let mut acc = f / mass[i];
             if flags.body_force {
-                acc += body_force::acceleration(ph.g);
+                acc += body_force::acceleration(phases[group[i] as usize].g);
             }
             *a = acc;
         });

@@ -86,7 +86,7 @@ impl CellList {
     }
 
     /// The cell of a position.
-    #[inline]
+    #[inline(always)]
     fn key<V: Vector>(&self, p: V) -> u32 {
         let mut k = 0usize;
         let mut stride = 1usize;
@@ -174,6 +174,82 @@ impl CellList {
             }
         }
         d
+    }
+}
+
+/// Verlet neighbour lists with a skin: each particle's candidates within `support + skin`, rebuilt
+/// (with a re-sort by cell) only once some particle has moved more than half the skin, so the per-step
+/// passes visit about a third of the candidates a cell scan would.
+#[derive(Clone, Debug, Default)]
+pub struct VerletList<V: Vector> {
+    /// `idx[offsets[i]..offsets[i + 1]]` are the candidates of particle `i` (itself excluded), in
+    /// cell order.
+    pub offsets: Vec<u32>,
+    /// Candidate indices.
+    pub idx: Vec<u32>,
+    /// Positions when the list was built.
+    built: Vec<V>,
+    /// Extra radius beyond the support.
+    pub skin: f64,
+    /// Number of rebuilds so far.
+    pub rebuilds: u64,
+}
+
+impl<V: Vector> VerletList<V> {
+    /// An empty list with the given skin.
+    pub fn new(skin: f64) -> Self {
+        VerletList { skin, ..Default::default() }
+    }
+
+    /// True when the list must be rebuilt: never built, particle count changed, or some particle
+    /// moved more than half the skin since the build.
+    pub fn stale(&self, cells: &CellList, pos: &[V]) -> bool {
+        use rayon::prelude::*;
+        if self.built.len() != pos.len() || self.offsets.is_empty() {
+            return true;
+        }
+        let half2 = 0.25 * self.skin * self.skin;
+        pos.par_iter().zip(self.built.par_iter()).any(|(&p, &b)| {
+            let d2 = cells.delta(p, b).length_squared();
+            !(d2 <= half2)
+        })
+    }
+
+    /// Builds the lists for positions already sorted by `cells`.
+    pub fn build(&mut self, cells: &CellList, pos: &[V], radius: f64) {
+        use rayon::prelude::*;
+        let r2 = radius * radius;
+        let lists: Vec<Vec<u32>> = (0..pos.len())
+            .into_par_iter()
+            .map(|i| {
+                let pi = pos[i];
+                let mut out = Vec::with_capacity(48);
+                for &c in &cells.stencil[cells.cell_of(pi)] {
+                    for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
+                        if j as usize != i && cells.delta(pi, pos[j as usize]).length_squared() < r2 {
+                            out.push(j);
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        self.offsets.clear();
+        self.offsets.reserve(pos.len() + 1);
+        self.offsets.push(0);
+        self.idx.clear();
+        for l in &lists {
+            self.idx.extend_from_slice(l);
+            self.offsets.push(self.idx.len() as u32);
+        }
+        self.built = pos.to_vec();
+        self.rebuilds += 1;
+    }
+
+    /// The candidates of particle `i`.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.idx[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
 }
 
