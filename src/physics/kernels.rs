@@ -13,6 +13,7 @@ pub struct Kernel {
     /// Dimension, 2 or 3.
     pub dim: usize,
     norm: f64,
+    inv_h: f64,
 }
 
 impl Kernel {
@@ -24,7 +25,7 @@ impl Kernel {
             KernelKind::CubicSpline => (10.0 / (7.0 * PI), 1.0 / PI),
         };
         let norm = if dim == 2 { a2 / (h * h) } else { a3 / (h * h * h) };
-        Kernel { kind, h, dim, norm }
+        Kernel { kind, h, dim, norm, inv_h: 1.0 / h }
     }
 
     /// Support radius.
@@ -96,6 +97,42 @@ impl Kernel {
     }
 }
 
+impl Kernel {
+    /// `(W(r), W'(r) / r)` together, without branches: both vanish at and beyond the support, so a
+    /// neighbour-list entry outside it contributes exactly zero. `r` must be positive.
+    #[inline(always)]
+    pub fn w_and_dw_over_r(&self, r: f64) -> (f64, f64) {
+        let h = self.h;
+        let q = r * self.inv_h;
+        let inv_r = 1.0 / r;
+        match self.kind {
+            KernelKind::Quintic => {
+                let t3 = (3.0 - q).max(0.0);
+                let t2 = (2.0 - q).max(0.0);
+                let t1 = (1.0 - q).max(0.0);
+                let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
+                let w = self.norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
+                let dw = -5.0 * self.norm * self.inv_h * (a3 - 6.0 * a2 + 15.0 * a1);
+                (w, dw * inv_r)
+            }
+            KernelKind::WendlandC2 => {
+                let t = (1.0 - 0.5 * q).max(0.0);
+                let t3 = t * t * t;
+                // dW/dr / r = -5 q t³ / (h r) = -5 t³ / h²: no division by r.
+                let _ = inv_r;
+                (self.norm * t3 * t * (2.0 * q + 1.0), -5.0 * self.norm * t3 * self.inv_h * self.inv_h)
+            }
+            KernelKind::CubicSpline => {
+                let t2 = (2.0 - q).max(0.0);
+                let t1 = (1.0 - q).max(0.0);
+                let w = self.norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
+                let dwdq = self.norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
+                (w, dwdq * self.inv_h * inv_r)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,6 +188,12 @@ mod tests {
                     assert!(k.dw(r) <= 1e-15 * scale);
                 }
                 assert_eq!(k.w(k.support() * 1.0001), 0.0);
+                for i in 1..80 {
+                    let r = i as f64 * k.support() / 60.0;
+                    let (w, dwr) = k.w_and_dw_over_r(r);
+                    assert!((w - k.w(r)).abs() <= 1e-12 * k.w(0.0), "{kind:?} W at {r}");
+                    assert!((dwr - k.dw(r) / r).abs() <= 1e-12 * scale / k.h, "{kind:?} W'/r at {r}");
+                }
             }
         }
     }

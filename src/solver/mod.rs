@@ -82,8 +82,10 @@ pub struct State<V: Vector> {
     pub acc: Vec<V>,
     /// Velocity the dissipative terms see: the end-of-step estimate for fluid, ṽ for walls.
     pub vdis: Vec<V>,
-    /// Volume V = 1/σ (fluid) or m/ρ (wall).
-    pub vol: Vec<f64>,
+    /// Squared volume V² (V = 1/σ for fluid, m/ρ for walls).
+    pub v2: Vec<f64>,
+    /// p V².
+    pub pv2: Vec<f64>,
     /// Dynamic viscosity of a fluid particle's phase; 0 for walls, which take their fluid
     /// neighbour's.
     pub eta: Vec<f64>,
@@ -107,7 +109,8 @@ impl<V: Vector> State<V> {
         apply(&mut self.p, perm);
         apply(&mut self.acc, perm);
         apply(&mut self.vdis, perm);
-        apply(&mut self.vol, perm);
+        apply(&mut self.v2, perm);
+        apply(&mut self.pv2, perm);
         apply(&mut self.eta, perm);
     }
 
@@ -280,7 +283,8 @@ impl<V: Vector> Simulation<V> {
             p: vec![0.0; n],
             acc: vec![V::ZERO; n],
             vdis: p.vel.clone(),
-            vol: vec![0.0; n],
+            v2: vec![0.0; n],
+            pv2: vec![0.0; n],
             eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
         };
         let static_limits: Vec<(Limit, f64)> =
@@ -414,7 +418,6 @@ impl<V: Vector> Simulation<V> {
             self.list.build(&self.cells, &self.state.pos, radius);
         }
         let cells = &self.cells;
-        let list = &self.list;
         let kernel = self.kernel;
         let s2 = support * support;
         let w0 = kernel.w(0.0);
@@ -422,16 +425,19 @@ impl<V: Vector> Simulation<V> {
         let walls = &self.walls;
         let flags = self.flags;
 
-        // Number density of fluid particles, and the dissipative velocity estimate.
+        // Number density of fluid particles with W'/r of each neighbour entry, and the dissipative
+        // velocity estimate.
         let st = &mut self.state;
         let (pos, kind, mass, vel, acc) = (&st.pos, &st.kind, &st.mass, &st.vel, &st.acc);
+        let segments = self.list.segments_mut();
         let pairs: u64 = st
             .sigma
             .par_iter_mut()
             .zip(st.rho.par_iter_mut())
             .zip(st.vdis.par_iter_mut())
+            .zip(segments)
             .enumerate()
-            .map(|(i, ((sigma, rho), vd))| {
+            .map(|(i, (((sigma, rho), vd), (nbrs, dwr)))| {
                 if kind[i] != Kind::Fluid {
                     return 0;
                 }
@@ -439,12 +445,12 @@ impl<V: Vector> Simulation<V> {
                 let pi = pos[i];
                 let mut sum = w0;
                 let mut count = 0u64;
-                for &j in list.of(i) {
+                for (&j, slot) in nbrs.iter().zip(dwr.iter_mut()) {
                     let r2 = cells.delta(pi, pos[j as usize]).length_squared();
-                    if r2 < s2 {
-                        sum += kernel.w(r2.sqrt());
-                        count += 1;
-                    }
+                    let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
+                    sum += w;
+                    *slot = g;
+                    count += u64::from(r2 < s2);
                 }
                 *sigma = sum;
                 *rho = density_summation::density(mass[i], sum);
@@ -452,17 +458,22 @@ impl<V: Vector> Simulation<V> {
             })
             .sum();
         self.pairs = pairs;
+        let list = &self.list;
 
         // Equation of state and volume of fluid particles.
         let st = &mut self.state;
         let (kind, eos_phase, rho, sigma) = (&st.kind, &st.eos_phase, &st.rho, &st.sigma);
-        st.p.par_iter_mut().zip(st.vol.par_iter_mut()).enumerate().for_each(|(i, (p, vol))| {
-            if kind[i] == Kind::Fluid {
-                let ph = &phases[eos_phase[i] as usize];
-                *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
-                *vol = 1.0 / sigma[i];
-            }
-        });
+        st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())).enumerate().for_each(
+            |(i, (p, (v2, pv2)))| {
+                if kind[i] == Kind::Fluid {
+                    let ph = &phases[eos_phase[i] as usize];
+                    *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
+                    let vol = 1.0 / sigma[i];
+                    *v2 = vol * vol;
+                    *pv2 = *p * *v2;
+                }
+            },
+        );
 
         // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours. Walls
         // read only fluid values, so they are computed first and written after.
@@ -499,40 +510,35 @@ impl<V: Vector> Simulation<V> {
                 st.p[w] = p;
                 st.rho[w] = rho;
                 st.vdis[w] = v;
-                st.vol[w] = st.mass[w] / rho;
+                let vol = st.mass[w] / rho;
+                st.v2[w] = vol * vol;
+                st.pv2[w] = p * vol * vol;
             }
         }
 
-        // The fused pair loop: pressure gradient and viscous force, then the body force.
+        // The fused pair loop: pressure gradient and viscous force, then the body force. W'/r comes
+        // from the density pass, zero beyond the support, so the loop has no branch on distance.
         let st = &mut self.state;
-        let (pos, kind, group, mass, vol, eta, p, vd) =
-            (&st.pos, &st.kind, &st.group, &st.mass, &st.vol, &st.eta, &st.p, &st.vdis);
+        let (pos, kind, group, mass, v2, pv2, eta, vd) =
+            (&st.pos, &st.kind, &st.group, &st.mass, &st.v2, &st.pv2, &st.eta, &st.vdis);
         st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
             if kind[i] != Kind::Fluid {
                 *a = V::ZERO;
                 return;
             }
             let pi = pos[i];
-            let vi2 = vol[i] * vol[i];
-            let pvi2 = p[i] * vi2;
-            let eta_i = eta[i];
-            let vdi = vd[i];
+            let (vi2, pvi2, eta_i, vdi) = (v2[i], pv2[i], eta[i], vd[i]);
+            let lo = list.offsets[i] as usize;
+            let hi = list.offsets[i + 1] as usize;
             let mut f = V::ZERO;
-            for &j in list.of(i) {
+            for (&j, &dwr) in list.idx[lo..hi].iter().zip(&list.dwr[lo..hi]) {
                 let j = j as usize;
                 let d = cells.delta(pi, pos[j]);
-                let r2 = d.length_squared();
-                if r2 >= s2 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let dwr = kernel.dw(r) / r;
-                let vj2 = vol[j] * vol[j];
                 // Walls (η = 0 here) take the fluid's viscosity; equal viscosities need no mean.
                 let eta_j = eta[j];
                 let eta_ij = if eta_j == eta_i || eta_j == 0.0 { eta_i } else { viscous::mean_viscosity(eta_i, eta_j) };
-                f += pressure_gradient::pair(pvi2, p[j] * vj2, dwr, d);
-                f += viscous::pair(eta_ij, vi2 + vj2, dwr, vdi - vd[j]);
+                f += pressure_gradient::pair(pvi2, pv2[j], dwr, d);
+                f += viscous::pair(eta_ij, vi2 + v2[j], dwr, vdi - vd[j]);
             }
             let mut acc = f / mass[i];
             if flags.body_force {

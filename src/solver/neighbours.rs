@@ -187,6 +187,9 @@ pub struct VerletList<V: Vector> {
     pub offsets: Vec<u32>,
     /// Candidate indices.
     pub idx: Vec<u32>,
+    /// `W'(r)/r` of each entry at the current positions (0 beyond the support), written by the
+    /// density pass and read by the force pass.
+    pub dwr: Vec<f64>,
     /// Positions when the list was built.
     built: Vec<V>,
     /// Extra radius beyond the support.
@@ -242,8 +245,26 @@ impl<V: Vector> VerletList<V> {
             self.idx.extend_from_slice(l);
             self.offsets.push(self.idx.len() as u32);
         }
+        self.dwr.clear();
+        self.dwr.resize(self.idx.len(), 0.0);
         self.built = pos.to_vec();
         self.rebuilds += 1;
+    }
+
+    /// The candidates of every particle with their mutable `W'/r` slots, for a parallel pass.
+    pub fn segments_mut(&mut self) -> Vec<(&[u32], &mut [f64])> {
+        let mut out = Vec::with_capacity(self.offsets.len().saturating_sub(1));
+        let mut idx: &[u32] = &self.idx;
+        let mut dwr: &mut [f64] = &mut self.dwr;
+        for w in self.offsets.windows(2) {
+            let n = (w[1] - w[0]) as usize;
+            let (a, rest_i) = idx.split_at(n);
+            let (b, rest_d) = std::mem::take(&mut dwr).split_at_mut(n);
+            out.push((a, b));
+            idx = rest_i;
+            dwr = rest_d;
+        }
+        out
     }
 
     /// The candidates of particle `i`.
