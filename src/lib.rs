@@ -28,10 +28,12 @@
 
 pub mod cli;
 pub mod geometry;
+pub mod io;
 pub mod lang;
 pub mod lower;
 pub mod math;
 pub mod physics;
+pub mod run;
 pub mod solver;
 
 pub use lang::diagnostics::{Code, Diagnostic, Diagnostics, Severity};

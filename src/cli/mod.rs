@@ -1,6 +1,9 @@
 //! The command line: a thin layer over the library pipeline. Exit codes: 0 ok, 1 diagnostics,
 //! 2 usage.
 
+mod bench;
+mod sweep;
+
 use crate::{Diagnostics, LowerOptions, Scenario};
 use clap::{Parser, Subcommand, ValueEnum};
 use miette::GraphicalTheme;
@@ -57,6 +60,69 @@ pub enum Command {
     Lower {
         /// Scenario file.
         file: PathBuf,
+    },
+    /// Run a scenario: snapshots, profiles, plots and report.json in the output folder.
+    Run {
+        /// Scenario file.
+        file: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Threads (default: all cores). Results are bit-identical for any count.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Stop at this simulated time (seconds) instead of the scenario's `until`.
+        #[arg(long)]
+        until: Option<f64>,
+        /// No progress on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Compare two outputs (HDF5 snapshot files or report.json files) field by field.
+    Compare {
+        /// First output.
+        a: PathBuf,
+        /// Second output.
+        b: PathBuf,
+        /// Relative tolerance (0: bit-identical).
+        #[arg(long, default_value_t = 0.0)]
+        rtol: f64,
+        /// Absolute tolerance.
+        #[arg(long, default_value_t = 0.0)]
+        atol: f64,
+    },
+    /// Run a scenario at several values of a binding and tabulate error against cost:
+    /// `sdpd sweep FILE --vary 'spacing=[L/20, L/40, L/80]'`.
+    Sweep {
+        /// Scenario file.
+        file: PathBuf,
+        /// The binding and its values: `NAME=[V1, V2, ...]`.
+        #[arg(long)]
+        vary: String,
+        /// Output folder (one subfolder per run, plus sweep.csv and work_precision.svg).
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Threads per run.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Stop each run at this simulated time (seconds).
+        #[arg(long)]
+        until: Option<f64>,
+    },
+    /// Measure particle-steps per second and pair interactions per second on the Poiseuille scene.
+    Bench {
+        /// Scenario file.
+        #[arg(default_value = "scenarios/poiseuille.sdpd")]
+        file: PathBuf,
+        /// Steps per measurement.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Values of `spacing` to measure.
+        #[arg(long, default_value = "L / 40,L / 80")]
+        spacings: String,
+        /// Thread counts to measure.
+        #[arg(long, default_value = "1,2")]
+        threads: String,
     },
 }
 
@@ -116,6 +182,65 @@ pub fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         }
+        Command::Run { file, out, threads, until, quiet } => match pipeline(file, &sets, &opts) {
+            Ok((lowered, warnings)) => {
+                if !warnings.items.is_empty() {
+                    report(&warnings);
+                }
+                let ro = crate::run::RunOptions {
+                    out: out.clone(),
+                    threads: *threads,
+                    progress: !quiet,
+                    snapshots: true,
+                    file: file.display().to_string(),
+                    until: *until,
+                };
+                let sources = sources_of(&lowered);
+                match crate::run::run(&lowered, &ro) {
+                    Ok(outcome) => {
+                        print_summary(&outcome.report, out);
+                        match outcome.failure {
+                            Some(d) => {
+                                report(&Diagnostics::new(vec![d], sources));
+                                ExitCode::from(1)
+                            }
+                            None => ExitCode::SUCCESS,
+                        }
+                    }
+                    Err(d) => {
+                        report(&Diagnostics::new(vec![d], sources));
+                        ExitCode::from(1)
+                    }
+                }
+            }
+            Err(d) => {
+                report(&d);
+                ExitCode::from(1)
+            }
+        },
+        Command::Compare { a, b, rtol, atol } => match crate::io::compare::compare(a, b, *rtol, *atol, 20) {
+            Ok(diffs) if diffs.is_empty() => {
+                println!("{} and {} agree (rtol {rtol}, atol {atol})", a.display(), b.display());
+                ExitCode::SUCCESS
+            }
+            Ok(diffs) => {
+                println!("{} and {} differ:", a.display(), b.display());
+                for d in diffs {
+                    println!("  {d}");
+                }
+                ExitCode::from(1)
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Sweep { file, vary, out, threads, until } => {
+            crate::cli::sweep::sweep(file, vary, out, *threads, *until, &sets, &opts, &report)
+        }
+        Command::Bench { file, steps, spacings, threads } => {
+            crate::cli::bench::bench(file, *steps, spacings, threads, &sets, &opts, &report)
+        }
         Command::Lower { file } => match pipeline(file, &sets, &opts) {
             Ok((lowered, warnings)) => {
                 if !warnings.items.is_empty() {
@@ -130,6 +255,33 @@ pub fn main() -> ExitCode {
             }
         },
     }
+}
+
+fn sources_of(l: &crate::AnyLowered) -> std::sync::Arc<crate::lang::source::Sources> {
+    match l {
+        crate::AnyLowered::D2(l) => l.sources.clone(),
+        crate::AnyLowered::D3(l) => l.sources.clone(),
+    }
+}
+
+fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
+    let err = r
+        .final_error
+        .as_ref()
+        .map(|e| {
+            format!(
+                ", error at t = {:.4e} s: L2 {} max {:.4}%",
+                e.t,
+                e.l2_rel.map(|v| format!("{:.4}%", 100.0 * v)).unwrap_or_else(|| "-".into()),
+                100.0 * e.max_rel
+            )
+        })
+        .unwrap_or_default();
+    println!(
+        "{}: {} after {} steps to t = {:.4e} s in {:.2} s ({:.3e} particle-steps/s, {} threads){}",
+        r.scenario, r.status, r.steps, r.simulated_time, r.wall_time_s, r.particle_steps_per_s, r.threads, err
+    );
+    println!("outputs in {}: {}", out.display(), r.outputs.join(", "));
 }
 
 /// parse → set → check → lower for one file.

@@ -102,9 +102,7 @@ impl Kernel {
     /// neighbour-list entry outside it contributes exactly zero. `r` must be positive.
     #[inline(always)]
     pub fn w_and_dw_over_r(&self, r: f64) -> (f64, f64) {
-        let h = self.h;
         let q = r * self.inv_h;
-        let inv_r = 1.0 / r;
         match self.kind {
             KernelKind::Quintic => {
                 let t3 = (3.0 - q).max(0.0);
@@ -113,13 +111,12 @@ impl Kernel {
                 let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
                 let w = self.norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
                 let dw = -5.0 * self.norm * self.inv_h * (a3 - 6.0 * a2 + 15.0 * a1);
-                (w, dw * inv_r)
+                (w, dw / r)
             }
             KernelKind::WendlandC2 => {
                 let t = (1.0 - 0.5 * q).max(0.0);
                 let t3 = t * t * t;
                 // dW/dr / r = -5 q t³ / (h r) = -5 t³ / h²: no division by r.
-                let _ = inv_r;
                 (self.norm * t3 * t * (2.0 * q + 1.0), -5.0 * self.norm * t3 * self.inv_h * self.inv_h)
             }
             KernelKind::CubicSpline => {
@@ -127,7 +124,7 @@ impl Kernel {
                 let t1 = (1.0 - q).max(0.0);
                 let w = self.norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
                 let dwdq = self.norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
-                (w, dwdq * self.inv_h * inv_r)
+                (w, dwdq * self.inv_h / r)
             }
         }
     }

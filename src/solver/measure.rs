@@ -25,7 +25,7 @@ pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Op
     let peak = reference::peak_speed(kind)?;
     let s = &sim.state;
     let y0 = sim.domain_min.get(1);
-    let (mut num, mut den, mut max) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut num, mut den, mut max, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for i in 0..s.len() {
         if s.kind[i] != Kind::Fluid {
             continue;
@@ -35,10 +35,13 @@ pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Op
         num += e * e;
         den += exact * exact;
         max = max.max(e.abs());
+        n += 1;
     }
+    // While the exact flow is (numerically) still at rest, a relative error has no meaning.
+    let at_rest = den <= (1e-9 * peak).powi(2) * n as f64;
     Some(ProfileError {
         t: sim.time,
-        l2_rel: if den > 0.0 { Some((num / den).sqrt()) } else { None },
+        l2_rel: if at_rest { None } else { Some((num / den).sqrt()) },
         max_rel: max / peak,
     })
 }

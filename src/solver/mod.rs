@@ -356,7 +356,16 @@ impl<V: Vector> Simulation<V> {
 
     /// Advances one velocity-Verlet step. Returns a diagnostic if an invariant broke.
     pub fn step(&mut self) -> Result<(), Diagnostic> {
-        let dt = self.choose_dt();
+        self.step_until(f64::INFINITY)
+    }
+
+    /// Advances one step, shortened if needed so as not to pass time `t_end` (outputs then fall on
+    /// their exact times).
+    pub fn step_until(&mut self, t_end: f64) -> Result<(), Diagnostic> {
+        let mut dt = self.choose_dt();
+        if self.time + dt > t_end {
+            dt = t_end - self.time;
+        }
         self.dt = dt;
         {
             let s = &mut self.state;
@@ -558,6 +567,15 @@ impl<V: Vector> Simulation<V> {
     pub fn kinetic_energy(&self) -> f64 {
         let s = &self.state;
         (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| 0.5 * s.mass[i] * s.vel[i].length_squared()).sum()
+    }
+
+    /// Bytes per particle held by the state arrays and the neighbour lists.
+    pub fn bytes_per_particle(&self) -> usize {
+        let n = self.state.len().max(1);
+        let d = V::DIM;
+        let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
+        let lists = (self.list.idx.capacity() * 12 + self.list.offsets.capacity() * 4 + self.state.len() * 8 * d) / n;
+        state + lists
     }
 
     /// Number of fluid particles.

@@ -1,0 +1,100 @@
+//! Binned profiles (`profile u.x along y`): the mean of a quantity over fluid particles in bins
+//! along an axis, with the exact value at each bin centre where a reference gives one.
+
+use super::Snapshot;
+use crate::lang::scene::{Profile, ReferenceKind};
+use crate::physics::reference;
+use std::fmt::Write;
+
+/// One profile at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Binned {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Bin centres (m, along the axis).
+    pub centre: Vec<f64>,
+    /// Mean of the quantity per bin (NaN in an empty bin).
+    pub mean: Vec<f64>,
+    /// Particles per bin.
+    pub count: Vec<usize>,
+    /// The exact value at the centre, where a reference applies.
+    pub exact: Option<Vec<f64>>,
+}
+
+/// The value of an output quantity for particle `i` of a snapshot.
+pub fn quantity(s: &Snapshot, q: &str, i: usize) -> f64 {
+    let comp = |v: &[Vec<f64>], a: usize| v.get(a).map(|c| c[i]).unwrap_or(0.0);
+    match q {
+        "u.x" => comp(&s.vel, 0),
+        "u.y" => comp(&s.vel, 1),
+        "u.z" => comp(&s.vel, 2),
+        "speed" => (0..s.dim).map(|a| s.vel[a][i] * s.vel[a][i]).sum::<f64>().sqrt(),
+        "rho" => s.rho[i],
+        "p" => s.p[i],
+        "mass" => s.mass[i],
+        "phase" => f64::from(s.phase[i]),
+        _ => f64::NAN,
+    }
+}
+
+/// Bins a snapshot. `lo`/`hi` bound the axis (the space's box), `spacing` sets the default bin count
+/// (one bin per particle row). With `at`, only particles within one spacing of that coordinate on
+/// the slab axis (the other in-plane axis: x, or y when binning along x) are used.
+pub fn bin(
+    s: &Snapshot,
+    spec: &Profile,
+    lo: f64,
+    hi: f64,
+    spacing: f64,
+    reference: Option<&ReferenceKind>,
+) -> Binned {
+    let nb = spec.bins.map(|b| b as usize).unwrap_or_else(|| (((hi - lo) / spacing).round() as usize).max(1));
+    let width = (hi - lo) / nb as f64;
+    let mut sum = vec![0.0; nb];
+    let mut count = vec![0usize; nb];
+    let slab_axis = if spec.along == 0 { 1 } else { 0 };
+    for i in 0..s.len() {
+        if s.kind[i] != 0 {
+            continue;
+        }
+        if let Some(at) = spec.at {
+            if (s.pos[slab_axis][i] - at).abs() > spacing {
+                continue;
+            }
+        }
+        let x = s.pos[spec.along][i];
+        let b = ((x - lo) / width).floor();
+        if b < 0.0 || b >= nb as f64 {
+            continue;
+        }
+        sum[b as usize] += quantity(s, &spec.quantity, i);
+        count[b as usize] += 1;
+    }
+    let centre: Vec<f64> = (0..nb).map(|b| lo + (b as f64 + 0.5) * width).collect();
+    let exact = match (reference, spec.quantity.as_str(), spec.along) {
+        (Some(r), "u.x", 1) => {
+            centre.iter().map(|&y| reference::velocity(r, y - lo, s.time)).collect::<Option<Vec<f64>>>()
+        }
+        _ => None,
+    };
+    Binned {
+        time: s.time,
+        mean: sum.iter().zip(&count).map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN }).collect(),
+        centre,
+        count,
+        exact,
+    }
+}
+
+/// CSV text for a series of binned profiles (long format: one row per bin per time).
+pub fn csv(series: &[Binned]) -> String {
+    let mut o = String::from("t,bin_centre,mean,count,exact\n");
+    for b in series {
+        for k in 0..b.centre.len() {
+            let exact = b.exact.as_ref().map(|e| format!("{:.10e}", e[k])).unwrap_or_default();
+            let mean = if b.mean[k].is_nan() { String::new() } else { format!("{:.10e}", b.mean[k]) };
+            let _ = writeln!(o, "{:.10e},{:.10e},{},{},{}", b.time, b.centre[k], mean, b.count[k], exact);
+        }
+    }
+    o
+}

@@ -1,0 +1,97 @@
+//! The machine-readable run report (`report.json`).
+
+use serde::{Deserialize, Serialize};
+
+/// Error of the run against its reference at one output time.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ErrorPoint {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Wall time since the run started, s.
+    pub wall_s: f64,
+    /// Relative L2 error (absent while the exact flow is zero).
+    pub l2_rel: Option<f64>,
+    /// Max error relative to the reference's peak speed.
+    pub max_rel: f64,
+}
+
+/// Particle counts.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Counts {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Wall particles.
+    pub wall: usize,
+    /// All particles.
+    pub total: usize,
+}
+
+/// Time-step statistics.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TimeStepStats {
+    /// `auto` or `fixed`.
+    pub mode: String,
+    /// First step, s.
+    pub first: f64,
+    /// Smallest step, s.
+    pub min: f64,
+    /// Largest step, s.
+    pub max: f64,
+    /// The limit that bound the last step.
+    pub binding: String,
+}
+
+/// Invariants measured at the end.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Invariants {
+    /// Relative change of total fluid mass (exactly 0: masses are fixed).
+    pub mass_change: f64,
+    /// Total fluid momentum at the end.
+    pub momentum: Vec<f64>,
+    /// Largest |ρ/ρ0 - 1| over fluid particles at the end.
+    pub max_density_error: f64,
+    /// Fluid kinetic energy at the end, J (per unit depth in 2D).
+    pub kinetic_energy: f64,
+}
+
+/// Everything a run reports.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Report {
+    /// `completed`, `failed` or `running` (a report that still says `running` belongs to a run that
+    /// was interrupted).
+    pub status: String,
+    /// The failure, when `status` is `failed`.
+    pub failure: Option<String>,
+    /// The failure's code.
+    pub failure_code: Option<String>,
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario file.
+    pub file: String,
+    /// 2 or 3.
+    pub dimension: usize,
+    /// Particle counts.
+    pub particles: Counts,
+    /// Threads used.
+    pub threads: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached, s.
+    pub simulated_time: f64,
+    /// Time step statistics.
+    pub time_step: TimeStepStats,
+    /// Wall time of the stepping (start-up and output excluded), s.
+    pub wall_time_s: f64,
+    /// particles × steps / wall time.
+    pub particle_steps_per_s: f64,
+    /// The reference measured against, if any.
+    pub reference: Option<String>,
+    /// Error against simulated time (and wall time).
+    pub errors: Vec<ErrorPoint>,
+    /// The last error point.
+    pub final_error: Option<ErrorPoint>,
+    /// Invariants at the end.
+    pub invariants: Invariants,
+    /// Files written, relative to the output folder.
+    pub outputs: Vec<String>,
+}

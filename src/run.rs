@@ -1,0 +1,303 @@
+//! A whole run: the solver stepping through the lowered scene, outputs at every output time, the
+//! error against the reference as the run goes, progress on stderr, and the JSON report at the end.
+//! A failed run keeps every output written so far valid, and its report says it failed.
+
+use crate::io::plot;
+use crate::io::profile::{self, Binned};
+use crate::io::report::{Counts, ErrorPoint, Invariants, Report, TimeStepStats};
+use crate::io::{write_atomic, xdmf, Snapshot};
+use crate::lang::diagnostics::{Code, Diagnostic};
+use crate::lower::particles::Kind;
+use crate::lower::{AnyLowered, Lowered};
+use crate::math::Vector;
+use crate::solver::{measure, Simulation};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Threads (0: all cores).
+    pub threads: usize,
+    /// Progress on stderr.
+    pub progress: bool,
+    /// Write HDF5 snapshots when the scene asks for them.
+    pub snapshots: bool,
+    /// The scenario file, for the report.
+    pub file: String,
+    /// Stop after this simulated time instead of the scene's `until`.
+    pub until: Option<f64>,
+}
+
+/// What a run produced: its report, and the diagnostic that stopped it if it failed.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The report (also written as `report.json`).
+    pub report: Report,
+    /// Why the run stopped early.
+    pub failure: Option<Diagnostic>,
+}
+
+fn output_error(path: &std::path::Path, e: impl std::fmt::Display, origin: crate::lang::source::Span) -> Diagnostic {
+    Diagnostic::error(Code::OutputFailed, origin, format!("cannot write {}: {e}", path.display()), "this output")
+        .with_help("check that the output folder is writable and the disk has room")
+}
+
+/// Runs a lowered scene in a thread pool of `opts.threads`.
+pub fn run(lowered: &AnyLowered, opts: &RunOptions) -> Result<Outcome, Diagnostic> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if opts.threads > 0 {
+        builder = builder.num_threads(opts.threads);
+    }
+    let span = match lowered {
+        AnyLowered::D2(l) => l.run.origin,
+        AnyLowered::D3(l) => l.run.origin,
+    };
+    let pool = builder.build().map_err(|e| {
+        Diagnostic::error(Code::OutputFailed, span, format!("cannot start {} threads: {e}", opts.threads), "this run")
+            .with_help("use fewer threads")
+    })?;
+    // Running inside the pool keeps the stepping loop on a worker thread, so each parallel pass is
+    // a fork-join within the pool rather than a hand-off from outside it.
+    pool.install(|| match lowered {
+        AnyLowered::D2(l) => run_dim(l, opts, pool.current_num_threads()),
+        AnyLowered::D3(l) => run_dim(l, opts, pool.current_num_threads()),
+    })
+}
+
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    until: f64,
+}
+
+impl Progress {
+    fn new(enabled: bool, until: f64) -> Self {
+        let bar = (enabled && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% t={msg} eta {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Progress { bar, until }
+    }
+
+    fn update(&self, enabled: bool, t: f64, steps: u64, rate: f64, err: Option<f64>, at_output: bool) {
+        let err = err.map(|e| format!("  error {:.3}%", 100.0 * e)).unwrap_or_default();
+        let msg = format!("{t:.4e} s  step {steps}  {rate:.0} steps/s{err}");
+        match &self.bar {
+            Some(b) => {
+                b.set_position((1000.0 * t / self.until).clamp(0.0, 1000.0) as u64);
+                b.set_message(msg);
+            }
+            None if enabled && at_output => eprintln!("{:5.1}%  {msg}", 100.0 * t / self.until),
+            None => {}
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Result<Outcome, Diagnostic> {
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| output_error(out, e, l.run.origin))?;
+    let until = opts.until.unwrap_or(l.run.until);
+    let every = l.output.every.min(until);
+    let reference = l.references.iter().find(|r| crate::physics::reference::peak_speed(&r.kind).is_some());
+    let phase_names: Vec<String> = l.phases.iter().map(|p| p.name.clone()).collect();
+    let mut outputs: Vec<String> = Vec::new();
+
+    #[cfg(feature = "hdf5")]
+    let mut h5 = if l.output.snapshot && opts.snapshots {
+        let path = out.join("snapshots.h5");
+        outputs.push("snapshots.h5".into());
+        outputs.push("snapshots.xmf".into());
+        Some(crate::io::hdf5::H5Writer::create(&path, &phase_names).map_err(|e| output_error(&path, e, l.run.origin))?)
+    } else {
+        None
+    };
+    let mut xmf_steps: Vec<xdmf::XdmfStep> = Vec::new();
+    let mut series: Vec<Vec<Binned>> = vec![Vec::new(); l.output.profiles.len()];
+    let mut errors: Vec<ErrorPoint> = Vec::new();
+
+    let mut sim = Simulation::new(l)?;
+    let fluid = sim.fluid_count();
+    let mass0: f64 = (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+    let progress = Progress::new(opts.progress, until);
+    let mut stepping = 0.0f64;
+    let (mut dt_min, mut dt_max, mut dt_first) = (f64::INFINITY, 0.0f64, None);
+    let mut failure: Option<Diagnostic> = None;
+    let mut k = 0u64;
+    let profile_name = |p: &crate::lang::scene::Profile| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
+
+    loop {
+        // Output at t = k · every (and at the end).
+        let snap = Snapshot::of(&sim);
+        #[cfg(feature = "hdf5")]
+        if let Some(w) = h5.as_mut() {
+            let path = out.join("snapshots.h5");
+            let group = format!("Step#{}", w.steps());
+            w.write(&snap).map_err(|e| output_error(&path, e, l.run.origin))?;
+            xmf_steps.push(xdmf::XdmfStep { group, time: snap.time, count: snap.len() });
+            let xmf = out.join("snapshots.xmf");
+            write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &xmf_steps)).map_err(|e| output_error(&xmf, e, l.run.origin))?;
+        }
+        let err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
+        if let Some(e) = &err {
+            errors.push(ErrorPoint { t: e.t, wall_s: stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
+        }
+        for (p, s) in l.output.profiles.iter().zip(series.iter_mut()) {
+            let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
+            s.push(profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind)));
+            let path = out.join(format!("{}.csv", profile_name(p)));
+            write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
+        }
+        let rate = if stepping > 0.0 { sim.steps as f64 / stepping } else { 0.0 };
+        progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
+        let report = build_report(l, opts, &sim, threads, fluid, mass0, stepping, errors.clone(), &outputs, "running", None, (dt_first, dt_min, dt_max));
+        write_report(out, &report, l.run.origin)?;
+
+        if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop_condition(l, &sim) {
+            break;
+        }
+        k += 1;
+        let next = (k as f64 * every).min(until);
+        let t0 = Instant::now();
+        while sim.time < next * (1.0 - 1e-12) {
+            if let Err(d) = sim.step_until(next) {
+                failure = Some(d);
+                break;
+            }
+            dt_first.get_or_insert(sim.dt);
+            dt_min = dt_min.min(sim.dt);
+            dt_max = dt_max.max(sim.dt);
+            if progress.bar.is_some() && sim.steps % 256 == 0 {
+                let el = stepping + t0.elapsed().as_secs_f64();
+                progress.update(opts.progress, sim.time, sim.steps, sim.steps as f64 / el.max(1e-9), None, false);
+            }
+        }
+        stepping += t0.elapsed().as_secs_f64();
+    }
+    progress.finish();
+
+    for (p, s) in l.output.profiles.iter().zip(&series) {
+        let name = profile_name(p);
+        outputs.push(format!("{name}.csv"));
+        if l.output.plots.iter().any(|x| x == "profile") {
+            let path = out.join(format!("{name}.svg"));
+            plot::profiles(&path, &format!("{}: {} along {}", l.name, p.quantity, ["x", "y", "z"][p.along]), &p.quantity, ["x", "y", "z"][p.along], s)
+                .map_err(|e| output_error(&path, e, p.origin))?;
+            outputs.push(format!("{name}.svg"));
+        }
+    }
+    if !errors.is_empty() {
+        let path = out.join("error.svg");
+        let pts: Vec<(f64, f64)> = errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
+        plot::loglog(&path, &format!("{}: error against the exact solution", l.name), "t (s)", "relative L2 error", false, &[("L2".to_string(), pts)])
+            .map_err(|e| output_error(&path, e, l.run.origin))?;
+        outputs.push("error.svg".into());
+    }
+    outputs.push("report.json".into());
+    let status = if failure.is_some() { "failed" } else { "completed" };
+    let report = build_report(l, opts, &sim, threads, fluid, mass0, stepping, errors, &outputs, status, failure.as_ref(), (dt_first, dt_min, dt_max));
+    write_report(out, &report, l.run.origin)?;
+    Ok(Outcome { report, failure })
+}
+
+fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> bool {
+    l.run.stop_if.iter().any(|s| {
+        let v = match s.quantity.as_str() {
+            "kinetic_energy" => sim.kinetic_energy(),
+            "max_speed" => (0..sim.state.len())
+                .filter(|&i| sim.state.kind[i] == Kind::Fluid)
+                .map(|i| sim.state.vel[i].length())
+                .fold(0.0, f64::max),
+            "max_density_error" => max_density_error(sim),
+            "error" => l
+                .references
+                .iter()
+                .find_map(|r| measure::profile_error(sim, &r.kind))
+                .and_then(|e| e.l2_rel)
+                .unwrap_or(f64::NAN),
+            _ => f64::NAN,
+        };
+        if s.above {
+            v > s.value
+        } else {
+            v < s.value
+        }
+    })
+}
+
+fn max_density_error<V: Vector>(sim: &Simulation<V>) -> f64 {
+    let s = &sim.state;
+    (0..s.len())
+        .filter(|&i| s.kind[i] == Kind::Fluid)
+        .map(|i| (s.rho[i] / sim.phases[s.group[i] as usize].rho0 - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+fn write_report(out: &std::path::Path, r: &Report, origin: crate::lang::source::Span) -> Result<(), Diagnostic> {
+    let path = out.join("report.json");
+    let text = serde_json::to_string_pretty(r).map_err(|e| output_error(&path, e, origin))?;
+    write_atomic(&path, &(text + "\n")).map_err(|e| output_error(&path, e, origin))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_report<V: Vector>(
+    l: &Lowered<V>,
+    opts: &RunOptions,
+    sim: &Simulation<V>,
+    threads: usize,
+    fluid: usize,
+    mass0: f64,
+    stepping: f64,
+    errors: Vec<ErrorPoint>,
+    outputs: &[String],
+    status: &str,
+    failure: Option<&Diagnostic>,
+    dts: (Option<f64>, f64, f64),
+) -> Report {
+    let total = sim.state.len();
+    let mass: f64 = (0..total).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+    let m = sim.momentum();
+    Report {
+        status: status.to_string(),
+        failure: failure.map(|d| d.message.clone()),
+        failure_code: failure.map(|d| d.code.as_str().to_string()),
+        scenario: l.name.clone(),
+        file: opts.file.clone(),
+        dimension: V::DIM,
+        particles: Counts { fluid, wall: total - fluid, total },
+        threads,
+        steps: sim.steps,
+        simulated_time: sim.time,
+        time_step: TimeStepStats {
+            mode: if l.time_step.fixed { "fixed".into() } else { "auto".into() },
+            first: dts.0.unwrap_or(l.time_step.dt),
+            min: if dts.1.is_finite() { dts.1 } else { l.time_step.dt },
+            max: if dts.2 > 0.0 { dts.2 } else { l.time_step.dt },
+            binding: sim.binding.name().to_string(),
+        },
+        wall_time_s: stepping,
+        particle_steps_per_s: if stepping > 0.0 { total as f64 * sim.steps as f64 / stepping } else { 0.0 },
+        reference: l.references.first().map(|r| r.kind.name().to_string()),
+        final_error: errors.last().cloned(),
+        errors,
+        invariants: Invariants {
+            mass_change: if mass0 > 0.0 { (mass - mass0) / mass0 } else { 0.0 },
+            momentum: (0..V::DIM).map(|a| m.get(a)).collect(),
+            max_density_error: max_density_error(sim),
+            kinetic_energy: sim.kinetic_energy(),
+        },
+        outputs: outputs.to_vec(),
+    }
+}
