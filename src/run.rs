@@ -130,7 +130,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
 
     let mut sim = Simulation::new(l)?;
     let fluid = sim.fluid_count();
-    let mass0: f64 = (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+    let mass0: f64 =
+        (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
     let progress = Progress::new(opts.progress, until);
     let mut stepping = 0.0f64;
     let (mut dt_min, mut dt_max, mut dt_first) = (f64::INFINITY, 0.0f64, None);
@@ -148,7 +149,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             w.write(&snap).map_err(|e| output_error(&path, e, l.run.origin))?;
             xmf_steps.push(xdmf::XdmfStep { group, time: snap.time, count: snap.len() });
             let xmf = out.join("snapshots.xmf");
-            write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &xmf_steps)).map_err(|e| output_error(&xmf, e, l.run.origin))?;
+            write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &xmf_steps))
+                .map_err(|e| output_error(&xmf, e, l.run.origin))?;
         }
         let err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
         if let Some(e) = &err {
@@ -162,7 +164,20 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         }
         let rate = if stepping > 0.0 { sim.steps as f64 / stepping } else { 0.0 };
         progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
-        let report = build_report(l, opts, &sim, threads, fluid, mass0, stepping, errors.clone(), &outputs, "running", None, (dt_first, dt_min, dt_max));
+        let report = build_report(
+            l,
+            opts,
+            &sim,
+            threads,
+            fluid,
+            mass0,
+            stepping,
+            errors.clone(),
+            &outputs,
+            "running",
+            None,
+            (dt_first, dt_min, dt_max),
+        );
         write_report(out, &report, l.run.origin)?;
 
         if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop_condition(l, &sim) {
@@ -193,21 +208,47 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         outputs.push(format!("{name}.csv"));
         if l.output.plots.iter().any(|x| x == "profile") {
             let path = out.join(format!("{name}.svg"));
-            plot::profiles(&path, &format!("{}: {} along {}", l.name, p.quantity, ["x", "y", "z"][p.along]), &p.quantity, ["x", "y", "z"][p.along], s)
-                .map_err(|e| output_error(&path, e, p.origin))?;
+            plot::profiles(
+                &path,
+                &format!("{}: {} along {}", l.name, p.quantity, ["x", "y", "z"][p.along]),
+                &p.quantity,
+                ["x", "y", "z"][p.along],
+                s,
+            )
+            .map_err(|e| output_error(&path, e, p.origin))?;
             outputs.push(format!("{name}.svg"));
         }
     }
     if !errors.is_empty() {
         let path = out.join("error.svg");
         let pts: Vec<(f64, f64)> = errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
-        plot::loglog(&path, &format!("{}: error against the exact solution", l.name), "t (s)", "relative L2 error", false, &[("L2".to_string(), pts)])
-            .map_err(|e| output_error(&path, e, l.run.origin))?;
+        plot::loglog(
+            &path,
+            &format!("{}: error against the exact solution", l.name),
+            "t (s)",
+            "relative L2 error",
+            false,
+            &[("L2".to_string(), pts)],
+        )
+        .map_err(|e| output_error(&path, e, l.run.origin))?;
         outputs.push("error.svg".into());
     }
     outputs.push("report.json".into());
     let status = if failure.is_some() { "failed" } else { "completed" };
-    let report = build_report(l, opts, &sim, threads, fluid, mass0, stepping, errors, &outputs, status, failure.as_ref(), (dt_first, dt_min, dt_max));
+    let report = build_report(
+        l,
+        opts,
+        &sim,
+        threads,
+        fluid,
+        mass0,
+        stepping,
+        errors,
+        &outputs,
+        status,
+        failure.as_ref(),
+        (dt_first, dt_min, dt_max),
+    );
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
 }

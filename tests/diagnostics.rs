@@ -40,9 +40,20 @@ fn every_code_in_the_catalogue_has_a_test() {
             covered.extend(common::expected_codes(&std::fs::read_to_string(&p).unwrap()));
         }
     }
-    for c in
-        ["sdpd::parse::not_utf8", "sdpd::parse::too_large", "sdpd::check::unknown_set", "sdpd::lower::out_of_memory"]
-    {
+    // Tested from code: here (not_utf8, too_large, unknown_set, out_of_memory), in tests/solver.rs
+    // (the run guard and unsupported stages) and in tests/golden.rs (output_failed).
+    for c in [
+        "sdpd::parse::not_utf8",
+        "sdpd::parse::too_large",
+        "sdpd::check::unknown_set",
+        "sdpd::lower::out_of_memory",
+        "sdpd::run::non_finite",
+        "sdpd::run::density_out_of_range",
+        "sdpd::run::wall_penetration",
+        "sdpd::run::momentum_drift",
+        "sdpd::run::unsupported",
+        "sdpd::run::output_failed",
+    ] {
         covered.insert(c.to_string());
     }
     let missing: Vec<&str> = Code::ALL.iter().map(|c| c.as_str()).filter(|c| !covered.contains(*c)).collect();

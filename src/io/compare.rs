@@ -31,7 +31,15 @@ fn compare_json(a: &Path, b: &Path, rtol: f64, atol: f64, limit: usize) -> Resul
     Ok(out)
 }
 
-fn walk(a: &serde_json::Value, b: &serde_json::Value, path: &str, rtol: f64, atol: f64, limit: usize, out: &mut Vec<String>) {
+fn walk(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    path: &str,
+    rtol: f64,
+    atol: f64,
+    limit: usize,
+    out: &mut Vec<String>,
+) {
     use serde_json::Value;
     if out.len() >= limit {
         return;

@@ -16,7 +16,8 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -31,7 +32,8 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
     } else {
         (0..6).map(|k| &series[(k * (series.len() - 1)) / 5]).collect()
     };
-    let (xlo, xhi) = finite_range(pick.iter().flat_map(|b| b.mean.iter().copied().chain(b.exact.iter().flatten().copied())));
+    let (xlo, xhi) =
+        finite_range(pick.iter().flat_map(|b| b.mean.iter().copied().chain(b.exact.iter().flatten().copied())));
     let (ylo, yhi) = finite_range(pick.iter().flat_map(|b| b.centre.iter().copied()));
     let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -59,13 +61,22 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
         }
         chart
             .draw_series(
-                b.mean.iter().zip(&b.centre).filter(|(m, _)| m.is_finite()).map(|(&x, &y)| Circle::new((x, y), 3, c.filled())),
+                b.mean
+                    .iter()
+                    .zip(&b.centre)
+                    .filter(|(m, _)| m.is_finite())
+                    .map(|(&x, &y)| Circle::new((x, y), 3, c.filled())),
             )
             .map_err(|e| e.to_string())?
             .label(format!("t = {:.3e} s", b.time))
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }
 
@@ -78,7 +89,8 @@ pub fn loglog(
     log_x: bool,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|(x, y)| *y > 0.0 && x.is_finite() && (!log_x || *x > 0.0));
+    let pts =
+        || series.iter().flat_map(|s| s.1.iter()).filter(|(x, y)| *y > 0.0 && x.is_finite() && (!log_x || *x > 0.0));
     let (mut xlo, mut xhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.0), h.max(p.0)));
     let (mut ylo, mut yhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.1), h.max(p.1)));
     if !xlo.is_finite() {

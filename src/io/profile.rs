@@ -40,14 +40,7 @@ pub fn quantity(s: &Snapshot, q: &str, i: usize) -> f64 {
 /// Bins a snapshot. `lo`/`hi` bound the axis (the space's box), `spacing` sets the default bin count
 /// (one bin per particle row). With `at`, only particles within one spacing of that coordinate on
 /// the slab axis (the other in-plane axis: x, or y when binning along x) are used.
-pub fn bin(
-    s: &Snapshot,
-    spec: &Profile,
-    lo: f64,
-    hi: f64,
-    spacing: f64,
-    reference: Option<&ReferenceKind>,
-) -> Binned {
+pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, reference: Option<&ReferenceKind>) -> Binned {
     let nb = spec.bins.map(|b| b as usize).unwrap_or_else(|| (((hi - lo) / spacing).round() as usize).max(1));
     let width = (hi - lo) / nb as f64;
     let mut sum = vec![0.0; nb];

@@ -34,14 +34,17 @@ pub fn render(h5_name: &str, dim: usize, steps: &[XdmfStep]) -> String {
         };
         let _ = writeln!(o, "   <Grid Name=\"{}\" GridType=\"Uniform\">", s.group);
         let _ = writeln!(o, "    <Time Value=\"{:.17e}\"/>", s.time);
-        let _ = writeln!(o, "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>");
+        let _ =
+            writeln!(o, "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>");
         let _ = writeln!(o, "    <Geometry GeometryType=\"{geometry}\">");
         let _ = writeln!(o, "     {}", item("position", &format!("{n} {dim}"), "Float"));
         let _ = writeln!(o, "    </Geometry>");
         let _ = writeln!(o, "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">");
         let _ = writeln!(o, "     {}", item("velocity", &format!("{n} {dim}"), "Float"));
         let _ = writeln!(o, "    </Attribute>");
-        for (name, ty) in [("rho", "Float"), ("p", "Float"), ("mass", "Float"), ("id", "Int"), ("kind", "Int"), ("phase", "Int")] {
+        for (name, ty) in
+            [("rho", "Float"), ("p", "Float"), ("mass", "Float"), ("id", "Int"), ("kind", "Int"), ("phase", "Int")]
+        {
             let _ = writeln!(o, "    <Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Node\">");
             let _ = writeln!(o, "     {}", item(name, &n.to_string(), ty));
             let _ = writeln!(o, "    </Attribute>");

@@ -29,12 +29,16 @@ pub enum Field {
     InterfaceStress,
     /// Cell index and sort permutation for the neighbour search (2 u32).
     CellIndex,
+    /// Verlet neighbour list: index and W'/r per entry, and the positions at the last build.
+    NeighbourList,
 }
 
 impl Field {
-    /// Bytes per particle in dimension `dim` with `phases` phases.
-    pub fn bytes(self, dim: usize, phases: usize) -> usize {
+    /// Bytes per particle in dimension `dim` with `phases` phases and about `neighbours` list
+    /// entries per particle.
+    pub fn bytes(self, dim: usize, phases: usize, neighbours: usize) -> usize {
         match self {
+            Field::NeighbourList => 12 * neighbours + 8 * dim + 4,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
             Field::ColourGradient => 8 * dim * phases.saturating_sub(1),
@@ -56,6 +60,7 @@ impl Field {
             Field::ColourGradient => "colour_gradient",
             Field::InterfaceStress => "interface_stress",
             Field::CellIndex => "cell_index",
+            Field::NeighbourList => "neighbour_list",
         }
     }
 }
@@ -130,7 +135,7 @@ impl Stage {
     /// The fields this stage writes or reads beyond the core arrays.
     pub fn fields(&self) -> &'static [Field] {
         match self {
-            Stage::NeighbourSearch => &[Field::CellIndex],
+            Stage::NeighbourSearch => &[Field::CellIndex, Field::NeighbourList],
             Stage::DensitySummation => &[Field::NumberDensity, Field::Density],
             Stage::Continuity => &[Field::NumberDensity, Field::Density, Field::DensityRate],
             Stage::EquationOfState => &[Field::Pressure],

@@ -34,11 +34,7 @@ mod tests {
     #[test]
     fn inverse_round_trips() {
         for kind in [EosKind::Linear, EosKind::Tait { gamma: 7.0 }] {
-            let eos = Eos {
-                kind,
-                sound_speed: 2.5e-4,
-                background_pressure: 0.01,
-            };
+            let eos = Eos { kind, sound_speed: 2.5e-4, background_pressure: 0.01 };
             for rho in [990.0, 1000.0, 1012.5] {
                 let p = pressure(&eos, 1000.0, rho);
                 assert!((density(&eos, 1000.0, p) - rho).abs() < 1e-9 * rho);

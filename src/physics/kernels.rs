@@ -189,7 +189,7 @@ mod tests {
                     let r = i as f64 * k.support() / 60.0;
                     let (w, dwr) = k.w_and_dw_over_r(r);
                     assert!((w - k.w(r)).abs() <= 1e-12 * k.w(0.0), "{kind:?} W at {r}");
-                    assert!((dwr - k.dw(r) / r).abs() <= 1e-12 * scale / k.h, "{kind:?} W'/r at {r}");
+                    assert!((dwr - k.dw(r) / r).abs() <= 1e-12 * k.dw(k.h).abs() / k.h, "{kind:?} W'/r at {r}");
                 }
             }
         }

@@ -32,7 +32,8 @@ pub fn poiseuille(l: f64, f: f64, nu: f64, y: f64, t: f64) -> f64 {
         let decay = (-k * k * PI * PI * nu * t / (l * l)).exp();
         let term = 4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3)) * (k * PI * y / l).sin() * decay;
         sum += term;
-        if decay < 1e-18 || (4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3))) < 1e-17 * steady.abs().max(f * l * l / nu) {
+        if decay < 1e-18 || (4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3))) < 1e-17 * steady.abs().max(f * l * l / nu)
+        {
             break;
         }
     }
@@ -142,7 +143,9 @@ mod tests {
         // Poiseuille: no slip at both walls, stress continuous, one viscosity gives the parabola.
         let f = 0.2;
         assert!(two_layer_poiseuille(L, a, f, eta1, eta2, 0.0).abs() < 1e-18);
-        assert!(two_layer_poiseuille(L, a, f, eta1, eta2, L).abs() < 1e-12 * two_layer_poiseuille(L, a, f, eta1, eta2, a));
+        assert!(
+            two_layer_poiseuille(L, a, f, eta1, eta2, L).abs() < 1e-12 * two_layer_poiseuille(L, a, f, eta1, eta2, a)
+        );
         let d1 = (two_layer_poiseuille(L, a, f, eta1, eta2, a) - two_layer_poiseuille(L, a, f, eta1, eta2, a - e)) / e;
         let d2 = (two_layer_poiseuille(L, a, f, eta1, eta2, a + e) - two_layer_poiseuille(L, a, f, eta1, eta2, a)) / e;
         assert!((eta1 * d1 - eta2 * d2).abs() < 1e-4 * (eta1 * d1).abs());

@@ -62,7 +62,8 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     }
     if sim.walls.is_empty() && sim.phases.iter().all(|p| p.g == V::ZERO) && sim.periodic[..dim].iter().all(|p| *p) {
         let m = sim.momentum();
-        let scale: f64 = (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| s.mass[i] * s.vel[i].length()).sum();
+        let scale: f64 =
+            (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| s.mass[i] * s.vel[i].length()).sum();
         let drift = (m - sim.momentum0).length();
         if drift > 1e-9 * scale.max(f64::MIN_POSITIVE) && drift > 0.0 {
             return Err(Diagnostic::error(
@@ -87,12 +88,12 @@ fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
     let s = &sim.state;
     let ph = &sim.phases[s.group[i] as usize];
     let at = format!(
-        "step {}, t = {:.6e} s, particle {} (phase {}) at {:?}",
+        "step {}, t = {:.6e} s, particle {} (phase {}) at ({}) m",
         sim.steps,
         sim.time,
         s.id[i],
         ph.name,
-        (0..V::DIM).map(|a| format!("{:.4e}", s.pos[i].get(a))).collect::<Vec<_>>()
+        (0..V::DIM).map(|a| format!("{:.4e}", s.pos[i].get(a))).collect::<Vec<_>>().join(", ")
     );
     match f {
         Fault::NonFinite(q) => Diagnostic::error(

@@ -18,8 +18,8 @@ use crate::lower::schedule::{ForceTerm, Stage};
 use crate::lower::timestep::Limit;
 use crate::lower::Lowered;
 use crate::math::Vector;
-use crate::physics::kernels::Kernel;
 use crate::physics::eos;
+use crate::physics::kernels::Kernel;
 use crate::physics::terms::wall_adami2012::WallSums;
 use crate::physics::terms::{body_force, density_summation, pressure_gradient, viscous};
 use neighbours::{CellList, VerletList};
@@ -363,7 +363,8 @@ impl<V: Vector> Simulation<V> {
     /// their exact times).
     pub fn step_until(&mut self, t_end: f64) -> Result<(), Diagnostic> {
         let mut dt = self.choose_dt();
-        if self.time + dt > t_end {
+        let clamped = self.time + dt >= t_end;
+        if clamped {
             dt = t_end - self.time;
         }
         self.dt = dt;
@@ -383,20 +384,20 @@ impl<V: Vector> Simulation<V> {
                     } else {
                         *x += walls[*g as usize].velocity * dt;
                     }
-                    for ax in 0..V::DIM {
-                        if periodic[ax] {
-                            let lo = min.get(ax);
-                            let len = max.get(ax) - lo;
-                            let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
-                            if y >= lo + len {
-                                y = lo;
-                            }
-                            x.set(ax, y);
+                    for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
+                        let lo = min.get(ax);
+                        let len = max.get(ax) - lo;
+                        let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
+                        // rem_euclid can round up to `len` itself for a tiny negative offset.
+                        if y >= lo + len {
+                            y = lo;
                         }
+                        x.set(ax, y);
                     }
                 });
         }
-        self.time += dt;
+        // A step shortened to reach `t_end` lands on it exactly, so outputs carry their nominal times.
+        self.time = if clamped { t_end } else { self.time + dt };
         self.evaluate(dt);
         let s = &mut self.state;
         s.vel.par_iter_mut().zip(s.acc.par_iter()).zip(s.kind.par_iter()).for_each(|((v, a), k)| {

@@ -214,7 +214,7 @@ impl<V: Vector> VerletList<V> {
         let half2 = 0.25 * self.skin * self.skin;
         pos.par_iter().zip(self.built.par_iter()).any(|(&p, &b)| {
             let d2 = cells.delta(p, b).length_squared();
-            !(d2 <= half2)
+            d2.is_nan() || d2 > half2
         })
     }
 

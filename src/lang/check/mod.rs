@@ -553,9 +553,10 @@ impl Cx {
                 if let (Some(old), Some(new)) = (&v, &nv) {
                     if old.dim() != new.dim() || std::mem::discriminant(old) != std::mem::discriminant(new) {
                         agrees = false;
+                        let code = if old.dim() == new.dim() { Code::WrongKind } else { Code::DimensionMismatch };
                         self.err(
                             Diagnostic::error(
-                                Code::DimensionMismatch,
+                                code,
                                 o.value.span,
                                 format!(
                                     "`--set {}` gives {}, but the scenario binds {}",
@@ -566,7 +567,7 @@ impl Cx {
                                 "the new value",
                             )
                             .with_label(value.span, "the scenario's value")
-                            .with_help("give the new value in the same unit dimension"),
+                            .with_help("give the new value in the same form and unit dimension as the scenario's"),
                         );
                     }
                 }
