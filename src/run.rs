@@ -210,7 +210,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             let path = out.join(format!("{name}.svg"));
             plot::profiles(
                 &path,
-                &format!("{}: {} along {}", l.name, p.quantity, ["x", "y", "z"][p.along]),
+                &format!("{}: {} along {} (markers: sdpd, lines: exact)", l.name, p.quantity, ["x", "y", "z"][p.along]),
                 &p.quantity,
                 ["x", "y", "z"][p.along],
                 s,
