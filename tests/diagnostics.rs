@@ -115,6 +115,7 @@ fn memory_cap_refuses_with_estimate() {
 #[test]
 fn the_readme_lists_every_code() {
     let readme = std::fs::read_to_string("README.md").unwrap();
-    let missing: Vec<&str> = Code::ALL.iter().map(|c| c.as_str()).filter(|c| !readme.contains(&format!("`{c}`"))).collect();
+    let missing: Vec<&str> =
+        Code::ALL.iter().map(|c| c.as_str()).filter(|c| !readme.contains(&format!("`{c}`"))).collect();
     assert!(missing.is_empty(), "README.md lacks {missing:?}");
 }
