@@ -77,7 +77,7 @@ fn measure<V: crate::math::Vector>(l: &crate::lower::Lowered<V>, steps: u64) -> 
     let mut pairs = 0u64;
     for _ in 0..steps {
         sim.step().ok()?;
-        pairs += 2 * sim.pairs;
+        pairs += sim.pairs;
     }
     let el = t0.elapsed().as_secs_f64();
     let n = sim.state.len();

@@ -29,7 +29,7 @@ pub enum Field {
     InterfaceStress,
     /// Cell index and sort permutation for the neighbour search (2 u32).
     CellIndex,
-    /// Verlet neighbour list: index and W'/r per entry, and the positions at the last build.
+    /// Verlet pair list with its per-pair buffers, and the positions at the last build.
     NeighbourList,
 }
 
@@ -38,7 +38,9 @@ impl Field {
     /// entries per particle.
     pub fn bytes(self, dim: usize, phases: usize, neighbours: usize) -> usize {
         match self {
-            Field::NeighbourList => 12 * neighbours + 8 * dim + 4,
+            // Per unordered pair: the pair (2 u32), its lower-slot index (u32), (W, W'/r) and the
+            // pair force; each particle holds half of its `neighbours` entries' pairs.
+            Field::NeighbourList => (28 + 8 * dim) * neighbours / 2 + 8 * dim + 8,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
             Field::ColourGradient => 8 * dim * phases.saturating_sub(1),

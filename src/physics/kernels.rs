@@ -97,6 +97,17 @@ impl Kernel {
     }
 }
 
+/// `max(x, 0)` as a single compare-select (f64::max also orders NaNs, which costs more and is not
+/// needed here).
+#[inline(always)]
+fn ramp(x: f64) -> f64 {
+    if x > 0.0 {
+        x
+    } else {
+        0.0
+    }
+}
+
 impl Kernel {
     /// `(W(r), W'(r) / r)` together, without branches: both vanish at and beyond the support, so a
     /// neighbour-list entry outside it contributes exactly zero. `r` must be positive.
@@ -105,23 +116,23 @@ impl Kernel {
         let q = r * self.inv_h;
         match self.kind {
             KernelKind::Quintic => {
-                let t3 = (3.0 - q).max(0.0);
-                let t2 = (2.0 - q).max(0.0);
-                let t1 = (1.0 - q).max(0.0);
+                let t3 = ramp(3.0 - q);
+                let t2 = ramp(2.0 - q);
+                let t1 = ramp(1.0 - q);
                 let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
                 let w = self.norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
                 let dw = -5.0 * self.norm * self.inv_h * (a3 - 6.0 * a2 + 15.0 * a1);
                 (w, dw / r)
             }
             KernelKind::WendlandC2 => {
-                let t = (1.0 - 0.5 * q).max(0.0);
+                let t = ramp(1.0 - 0.5 * q);
                 let t3 = t * t * t;
                 // dW/dr / r = -5 q t³ / (h r) = -5 t³ / h²: no division by r.
                 (self.norm * t3 * t * (2.0 * q + 1.0), -5.0 * self.norm * t3 * self.inv_h * self.inv_h)
             }
             KernelKind::CubicSpline => {
-                let t2 = (2.0 - q).max(0.0);
-                let t1 = (1.0 - q).max(0.0);
+                let t2 = ramp(2.0 - q);
+                let t1 = ramp(1.0 - q);
                 let w = self.norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
                 let dwdq = self.norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
                 (w, dwdq * self.inv_h / r)

@@ -153,7 +153,7 @@ pub struct Simulation<V: Vector> {
     pub dt: f64,
     /// The limit that bound the last step.
     pub binding: Limit,
-    /// Pairs within the support in the last neighbour pass (each counted from both sides).
+    /// Unordered pairs within the support at the last evaluation.
     pub pairs: u64,
     /// Phase constants.
     pub phases: Vec<PhaseConst<V>>,
@@ -178,8 +178,14 @@ pub struct Simulation<V: Vector> {
     c_max: f64,
     flags: Flags,
     cells: CellList,
-    /// The Verlet neighbour lists.
+    /// The Verlet pair lists.
     pub list: VerletList<V>,
+    /// (W, W'/r) of each pair.
+    wd: Vec<[f64; 2]>,
+    /// Peak fluid speed after the last step.
+    vmax: f64,
+    /// Pressure and viscous force of each pair on its first particle.
+    fpair: Vec<V>,
 }
 
 /// Verlet-list skin as a fraction of the kernel support.
@@ -324,8 +330,11 @@ impl<V: Vector> Simulation<V> {
             flags,
             cells,
             list: VerletList::new(skin),
+            wd: Vec::new(),
+            vmax: 0.0,
+            fpair: Vec::new(),
         };
-        sim.evaluate(0.0);
+        sim.evaluate(0.0, 0.0, true);
         Ok(sim)
     }
 
@@ -335,12 +344,7 @@ impl<V: Vector> Simulation<V> {
         if let Some(dt) = self.fixed_dt {
             return dt;
         }
-        let s = &self.state;
-        let vmax = (0..s.len())
-            .into_par_iter()
-            .filter(|&i| s.kind[i] == Kind::Fluid)
-            .map(|i| s.vel[i].length())
-            .reduce(|| 0.0, f64::max);
+        let vmax = self.vmax;
         let vwall = self.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
         let acoustic = 0.25 * self.kernel.h / (self.c_max + vmax.max(vwall));
         let (mut binding, mut dt) = (Limit::Acoustic, acoustic);
@@ -368,43 +372,53 @@ impl<V: Vector> Simulation<V> {
             dt = t_end - self.time;
         }
         self.dt = dt;
-        {
-            let s = &mut self.state;
-            let walls = &self.walls;
-            let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
-            s.vel
-                .par_iter_mut()
-                .zip(s.pos.par_iter_mut())
-                .zip(s.acc.par_iter())
-                .zip(s.kind.par_iter().zip(s.group.par_iter()))
-                .for_each(|(((v, x), a), (k, g))| {
-                    if *k == Kind::Fluid {
-                        *v += *a * (0.5 * dt);
-                        *x += *v * dt;
+        // Half kick and drift, measuring how far particles moved since the pair lists were built.
+        let s = &mut self.state;
+        let walls = &self.walls;
+        let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
+        let cells = &self.cells;
+        let built = self.list.built();
+        let fresh = built.len() == s.len();
+        let moved2 = s
+            .vel
+            .par_iter_mut()
+            .zip(s.pos.par_iter_mut())
+            .zip(s.acc.par_iter())
+            .zip(s.kind.par_iter().zip(s.group.par_iter()))
+            .enumerate()
+            .map(|(i, (((v, x), a), (k, g)))| {
+                if *k == Kind::Fluid {
+                    *v += *a * (0.5 * dt);
+                    *x += *v * dt;
+                } else {
+                    *x += walls[*g as usize].velocity * dt;
+                }
+                for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
+                    let lo = min.get(ax);
+                    let len = max.get(ax) - lo;
+                    let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
+                    // rem_euclid can round up to `len` itself for a tiny negative offset.
+                    if y >= lo + len {
+                        y = lo;
+                    }
+                    x.set(ax, y);
+                }
+                if fresh {
+                    let d2 = cells.delta(*x, built[i]).length_squared();
+                    if d2.is_nan() {
+                        f64::INFINITY
                     } else {
-                        *x += walls[*g as usize].velocity * dt;
+                        d2
                     }
-                    for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
-                        let lo = min.get(ax);
-                        let len = max.get(ax) - lo;
-                        let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
-                        // rem_euclid can round up to `len` itself for a tiny negative offset.
-                        if y >= lo + len {
-                            y = lo;
-                        }
-                        x.set(ax, y);
-                    }
-                });
-        }
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .reduce(|| 0.0, f64::max);
+        let stale = moved2 > 0.25 * self.list.skin * self.list.skin;
         // A step shortened to reach `t_end` lands on it exactly, so outputs carry their nominal times.
         self.time = if clamped { t_end } else { self.time + dt };
-        self.evaluate(dt);
-        let s = &mut self.state;
-        s.vel.par_iter_mut().zip(s.acc.par_iter()).zip(s.kind.par_iter()).for_each(|((v, a), k)| {
-            if *k == Kind::Fluid {
-                *v += *a * (0.5 * dt);
-            }
-        });
+        self.evaluate(dt, 0.5 * dt, stale);
         self.steps += 1;
         guard::check(self)
     }
@@ -412,9 +426,9 @@ impl<V: Vector> Simulation<V> {
     /// Neighbour search, density, EOS, walls and forces at the current positions. `dt` is the
     /// step just taken (0 at start), used to estimate the end-of-step velocity for the dissipative
     /// terms.
-    fn evaluate(&mut self, dt: f64) {
+    fn evaluate(&mut self, dt: f64, kick: f64, stale: bool) {
         let support = self.kernel.support();
-        if self.list.stale(&self.cells, &self.state.pos) {
+        if stale {
             let mut min = [0.0; 3];
             let mut max = [0.0; 3];
             for a in 0..V::DIM {
@@ -425,9 +439,13 @@ impl<V: Vector> Simulation<V> {
             if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.pos) {
                 self.state.permute(&perm);
             }
-            self.list.build(&self.cells, &self.state.pos, radius);
+            let solid: Vec<bool> = self.state.kind.iter().map(|k| *k == Kind::Wall).collect();
+            self.list.build(&self.cells, &self.state.pos, &solid, radius);
+            self.wd.resize(self.list.len(), [0.0; 2]);
+            self.fpair.resize(self.list.len(), V::ZERO);
         }
         let cells = &self.cells;
+        let list = &self.list;
         let kernel = self.kernel;
         let s2 = support * support;
         let w0 = kernel.w(0.0);
@@ -435,58 +453,56 @@ impl<V: Vector> Simulation<V> {
         let walls = &self.walls;
         let flags = self.flags;
 
-        // Number density of fluid particles with W'/r of each neighbour entry, and the dissipative
-        // velocity estimate.
-        let st = &mut self.state;
-        let (pos, kind, mass, vel, acc) = (&st.pos, &st.kind, &st.mass, &st.vel, &st.acc);
-        let segments = self.list.segments_mut();
-        let pairs: u64 = st
-            .sigma
+        // Kernel values of every pair, once per pair: (W, W'/r), both zero beyond the support.
+        let pos = &self.state.pos;
+        let pairs: u64 = self
+            .wd
             .par_iter_mut()
-            .zip(st.rho.par_iter_mut())
-            .zip(st.vdis.par_iter_mut())
-            .zip(segments)
-            .enumerate()
-            .map(|(i, (((sigma, rho), vd), (nbrs, dwr)))| {
-                if kind[i] != Kind::Fluid {
-                    return 0;
-                }
-                *vd = vel[i] + acc[i] * (0.5 * dt);
-                let pi = pos[i];
-                let mut sum = w0;
-                let mut count = 0u64;
-                for (&j, slot) in nbrs.iter().zip(dwr.iter_mut()) {
-                    let r2 = cells.delta(pi, pos[j as usize]).length_squared();
-                    let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
-                    sum += w;
-                    *slot = g;
-                    count += u64::from(r2 < s2);
-                }
-                *sigma = sum;
-                *rho = density_summation::density(mass[i], sum);
-                count
+            .zip(list.pairs.par_iter())
+            .map(|(wd, &[i, j])| {
+                let r2 = cells.delta(pos[i as usize], pos[j as usize]).length_squared();
+                let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
+                *wd = [w, g];
+                u64::from(r2 < s2)
             })
             .sum();
         self.pairs = pairs;
-        let list = &self.list;
+        let wd = &self.wd;
 
-        // Equation of state and volume of fluid particles.
+        // Number density, density, pressure and volume of fluid particles, and the dissipative
+        // velocity estimate.
         let st = &mut self.state;
-        let (kind, eos_phase, rho, sigma) = (&st.kind, &st.eos_phase, &st.rho, &st.sigma);
-        st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())).enumerate().for_each(
-            |(i, (p, (v2, pv2)))| {
-                if kind[i] == Kind::Fluid {
-                    let ph = &phases[eos_phase[i] as usize];
-                    *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
-                    let vol = 1.0 / sigma[i];
-                    *v2 = vol * vol;
-                    *pv2 = *p * *v2;
+        let (kind, mass, vel, acc, eos_phase) = (&st.kind, &st.mass, &st.vel, &st.acc, &st.eos_phase);
+        st.sigma
+            .par_iter_mut()
+            .zip(st.rho.par_iter_mut())
+            .zip(st.vdis.par_iter_mut())
+            .zip(st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())))
+            .enumerate()
+            .for_each(|(i, (((sigma, rho), vd), (p, (v2, pv2))))| {
+                if kind[i] != Kind::Fluid {
+                    return;
                 }
-            },
-        );
+                *vd = vel[i] + acc[i] * (0.5 * dt);
+                let mut sum = w0;
+                for &u in list.lower_of(i) {
+                    sum += wd[u as usize][0];
+                }
+                for u in list.upper_of(i) {
+                    sum += wd[u][0];
+                }
+                *sigma = sum;
+                *rho = density_summation::density(mass[i], sum);
+                let ph = &phases[eos_phase[i] as usize];
+                *p = eos::pressure(&ph.eos, ph.rho0, *rho);
+                let vol = 1.0 / sum;
+                *v2 = vol * vol;
+                *pv2 = *p * *v2;
+            });
 
-        // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours. Walls
-        // read only fluid values, so they are computed first and written after.
+        // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
+        // wall's pairs are all with fluid). Walls read only fluid values, so they are computed first
+        // and written after.
         if flags.walls {
             let st = &mut self.state;
             let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) =
@@ -497,16 +513,15 @@ impl<V: Vector> Simulation<V> {
                 .map(|w| {
                     let pw = pos[w];
                     let mut sums = WallSums::<V>::default();
-                    for &f in list.of(w) {
-                        let f = f as usize;
-                        if kind[f] != Kind::Fluid {
-                            continue;
-                        }
+                    let mut add = |f: usize, u: usize| {
                         let d = cells.delta(pw, pos[f]);
-                        let r2 = d.length_squared();
-                        if r2 < s2 {
-                            sums.add(kernel.w(r2.sqrt()), p_in[f], rho_in[f], d, vd_in[f]);
-                        }
+                        sums.add(wd[u][0], p_in[f], rho_in[f], d, vd_in[f]);
+                    };
+                    for &u in list.lower_of(w) {
+                        add(list.pairs[u as usize][0] as usize, u as usize);
+                    }
+                    for u in list.upper_of(w) {
+                        add(list.pairs[u][1] as usize, u);
                     }
                     let ph = &phases[eos_phase[w] as usize];
                     let vwall = walls[group[w] as usize].velocity;
@@ -526,36 +541,57 @@ impl<V: Vector> Simulation<V> {
             }
         }
 
-        // The fused pair loop: pressure gradient and viscous force, then the body force. W'/r comes
-        // from the density pass, zero beyond the support, so the loop has no branch on distance.
-        let st = &mut self.state;
-        let (pos, kind, group, mass, v2, pv2, eta, vd) =
-            (&st.pos, &st.kind, &st.group, &st.mass, &st.v2, &st.pv2, &st.eta, &st.vdis);
-        st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
-            if kind[i] != Kind::Fluid {
-                *a = V::ZERO;
-                return;
-            }
-            let pi = pos[i];
-            let (vi2, pvi2, eta_i, vdi) = (v2[i], pv2[i], eta[i], vd[i]);
-            let lo = list.offsets[i] as usize;
-            let hi = list.offsets[i + 1] as usize;
-            let mut f = V::ZERO;
-            for (&j, &dwr) in list.idx[lo..hi].iter().zip(&list.dwr[lo..hi]) {
-                let j = j as usize;
-                let d = cells.delta(pi, pos[j]);
-                // Walls (η = 0 here) take the fluid's viscosity; equal viscosities need no mean.
-                let eta_j = eta[j];
-                let eta_ij = if eta_j == eta_i || eta_j == 0.0 { eta_i } else { viscous::mean_viscosity(eta_i, eta_j) };
-                f += pressure_gradient::pair(pvi2, pv2[j], dwr, d);
-                f += viscous::pair(eta_ij, vi2 + v2[j], dwr, vdi - vd[j]);
-            }
-            let mut acc = f / mass[i];
-            if flags.body_force {
-                acc += body_force::acceleration(phases[group[i] as usize].g);
-            }
-            *a = acc;
+        // Pressure gradient and viscous force of every pair, once per pair (F_ji = -F_ij exactly).
+        let st = &self.state;
+        let (pos, v2, pv2, eta, vd) = (&st.pos, &st.v2, &st.pv2, &st.eta, &st.vdis);
+        self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(wd.par_iter()).for_each(|((f, &[i, j]), w)| {
+            let (i, j) = (i as usize, j as usize);
+            let dwr = w[1];
+            let d = cells.delta(pos[i], pos[j]);
+            // A wall (η = 0 here) takes its fluid partner's viscosity; equal viscosities need no mean.
+            let (ei, ej) = (eta[i], eta[j]);
+            let eta_ij = if ei == ej || ej == 0.0 {
+                ei
+            } else if ei == 0.0 {
+                ej
+            } else {
+                viscous::mean_viscosity(ei, ej)
+            };
+            *f = pressure_gradient::pair(pv2[i], pv2[j], dwr, d)
+                + viscous::pair(eta_ij, v2[i] + v2[j], dwr, vd[i] - vd[j]);
         });
+
+        // Each fluid particle gathers its pair forces in a fixed order, adds the body force, and
+        // takes the second half kick; the peak speed is kept for the next step's acoustic limit.
+        let fpair = &self.fpair;
+        let st = &mut self.state;
+        let (kind, group, mass) = (&st.kind, &st.group, &st.mass);
+        self.vmax = st
+            .acc
+            .par_iter_mut()
+            .zip(st.vel.par_iter_mut())
+            .enumerate()
+            .map(|(i, (a, v))| {
+                if kind[i] != Kind::Fluid {
+                    *a = V::ZERO;
+                    return 0.0;
+                }
+                let mut f = V::ZERO;
+                for &u in list.lower_of(i) {
+                    f -= fpair[u as usize];
+                }
+                for u in list.upper_of(i) {
+                    f += fpair[u];
+                }
+                let mut acc = f / mass[i];
+                if flags.body_force {
+                    acc += body_force::acceleration(phases[group[i] as usize].g);
+                }
+                *a = acc;
+                *v += acc * kick;
+                v.length()
+            })
+            .reduce(|| 0.0, f64::max);
     }
 
     /// Total fluid momentum (fixed-order sum).
@@ -575,7 +611,10 @@ impl<V: Vector> Simulation<V> {
         let n = self.state.len().max(1);
         let d = V::DIM;
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
-        let lists = (self.list.idx.capacity() * 12 + self.list.offsets.capacity() * 4 + self.state.len() * 8 * d) / n;
+        let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)
+            + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4
+            + self.state.len() * 8 * d)
+            / n;
         state + lists
     }
 

@@ -177,19 +177,22 @@ impl CellList {
     }
 }
 
-/// Verlet neighbour lists with a skin: each particle's candidates within `support + skin`, rebuilt
-/// (with a re-sort by cell) only once some particle has moved more than half the skin, so the per-step
-/// passes visit about a third of the candidates a cell scan would.
+/// Verlet pair lists with a skin: every unordered pair within `support + skin` once (wall-wall pairs
+/// left out: they never interact), rebuilt with a re-sort by cell only once some particle has moved
+/// more than half the skin. Pair quantities (kernel values, pair forces) are computed once per pair
+/// into per-pair buffers, and each particle then gathers its pairs in one fixed order: the lower
+/// partners (`j < i`) by ascending `j`, then the upper ones by ascending `j`. The result does not
+/// depend on the thread count, and the pair terms are exactly antisymmetric.
 #[derive(Clone, Debug, Default)]
 pub struct VerletList<V: Vector> {
-    /// `idx[offsets[i]..offsets[i + 1]]` are the candidates of particle `i` (itself excluded), in
-    /// cell order.
-    pub offsets: Vec<u32>,
-    /// Candidate indices.
-    pub idx: Vec<u32>,
-    /// `W'(r)/r` of each entry at the current positions (0 beyond the support), written by the
-    /// density pass and read by the force pass.
-    pub dwr: Vec<f64>,
+    /// The pairs `[i, j]`, `i < j`, sorted by `(i, j)`.
+    pub pairs: Vec<[u32; 2]>,
+    /// `pairs[upper_off[i]..upper_off[i + 1]]` are the pairs whose first particle is `i`.
+    pub upper_off: Vec<u32>,
+    /// `lower[lower_off[i]..lower_off[i + 1]]` are the slots of the pairs whose second particle is `i`.
+    pub lower_off: Vec<u32>,
+    /// Pair slots, grouped by second particle, ascending first particle.
+    pub lower: Vec<u32>,
     /// Positions when the list was built.
     built: Vec<V>,
     /// Extra radius beyond the support.
@@ -208,7 +211,7 @@ impl<V: Vector> VerletList<V> {
     /// moved more than half the skin since the build.
     pub fn stale(&self, cells: &CellList, pos: &[V]) -> bool {
         use rayon::prelude::*;
-        if self.built.len() != pos.len() || self.offsets.is_empty() {
+        if self.built.len() != pos.len() || self.upper_off.is_empty() {
             return true;
         }
         let half2 = 0.25 * self.skin * self.skin;
@@ -218,59 +221,82 @@ impl<V: Vector> VerletList<V> {
         })
     }
 
-    /// Builds the lists for positions already sorted by `cells`.
-    pub fn build(&mut self, cells: &CellList, pos: &[V], radius: f64) {
+    /// Builds the pairs for positions already sorted by `cells`; `solid[i]` marks particles that
+    /// never interact with each other (walls).
+    pub fn build(&mut self, cells: &CellList, pos: &[V], solid: &[bool], radius: f64) {
         use rayon::prelude::*;
         let r2 = radius * radius;
-        let lists: Vec<Vec<u32>> = (0..pos.len())
+        let n = pos.len();
+        let upper: Vec<Vec<u32>> = (0..n)
             .into_par_iter()
             .map(|i| {
                 let pi = pos[i];
-                let mut out = Vec::with_capacity(48);
+                let mut out = Vec::with_capacity(24);
                 for &c in &cells.stencil[cells.cell_of(pi)] {
                     for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
-                        if j as usize != i && cells.delta(pi, pos[j as usize]).length_squared() < r2 {
+                        let ju = j as usize;
+                        if ju > i && !(solid[i] && solid[ju]) && cells.delta(pi, pos[ju]).length_squared() < r2 {
                             out.push(j);
                         }
                     }
                 }
+                // Stencil cells are visited in ascending order and hold ascending slots, but a
+                // periodic stencil can wrap: sort so the gather order is ascending `j`.
+                out.sort_unstable();
                 out
             })
             .collect();
-        self.offsets.clear();
-        self.offsets.reserve(pos.len() + 1);
-        self.offsets.push(0);
-        self.idx.clear();
-        for l in &lists {
-            self.idx.extend_from_slice(l);
-            self.offsets.push(self.idx.len() as u32);
+        self.pairs.clear();
+        self.upper_off.clear();
+        self.upper_off.push(0);
+        let mut lower_count = vec![0u32; n + 1];
+        for (i, l) in upper.iter().enumerate() {
+            for &j in l {
+                self.pairs.push([i as u32, j]);
+                lower_count[j as usize + 1] += 1;
+            }
+            self.upper_off.push(self.pairs.len() as u32);
         }
-        self.dwr.clear();
-        self.dwr.resize(self.idx.len(), 0.0);
+        for i in 0..n {
+            lower_count[i + 1] += lower_count[i];
+        }
+        self.lower_off = lower_count;
+        let mut next = self.lower_off.clone();
+        self.lower = vec![0; self.pairs.len()];
+        for (u, p) in self.pairs.iter().enumerate() {
+            let j = p[1] as usize;
+            self.lower[next[j] as usize] = u as u32;
+            next[j] += 1;
+        }
         self.built = pos.to_vec();
         self.rebuilds += 1;
     }
 
-    /// The candidates of every particle with their mutable `W'/r` slots, for a parallel pass.
-    pub fn segments_mut(&mut self) -> Vec<(&[u32], &mut [f64])> {
-        let mut out = Vec::with_capacity(self.offsets.len().saturating_sub(1));
-        let mut idx: &[u32] = &self.idx;
-        let mut dwr: &mut [f64] = &mut self.dwr;
-        for w in self.offsets.windows(2) {
-            let n = (w[1] - w[0]) as usize;
-            let (a, rest_i) = idx.split_at(n);
-            let (b, rest_d) = std::mem::take(&mut dwr).split_at_mut(n);
-            out.push((a, b));
-            idx = rest_i;
-            dwr = rest_d;
-        }
-        out
+    /// Positions at the last build.
+    pub fn built(&self) -> &[V] {
+        &self.built
     }
 
-    /// The candidates of particle `i`.
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// True when there is no pair.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// The slots of particle `i`'s lower pairs (partner `pairs[u][0] < i`).
     #[inline(always)]
-    pub fn of(&self, i: usize) -> &[u32] {
-        &self.idx[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    pub fn lower_of(&self, i: usize) -> &[u32] {
+        &self.lower[self.lower_off[i] as usize..self.lower_off[i + 1] as usize]
+    }
+
+    /// The slot range of particle `i`'s upper pairs (partner `pairs[u][1] > i`).
+    #[inline(always)]
+    pub fn upper_of(&self, i: usize) -> std::ops::Range<usize> {
+        self.upper_off[i] as usize..self.upper_off[i + 1] as usize
     }
 }
 
