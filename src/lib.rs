@@ -52,8 +52,6 @@ pub struct Scenario {
     ast: Ast,
     sources: Sources,
     overrides: Vec<Override>,
-    /// Diagnostics that did not stop parsing (none today; kept for symmetry with later stages).
-    pub warnings: Vec<Diagnostic>,
 }
 
 /// A checked scene with its warnings.
@@ -70,7 +68,7 @@ impl Scenario {
     pub fn parse(name: &str, text: &str) -> Result<Scenario, Diagnostics> {
         let mut sources = Sources::new();
         match lang::parse::parse_text(&mut sources, name, text, None) {
-            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new(), warnings: Vec::new() }),
+            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new() }),
             Err(d) => Err(Diagnostics::new(d, Arc::new(sources))),
         }
     }
@@ -80,7 +78,7 @@ impl Scenario {
         let mut sources = Sources::new();
         let name = origin.display().to_string();
         match lang::parse::parse_text(&mut sources, &name, text, Some(origin)) {
-            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new(), warnings: Vec::new() }),
+            Ok(ast) => Ok(Scenario { ast, sources, overrides: Vec::new() }),
             Err(d) => Err(Diagnostics::new(d, Arc::new(sources))),
         }
     }

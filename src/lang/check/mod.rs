@@ -312,7 +312,7 @@ impl Cx {
 
     fn scenario(&mut self, ast: &Ast, sources: Arc<Sources>, overrides: &[Override]) -> Option<Scene> {
         let sts = &ast.statements;
-        self.bindings(sts, overrides, &sources);
+        self.bindings(sts, overrides);
 
         // Blocks that must appear exactly once.
         let once = |kind: fn(&StatementKind) -> bool| sts.iter().filter(move |s| kind(&s.kind)).collect::<Vec<_>>();
@@ -524,7 +524,7 @@ impl Cx {
         Some(scene)
     }
 
-    fn bindings(&mut self, sts: &[Statement], overrides: &[Override], sources: &Sources) {
+    fn bindings(&mut self, sts: &[Statement], overrides: &[Override]) {
         let mut used = vec![false; overrides.len()];
         for st in sts {
             let StatementKind::Let { name, value } = &st.kind else {
@@ -598,7 +598,6 @@ impl Cx {
                         format!("the scenario binds {}", list(&names.iter().map(String::as_str).collect::<Vec<_>>()))
                     }
                 };
-                let _ = sources;
                 self.err(
                     Diagnostic::error(
                         Code::UnknownSet,
