@@ -126,15 +126,21 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     };
     let mut xmf_steps: Vec<xdmf::XdmfStep> = Vec::new();
     let mut series: Vec<Vec<Binned>> = vec![Vec::new(); l.output.profiles.len()];
-    let mut errors: Vec<ErrorPoint> = Vec::new();
 
     let mut sim = Simulation::new(l)?;
-    let fluid = sim.fluid_count();
-    let mass0: f64 =
-        (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+    let mut tally = Tally {
+        threads,
+        fluid: sim.fluid_count(),
+        mass0: 0.0,
+        stepping: 0.0,
+        errors: Vec::new(),
+        outputs,
+        dt_first: None,
+        dt_min: f64::INFINITY,
+        dt_max: 0.0,
+    };
+    tally.mass0 = (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
     let progress = Progress::new(opts.progress, until);
-    let mut stepping = 0.0f64;
-    let (mut dt_min, mut dt_max, mut dt_first) = (f64::INFINITY, 0.0f64, None);
     let mut failure: Option<Diagnostic> = None;
     let mut k = 0u64;
     let profile_name = |p: &crate::lang::scene::Profile| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
@@ -154,7 +160,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         }
         let err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
         if let Some(e) = &err {
-            errors.push(ErrorPoint { t: e.t, wall_s: stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
+            tally.errors.push(ErrorPoint { t: e.t, wall_s: tally.stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
         }
         for (p, s) in l.output.profiles.iter().zip(series.iter_mut()) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
@@ -162,22 +168,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             let path = out.join(format!("{}.csv", profile_name(p)));
             write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
         }
-        let rate = if stepping > 0.0 { sim.steps as f64 / stepping } else { 0.0 };
+        let rate = if tally.stepping > 0.0 { sim.steps as f64 / tally.stepping } else { 0.0 };
         progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
-        let report = build_report(
-            l,
-            opts,
-            &sim,
-            threads,
-            fluid,
-            mass0,
-            stepping,
-            errors.clone(),
-            &outputs,
-            "running",
-            None,
-            (dt_first, dt_min, dt_max),
-        );
+        let report = tally.report(l, opts, &sim, "running", None);
         write_report(out, &report, l.run.origin)?;
 
         if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop_condition(l, &sim) {
@@ -191,21 +184,21 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 failure = Some(d);
                 break;
             }
-            dt_first.get_or_insert(sim.dt);
-            dt_min = dt_min.min(sim.dt);
-            dt_max = dt_max.max(sim.dt);
+            tally.dt_first.get_or_insert(sim.dt);
+            tally.dt_min = tally.dt_min.min(sim.dt);
+            tally.dt_max = tally.dt_max.max(sim.dt);
             if progress.bar.is_some() && sim.steps % 256 == 0 {
-                let el = stepping + t0.elapsed().as_secs_f64();
+                let el = tally.stepping + t0.elapsed().as_secs_f64();
                 progress.update(opts.progress, sim.time, sim.steps, sim.steps as f64 / el.max(1e-9), None, false);
             }
         }
-        stepping += t0.elapsed().as_secs_f64();
+        tally.stepping += t0.elapsed().as_secs_f64();
     }
     progress.finish();
 
     for (p, s) in l.output.profiles.iter().zip(&series) {
         let name = profile_name(p);
-        outputs.push(format!("{name}.csv"));
+        tally.outputs.push(format!("{name}.csv"));
         if l.output.plots.iter().any(|x| x == "profile") {
             let path = out.join(format!("{name}.svg"));
             plot::profiles(
@@ -216,12 +209,12 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 s,
             )
             .map_err(|e| output_error(&path, e, p.origin))?;
-            outputs.push(format!("{name}.svg"));
+            tally.outputs.push(format!("{name}.svg"));
         }
     }
-    if !errors.is_empty() {
+    if !tally.errors.is_empty() {
         let path = out.join("error.svg");
-        let pts: Vec<(f64, f64)> = errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
+        let pts: Vec<(f64, f64)> = tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
         plot::loglog(
             &path,
             &format!("{}: error against the exact solution", l.name),
@@ -231,24 +224,11 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             &[("L2".to_string(), pts)],
         )
         .map_err(|e| output_error(&path, e, l.run.origin))?;
-        outputs.push("error.svg".into());
+        tally.outputs.push("error.svg".into());
     }
-    outputs.push("report.json".into());
+    tally.outputs.push("report.json".into());
     let status = if failure.is_some() { "failed" } else { "completed" };
-    let report = build_report(
-        l,
-        opts,
-        &sim,
-        threads,
-        fluid,
-        mass0,
-        stepping,
-        errors,
-        &outputs,
-        status,
-        failure.as_ref(),
-        (dt_first, dt_min, dt_max),
-    );
+    let report = tally.report(l, opts, &sim, status, failure.as_ref());
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
 }
@@ -292,53 +272,64 @@ fn write_report(out: &std::path::Path, r: &Report, origin: crate::lang::source::
     write_atomic(&path, &(text + "\n")).map_err(|e| output_error(&path, e, origin))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn build_report<V: Vector>(
-    l: &Lowered<V>,
-    opts: &RunOptions,
-    sim: &Simulation<V>,
+/// What a run accumulates for its report.
+struct Tally {
     threads: usize,
     fluid: usize,
     mass0: f64,
+    /// Wall time spent stepping, s.
     stepping: f64,
     errors: Vec<ErrorPoint>,
-    outputs: &[String],
-    status: &str,
-    failure: Option<&Diagnostic>,
-    dts: (Option<f64>, f64, f64),
-) -> Report {
-    let total = sim.state.len();
-    let mass: f64 = (0..total).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
-    let m = sim.momentum();
-    Report {
-        status: status.to_string(),
-        failure: failure.map(|d| d.message.clone()),
-        failure_code: failure.map(|d| d.code.as_str().to_string()),
-        scenario: l.name.clone(),
-        file: opts.file.clone(),
-        dimension: V::DIM,
-        particles: Counts { fluid, wall: total - fluid, total },
-        threads,
-        steps: sim.steps,
-        simulated_time: sim.time,
-        time_step: TimeStepStats {
-            mode: if l.time_step.fixed { "fixed".into() } else { "auto".into() },
-            first: dts.0.unwrap_or(l.time_step.dt),
-            min: if dts.1.is_finite() { dts.1 } else { l.time_step.dt },
-            max: if dts.2 > 0.0 { dts.2 } else { l.time_step.dt },
-            binding: sim.binding.name().to_string(),
-        },
-        wall_time_s: stepping,
-        particle_steps_per_s: if stepping > 0.0 { total as f64 * sim.steps as f64 / stepping } else { 0.0 },
-        reference: l.references.first().map(|r| r.kind.name().to_string()),
-        final_error: errors.last().cloned(),
-        errors,
-        invariants: Invariants {
-            mass_change: if mass0 > 0.0 { (mass - mass0) / mass0 } else { 0.0 },
-            momentum: (0..V::DIM).map(|a| m.get(a)).collect(),
-            max_density_error: max_density_error(sim),
-            kinetic_energy: sim.kinetic_energy(),
-        },
-        outputs: outputs.to_vec(),
+    outputs: Vec<String>,
+    dt_first: Option<f64>,
+    dt_min: f64,
+    dt_max: f64,
+}
+
+impl Tally {
+    fn report<V: Vector>(
+        &self,
+        l: &Lowered<V>,
+        opts: &RunOptions,
+        sim: &Simulation<V>,
+        status: &str,
+        failure: Option<&Diagnostic>,
+    ) -> Report {
+        let total = sim.state.len();
+        let fluid = self.fluid;
+        let mass: f64 = (0..total).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+        let m = sim.momentum();
+        let stepping = self.stepping;
+        Report {
+            status: status.to_string(),
+            failure: failure.map(|d| d.message.clone()),
+            failure_code: failure.map(|d| d.code.as_str().to_string()),
+            scenario: l.name.clone(),
+            file: opts.file.clone(),
+            dimension: V::DIM,
+            particles: Counts { fluid, wall: total - fluid, total },
+            threads: self.threads,
+            steps: sim.steps,
+            simulated_time: sim.time,
+            time_step: TimeStepStats {
+                mode: if l.time_step.fixed { "fixed".into() } else { "auto".into() },
+                first: self.dt_first.unwrap_or(l.time_step.dt),
+                min: if self.dt_min.is_finite() { self.dt_min } else { l.time_step.dt },
+                max: if self.dt_max > 0.0 { self.dt_max } else { l.time_step.dt },
+                binding: sim.binding.name().to_string(),
+            },
+            wall_time_s: stepping,
+            particle_steps_per_s: if stepping > 0.0 { total as f64 * sim.steps as f64 / stepping } else { 0.0 },
+            reference: l.references.first().map(|r| r.kind.name().to_string()),
+            final_error: self.errors.last().cloned(),
+            errors: self.errors.clone(),
+            invariants: Invariants {
+                mass_change: if self.mass0 > 0.0 { (mass - self.mass0) / self.mass0 } else { 0.0 },
+                momentum: (0..V::DIM).map(|a| m.get(a)).collect(),
+                max_density_error: max_density_error(sim),
+                kinetic_energy: sim.kinetic_energy(),
+            },
+            outputs: self.outputs.clone(),
+        }
     }
 }

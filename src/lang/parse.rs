@@ -225,9 +225,31 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
         );
     }
     let mut depth = 0usize;
-    let mut in_comment = false;
-    let mut in_string = false;
-    for (i, c) in text.char_indices() {
+    for (i, c) in brackets(text) {
+        if c == '(' || c == '{' {
+            depth += 1;
+            if depth > MAX_NESTING {
+                return Some(
+                    Diagnostic::error(
+                        Code::TooDeep,
+                        Span::new(file, i, i + 1),
+                        format!("brackets are nested more than {MAX_NESTING} deep"),
+                        "too deep here",
+                    )
+                    .with_help("flatten the expression with `let` bindings"),
+                );
+            }
+        } else {
+            depth = depth.saturating_sub(1);
+        }
+    }
+    None
+}
+
+/// The brackets `( ) { }` of a text with their byte offsets, skipping comments and strings.
+fn brackets(text: &str) -> impl Iterator<Item = (usize, char)> + '_ {
+    let (mut in_comment, mut in_string) = (false, false);
+    text.char_indices().filter(move |&(_, c)| {
         match c {
             '\n' => {
                 in_comment = false;
@@ -237,25 +259,11 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
             '"' => in_string = !in_string,
             _ if in_string => {}
             '#' => in_comment = true,
-            '(' | '{' => {
-                depth += 1;
-                if depth > MAX_NESTING {
-                    return Some(
-                        Diagnostic::error(
-                            Code::TooDeep,
-                            Span::new(file, i, i + 1),
-                            format!("brackets are nested more than {MAX_NESTING} deep"),
-                            "too deep here",
-                        )
-                        .with_help("flatten the expression with `let` bindings"),
-                    );
-                }
-            }
-            ')' | '}' => depth = depth.saturating_sub(1),
+            '(' | ')' | '{' | '}' => return true,
             _ => {}
         }
-    }
-    None
+        false
+    })
 }
 
 /// What a grammar rule is called in an error message.
@@ -364,17 +372,8 @@ pub fn syntax_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Di
 /// The innermost `{` still open at `pos` and the nesting depth there (comments and strings skipped).
 fn innermost_open_brace(text: &str, pos: usize) -> Option<(usize, usize)> {
     let mut stack = Vec::new();
-    let (mut in_comment, mut in_string) = (false, false);
-    for (i, c) in text[..pos].char_indices() {
+    for (i, c) in brackets(&text[..pos]) {
         match c {
-            '\n' => {
-                in_comment = false;
-                in_string = false;
-            }
-            _ if in_comment => {}
-            '"' => in_string = !in_string,
-            _ if in_string => {}
-            '#' => in_comment = true,
             '{' => stack.push(i),
             '}' => {
                 stack.pop();

@@ -455,27 +455,32 @@ fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagn
     )
 }
 
-/// The phase of the nearest fluid point within `reach` lattice steps (ties: lowest lattice index).
+/// The lattice points within `reach` steps (per axis) of `ix`, wrapping on periodic axes, with their
+/// squared step distance, in a fixed order.
+fn cube(lat: &sampling::Lattice, ix: [usize; 3], reach: i64) -> impl Iterator<Item = ([usize; 3], i64)> + '_ {
+    let r = move |a: usize| if a < lat.dim { reach } else { 0 };
+    (-r(2)..=r(2)).flat_map(move |dz| {
+        (-r(1)..=r(1)).flat_map(move |dy| {
+            (-r(0)..=r(0)).filter_map(move |dx| {
+                let mut j = Some(ix);
+                for (axis, off) in [(0, dx), (1, dy), (2, dz)] {
+                    j = j.and_then(|j| if off == 0 { Some(j) } else { lat.step(j, axis, off) });
+                }
+                j.map(|j| (j, dx * dx + dy * dy + dz * dz))
+            })
+        })
+    })
+}
+
+/// The phase of the nearest fluid point within `reach` lattice steps (ties: the first in `cube`'s
+/// order).
 fn nearest_phase(s: &sampling::Sampled, ix: [usize; 3], reach: i64) -> Option<usize> {
     let lat = &s.lattice;
     let mut best: Option<(i64, usize)> = None;
-    let r = |a: usize| if a < lat.dim { reach } else { 0 };
-    for dz in -r(2)..=r(2) {
-        for dy in -r(1)..=r(1) {
-            for dxi in -r(0)..=r(0) {
-                let mut j = Some(ix);
-                for (axis, off) in [(0, dxi), (1, dy), (2, dz)] {
-                    j = j.and_then(|j| if off == 0 { Some(j) } else { lat.step(j, axis, off) });
-                }
-                let Some(j) = j else { continue };
-                let c = s.class[lat.join(j)];
-                if c != EMPTY && c & WALL_BIT == 0 {
-                    let d2 = dxi * dxi + dy * dy + dz * dz;
-                    if best.is_none_or(|(bd, _)| d2 < bd) {
-                        best = Some((d2, (c - 1) as usize));
-                    }
-                }
-            }
+    for (j, d2) in cube(lat, ix, reach) {
+        let c = s.class[lat.join(j)];
+        if c != EMPTY && c & WALL_BIT == 0 && best.is_none_or(|(bd, _)| d2 < bd) {
+            best = Some((d2, (c - 1) as usize));
         }
     }
     best.map(|b| b.1)
@@ -491,28 +496,12 @@ fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>
             continue;
         }
         let (a, b) = (st.a as u16 + 1, st.b as u16 + 1);
-        let mut met = false;
-        'outer: for (l, &c) in s.class.iter().enumerate() {
-            if c != a {
-                continue;
-            }
-            let ix = lat.split(l);
-            let r = |ax: usize| if ax < lat.dim { reach } else { 0 };
-            for dz in -r(2)..=r(2) {
-                for dy in -r(1)..=r(1) {
-                    for dxi in -r(0)..=r(0) {
-                        let mut j = Some(ix);
-                        for (axis, off) in [(0, dxi), (1, dy), (2, dz)] {
-                            j = j.and_then(|j| if off == 0 { Some(j) } else { lat.step(j, axis, off) });
-                        }
-                        if j.is_some_and(|j| s.class[lat.join(j)] == b) {
-                            met = true;
-                            break 'outer;
-                        }
-                    }
-                }
-            }
-        }
+        let met = s
+            .class
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c == a)
+            .any(|(l, _)| cube(lat, lat.split(l), reach).any(|(j, _)| s.class[lat.join(j)] == b));
         if !met {
             let (na, nb) = (&scene.phases[st.a].name, &scene.phases[st.b].name);
             diags.push(
