@@ -126,6 +126,13 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     };
     let mut xmf_steps: Vec<xdmf::XdmfStep> = Vec::new();
     let mut series: Vec<Vec<Binned>> = vec![Vec::new(); l.output.profiles.len()];
+    let mut probes: Vec<String> = vec!["t,value,count\n".to_string(); l.output.probes.len()];
+    let mut period = [0.0; 3];
+    for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
+        if l.periodic[a] {
+            *p = l.domain_max.get(a) - l.domain_min.get(a);
+        }
+    }
 
     let mut sim = Simulation::new(l)?;
     let mut tally = Tally {
@@ -167,6 +174,17 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             s.push(profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind)));
             let path = out.join(format!("{}.csv", profile_name(p)));
             write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
+        }
+        for (k, (p, text)) in l.output.probes.iter().zip(probes.iter_mut()).enumerate() {
+            let (v, n) = profile::probe(&snap, &p.quantity, p.at, &l.kernel, period);
+            text.push_str(&format!(
+                "{:.10e},{},{}\n",
+                snap.time,
+                if v.is_nan() { String::new() } else { format!("{v:.10e}") },
+                n
+            ));
+            let path = out.join(format!("probe{k}_{}.csv", p.quantity));
+            write_atomic(&path, text).map_err(|e| output_error(&path, e, p.origin))?;
         }
         let rate = if tally.stepping > 0.0 { sim.steps as f64 / tally.stepping } else { 0.0 };
         progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
@@ -211,6 +229,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             .map_err(|e| output_error(&path, e, p.origin))?;
             tally.outputs.push(format!("{name}.svg"));
         }
+    }
+    for (k, p) in l.output.probes.iter().enumerate() {
+        tally.outputs.push(format!("probe{k}_{}.csv", p.quantity));
     }
     if !tally.errors.is_empty() {
         let path = out.join("error.svg");

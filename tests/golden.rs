@@ -172,3 +172,28 @@ fn an_unwritable_output_folder_is_a_diagnostic() {
     assert!(err.contains("sdpd::run::output_failed"), "{err}");
     std::fs::remove_file(&blocker).unwrap();
 }
+
+#[test]
+fn probes_sample_the_flow_at_a_point() {
+    let dir = scratch("probe");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string("tests/golden/poiseuille_short.sdpd")
+        .unwrap()
+        .replace("output { every 0.01 s", "output { every 0.01 s   probe u.x at (L, 0.5 * L)");
+    let file = dir.join("probe.sdpd");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = sdpd(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(out.join("probe0_u.x.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    // At the centre line the probe follows the Morris series within the coarse run's error.
+    for r in &rows[1..] {
+        let exact = sdpd::physics::reference::poiseuille(1e-3, 2e-4, 1e-6, 0.5e-3, r[0]);
+        assert!((r[1] - exact).abs() < 0.03 * exact, "t = {}: probe {} vs exact {exact}", r[0], r[1]);
+        assert!(r[2] > 0.0);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -91,3 +91,36 @@ pub fn csv(series: &[Binned]) -> String {
     }
     o
 }
+
+/// A probe's value: the kernel-weighted (Shepard) mean of a quantity over the fluid particles within
+/// the kernel support of `at`, with their number; NaN when none is near.
+pub fn probe(
+    s: &Snapshot,
+    q: &str,
+    at: glam::DVec3,
+    kernel: &crate::physics::kernels::Kernel,
+    period: [f64; 3],
+) -> (f64, usize) {
+    let (mut num, mut den, mut n) = (0.0, 0.0, 0usize);
+    let support = kernel.support();
+    for i in 0..s.len() {
+        if s.kind[i] != 0 {
+            continue;
+        }
+        let mut r2 = 0.0;
+        for a in 0..s.dim {
+            let mut d = s.pos[a][i] - at[a];
+            if period[a] > 0.0 {
+                d -= period[a] * (d / period[a]).round();
+            }
+            r2 += d * d;
+        }
+        if r2 < support * support {
+            let w = kernel.w(r2.sqrt());
+            num += w * quantity(s, q, i);
+            den += w;
+            n += 1;
+        }
+    }
+    (if den > 0.0 { num / den } else { f64::NAN }, n)
+}
