@@ -18,9 +18,16 @@ pub(super) fn bench(
     report: &dyn Fn(&Diagnostics),
 ) -> ExitCode {
     let threads: Vec<usize> = threads.split(',').filter_map(|t| t.trim().parse().ok()).collect();
-    println!(
+    outln!(
         "{:<10} {:>8} {:>8} {:>7} {:>14} {:>12} {:>13} {:>10}",
-        "spacing", "particles", "threads", "steps", "particle-steps/s", "per thread", "pairs/s", "B/particle"
+        "spacing",
+        "particles",
+        "threads",
+        "steps",
+        "particle-steps/s",
+        "per thread",
+        "pairs/s",
+        "B/particle"
     );
     for sp in spacings.split(',') {
         let mut s = sets.to_vec();
@@ -48,7 +55,7 @@ pub(super) fn bench(
             };
             let speedup = base.map(|b: f64| format!("  ({:.2}x)", rate / b)).unwrap_or_default();
             base.get_or_insert(rate);
-            println!(
+            outln!(
                 "{:<10} {:>8} {:>8} {:>7} {:>14.3e} {:>12.3e} {:>13.3e} {:>10}{}",
                 sp.trim(),
                 n,

@@ -1,6 +1,22 @@
 //! The command line: a thin layer over the library pipeline. Exit codes: 0 ok, 1 diagnostics,
 //! 2 usage.
 
+/// `print!` that ignores a closed standard output (`sdpd lower FILE | head` must not panic).
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
+/// `println!` that ignores a closed standard output.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
 mod bench;
 mod sweep;
 
@@ -167,11 +183,11 @@ pub fn main() -> ExitCode {
                         if !warnings.items.is_empty() {
                             report(&warnings);
                         }
-                        println!("{}: ok", f.display());
+                        outln!("{}: ok", f.display());
                     }
                     Err(d) => {
                         report(&d);
-                        println!("{}: {} error(s)", f.display(), d.items.iter().filter(|d| d.is_error()).count());
+                        outln!("{}: {} error(s)", f.display(), d.items.iter().filter(|d| d.is_error()).count());
                         failed = true;
                     }
                 }
@@ -220,13 +236,13 @@ pub fn main() -> ExitCode {
         },
         Command::Compare { a, b, rtol, atol } => match crate::io::compare::compare(a, b, *rtol, *atol, 20) {
             Ok(diffs) if diffs.is_empty() => {
-                println!("{} and {} agree (rtol {rtol}, atol {atol})", a.display(), b.display());
+                outln!("{} and {} agree (rtol {rtol}, atol {atol})", a.display(), b.display());
                 ExitCode::SUCCESS
             }
             Ok(diffs) => {
-                println!("{} and {} differ:", a.display(), b.display());
+                outln!("{} and {} differ:", a.display(), b.display());
                 for d in diffs {
-                    println!("  {d}");
+                    outln!("  {d}");
                 }
                 ExitCode::from(1)
             }
@@ -246,7 +262,7 @@ pub fn main() -> ExitCode {
                 if !warnings.items.is_empty() {
                     report(&warnings);
                 }
-                print!("{}", lowered.summary());
+                out!("{}", lowered.summary());
                 ExitCode::SUCCESS
             }
             Err(d) => {
@@ -277,11 +293,18 @@ fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
             )
         })
         .unwrap_or_default();
-    println!(
+    outln!(
         "{}: {} after {} steps to t = {:.4e} s in {:.2} s ({:.3e} particle-steps/s, {} threads){}",
-        r.scenario, r.status, r.steps, r.simulated_time, r.wall_time_s, r.particle_steps_per_s, r.threads, err
+        r.scenario,
+        r.status,
+        r.steps,
+        r.simulated_time,
+        r.wall_time_s,
+        r.particle_steps_per_s,
+        r.threads,
+        err
     );
-    println!("outputs in {}: {}", out.display(), r.outputs.join(", "));
+    outln!("outputs in {}: {}", out.display(), r.outputs.join(", "));
 }
 
 /// parse → set → check → lower for one file.

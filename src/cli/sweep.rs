@@ -132,7 +132,7 @@ pub(super) fn sweep(
             order.map(|x| x.to_string()).unwrap_or_default()
         );
     }
-    print!("{table}");
+    out!("{table}");
     if std::fs::create_dir_all(out).is_err()
         || std::fs::write(out.join("sweep.csv"), csv).is_err()
         || crate::io::plot::loglog(
@@ -148,7 +148,7 @@ pub(super) fn sweep(
         eprintln!("error: cannot write the sweep outputs in {}", out.display());
         return ExitCode::from(1);
     }
-    println!("wrote {}/sweep.csv and {}/work_precision.svg", out.display(), out.display());
+    outln!("wrote {}/sweep.csv and {}/work_precision.svg", out.display(), out.display());
     ExitCode::SUCCESS
 }
 
