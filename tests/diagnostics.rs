@@ -71,13 +71,16 @@ const GOOD: &str = r#"scenario "ok" {
 
 #[test]
 fn not_utf8_is_reported() {
-    let dir = std::env::temp_dir().join(format!("sdpd-utf8-{}", std::process::id()));
+    // A relative path under target/, so the rendered report names the same file on every machine.
+    let dir = std::path::PathBuf::from(format!("target/sdpd-utf8-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("binary.sdpd");
     std::fs::write(&f, b"scenario \"x\" { \xff\xfe }").unwrap();
     let d = Scenario::load(&f).unwrap_err();
     assert_eq!(d.codes(), ["sdpd::parse::not_utf8"]);
-    assert!(d.render_plain().contains("offset 15"));
+    let text = d.render_plain().replace(&dir.display().to_string(), "DIR");
+    assert!(text.contains("offset 15"));
+    insta::assert_snapshot!("not_utf8", text);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -86,6 +89,9 @@ fn too_large_is_reported_before_parsing() {
     let big = format!("{GOOD}\n#{}", "x".repeat(2 << 20));
     let d = Scenario::parse("big.sdpd", &big).unwrap_err();
     assert_eq!(d.codes(), ["sdpd::parse::too_large"]);
+    let text = d.render_plain();
+    assert!(text.len() < 4000, "the report quotes the start of the file, not all of it");
+    insta::assert_snapshot!("too_large", text);
 }
 
 #[test]
@@ -110,6 +116,7 @@ fn memory_cap_refuses_with_estimate() {
     assert_eq!(d.codes(), ["sdpd::lower::out_of_memory"]);
     let text = d.render_plain();
     assert!(text.contains("--max-memory"), "{text}");
+    insta::assert_snapshot!("out_of_memory", text);
 }
 
 #[test]
