@@ -40,7 +40,9 @@ impl Field {
         match self {
             // Per unordered pair: the pair (2 u32), its lower-slot index (u32), (W, W'/r) and the
             // pair force; each particle holds half of its `neighbours` entries' pairs.
-            Field::NeighbourList => (28 + 8 * dim) * neighbours / 2 + 8 * dim + 8,
+            // Per particle: the positions at the last build, list offsets, and the packed values
+            // the pair-force pass reads.
+            Field::NeighbourList => (28 + 8 * dim) * neighbours / 2 + 24 * dim + 32,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
             Field::ColourGradient => 8 * dim * phases.saturating_sub(1),

@@ -134,6 +134,16 @@ impl<V: Vector> State<V> {
     }
 }
 
+/// One particle's values as the pair-force pass reads them.
+#[derive(Copy, Clone, Debug, Default)]
+struct Hot<V: Vector> {
+    pos: V,
+    vd: V,
+    pv2: f64,
+    v2: f64,
+    eta: f64,
+}
+
 /// Which scheduled parts the step runs.
 #[derive(Copy, Clone, Debug, Default)]
 struct Flags {
@@ -181,7 +191,11 @@ pub struct Simulation<V: Vector> {
     /// The Verlet pair lists.
     pub list: VerletList<V>,
     /// (W, W'/r) of each pair.
-    wd: Vec<[f64; 2]>,
+    wd: Vec<f64>,
+    /// W'/r of each pair.
+    dwr: Vec<f64>,
+    /// The per-particle values the pair-force pass reads, packed together for locality.
+    hot: Vec<Hot<V>>,
     /// Peak fluid speed after the last step.
     vmax: f64,
     /// Pressure and viscous force of each pair on its first particle.
@@ -331,6 +345,8 @@ impl<V: Vector> Simulation<V> {
             cells,
             list: VerletList::new(skin),
             wd: Vec::new(),
+            dwr: Vec::new(),
+            hot: Vec::new(),
             vmax: 0.0,
             fpair: Vec::new(),
         };
@@ -441,7 +457,8 @@ impl<V: Vector> Simulation<V> {
             }
             let solid: Vec<bool> = self.state.kind.iter().map(|k| *k == Kind::Wall).collect();
             self.list.build(&self.cells, &self.state.pos, &solid, radius);
-            self.wd.resize(self.list.len(), [0.0; 2]);
+            self.wd.resize(self.list.len(), 0.0);
+            self.dwr.resize(self.list.len(), 0.0);
             self.fpair.resize(self.list.len(), V::ZERO);
         }
         let cells = &self.cells;
@@ -458,11 +475,13 @@ impl<V: Vector> Simulation<V> {
         let pairs: u64 = self
             .wd
             .par_iter_mut()
+            .zip(self.dwr.par_iter_mut())
             .zip(list.pairs.par_iter())
-            .map(|(wd, &[i, j])| {
+            .map(|((wd, dwr), &[i, j])| {
                 let r2 = cells.delta(pos[i as usize], pos[j as usize]).length_squared();
                 let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
-                *wd = [w, g];
+                *wd = w;
+                *dwr = g;
                 u64::from(r2 < s2)
             })
             .sum();
@@ -486,10 +505,10 @@ impl<V: Vector> Simulation<V> {
                 *vd = vel[i] + acc[i] * (0.5 * dt);
                 let mut sum = w0;
                 for &u in list.lower_of(i) {
-                    sum += wd[u as usize][0];
+                    sum += wd[u as usize];
                 }
                 for u in list.upper_of(i) {
-                    sum += wd[u][0];
+                    sum += wd[u];
                 }
                 *sigma = sum;
                 *rho = density_summation::density(mass[i], sum);
@@ -515,7 +534,7 @@ impl<V: Vector> Simulation<V> {
                     let mut sums = WallSums::<V>::default();
                     let mut add = |f: usize, u: usize| {
                         let d = cells.delta(pw, pos[f]);
-                        sums.add(wd[u][0], p_in[f], rho_in[f], d, vd_in[f]);
+                        sums.add(wd[u], p_in[f], rho_in[f], d, vd_in[f]);
                     };
                     for &u in list.lower_of(w) {
                         add(list.pairs[u as usize][0] as usize, u as usize);
@@ -543,23 +562,27 @@ impl<V: Vector> Simulation<V> {
 
         // Pressure gradient and viscous force of every pair, once per pair (F_ji = -F_ij exactly).
         let st = &self.state;
-        let (pos, v2, pv2, eta, vd) = (&st.pos, &st.v2, &st.pv2, &st.eta, &st.vdis);
-        self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(wd.par_iter()).for_each(|((f, &[i, j]), w)| {
-            let (i, j) = (i as usize, j as usize);
-            let dwr = w[1];
-            let d = cells.delta(pos[i], pos[j]);
-            // A wall (η = 0 here) takes its fluid partner's viscosity; equal viscosities need no mean.
-            let (ei, ej) = (eta[i], eta[j]);
-            let eta_ij = if ei == ej || ej == 0.0 {
-                ei
-            } else if ei == 0.0 {
-                ej
-            } else {
-                viscous::mean_viscosity(ei, ej)
-            };
-            *f = pressure_gradient::pair(pv2[i], pv2[j], dwr, d)
-                + viscous::pair(eta_ij, v2[i] + v2[j], dwr, vd[i] - vd[j]);
+        self.hot.resize(st.len(), Hot::default());
+        self.hot.par_iter_mut().enumerate().for_each(|(i, h)| {
+            *h = Hot { pos: st.pos[i], vd: st.vdis[i], pv2: st.pv2[i], v2: st.v2[i], eta: st.eta[i] };
         });
+        let hot = &self.hot;
+        self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(self.dwr.par_iter()).for_each(
+            |((f, &[i, j]), &dwr)| {
+                let (a, b) = (&hot[i as usize], &hot[j as usize]);
+                let d = cells.delta(a.pos, b.pos);
+                // A wall (η = 0 here) takes its fluid partner's viscosity; equal viscosities need no mean.
+                let eta_ij = if a.eta == b.eta || b.eta == 0.0 {
+                    a.eta
+                } else if a.eta == 0.0 {
+                    b.eta
+                } else {
+                    viscous::mean_viscosity(a.eta, b.eta)
+                };
+                *f = pressure_gradient::pair(a.pv2, b.pv2, dwr, d)
+                    + viscous::pair(eta_ij, a.v2 + b.v2, dwr, a.vd - b.vd);
+            },
+        );
 
         // Each fluid particle gathers its pair forces in a fixed order, adds the body force, and
         // takes the second half kick; the peak speed is kept for the next step's acoustic limit.
@@ -613,7 +636,7 @@ impl<V: Vector> Simulation<V> {
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
         let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)
             + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4
-            + self.state.len() * 8 * d)
+            + self.state.len() * (8 * d + std::mem::size_of::<Hot<V>>()))
             / n;
         state + lists
     }
