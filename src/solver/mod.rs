@@ -491,14 +491,17 @@ impl<V: Vector> Simulation<V> {
         // Number density, density, pressure and volume of fluid particles, and the dissipative
         // velocity estimate.
         let st = &mut self.state;
-        let (kind, mass, vel, acc, eos_phase) = (&st.kind, &st.mass, &st.vel, &st.acc, &st.eos_phase);
+        let (kind, mass, vel, acc, eos_phase, pos, eta) =
+            (&st.kind, &st.mass, &st.vel, &st.acc, &st.eos_phase, &st.pos, &st.eta);
+        self.hot.resize(st.kind.len(), Hot::default());
         st.sigma
             .par_iter_mut()
             .zip(st.rho.par_iter_mut())
             .zip(st.vdis.par_iter_mut())
             .zip(st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())))
+            .zip(self.hot.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (((sigma, rho), vd), (p, (v2, pv2))))| {
+            .for_each(|(i, ((((sigma, rho), vd), (p, (v2, pv2))), hot))| {
                 if kind[i] != Kind::Fluid {
                     return;
                 }
@@ -517,6 +520,7 @@ impl<V: Vector> Simulation<V> {
                 let vol = 1.0 / sum;
                 *v2 = vol * vol;
                 *pv2 = *p * *v2;
+                *hot = Hot { pos: pos[i], vd: *vd, pv2: *pv2, v2: *v2, eta: eta[i] };
             });
 
         // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
@@ -557,15 +561,11 @@ impl<V: Vector> Simulation<V> {
                 let vol = st.mass[w] / rho;
                 st.v2[w] = vol * vol;
                 st.pv2[w] = p * vol * vol;
+                self.hot[w] = Hot { pos: st.pos[w], vd: v, pv2: st.pv2[w], v2: st.v2[w], eta: st.eta[w] };
             }
         }
 
         // Pressure gradient and viscous force of every pair, once per pair (F_ji = -F_ij exactly).
-        let st = &self.state;
-        self.hot.resize(st.len(), Hot::default());
-        self.hot.par_iter_mut().enumerate().for_each(|(i, h)| {
-            *h = Hot { pos: st.pos[i], vd: st.vdis[i], pv2: st.pv2[i], v2: st.v2[i], eta: st.eta[i] };
-        });
         let hot = &self.hot;
         self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(self.dwr.par_iter()).for_each(
             |((f, &[i, j]), &dwr)| {
