@@ -146,7 +146,10 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         dt_min: f64::INFINITY,
         dt_max: 0.0,
     };
-    tally.mass0 = (0..sim.state.len()).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+    tally.mass0 = (0..sim.state.len())
+        .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
+        .map(|i| sim.state.particles.mass[i])
+        .sum();
     let progress = Progress::new(opts.progress, until);
     let mut failure: Option<Diagnostic> = None;
     let mut k = 0u64;
@@ -259,8 +262,8 @@ fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> bool {
         let v = match s.quantity.as_str() {
             "kinetic_energy" => sim.kinetic_energy(),
             "max_speed" => (0..sim.state.len())
-                .filter(|&i| sim.state.kind[i] == Kind::Fluid)
-                .map(|i| sim.state.vel[i].length())
+                .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
+                .map(|i| sim.state.particles.vel[i].length())
                 .fold(0.0, f64::max),
             "max_density_error" => max_density_error(sim),
             "error" => l
@@ -282,8 +285,8 @@ fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> bool {
 fn max_density_error<V: Vector>(sim: &Simulation<V>) -> f64 {
     let s = &sim.state;
     (0..s.len())
-        .filter(|&i| s.kind[i] == Kind::Fluid)
-        .map(|i| (s.rho[i] / sim.phases[s.group[i] as usize].rho0 - 1.0).abs())
+        .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+        .map(|i| (s.rho[i] / sim.phases[s.particles.group[i] as usize].rho0 - 1.0).abs())
         .fold(0.0, f64::max)
 }
 
@@ -318,7 +321,10 @@ impl Tally {
     ) -> Report {
         let total = sim.state.len();
         let fluid = self.fluid;
-        let mass: f64 = (0..total).filter(|&i| sim.state.kind[i] == Kind::Fluid).map(|i| sim.state.mass[i]).sum();
+        let mass: f64 = (0..total)
+            .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
+            .map(|i| sim.state.particles.mass[i])
+            .sum();
         let m = sim.momentum();
         let stepping = self.stepping;
         Report {

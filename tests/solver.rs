@@ -78,7 +78,7 @@ fn momentum_is_conserved_without_walls_and_forces() {
     let l = lowered_text("shear.sdpd", SHEAR);
     let mut sim = Simulation::new(&l).unwrap();
     let p0 = sim.momentum();
-    let scale: f64 = sim.state.mass.iter().zip(&sim.state.vel).map(|(m, v)| m * v.length()).sum();
+    let scale: f64 = sim.state.particles.mass.iter().zip(&sim.state.particles.vel).map(|(m, v)| m * v.length()).sum();
     let e0 = sim.kinetic_energy();
     for _ in 0..300 {
         sim.step().unwrap();
@@ -164,7 +164,7 @@ fn the_guard_names_non_finite_values_and_momentum_drift() {
     broken.momentum0 += DVec2::new(1.0, 0.0);
     let d = sdpd::solver::guard::check(&broken).unwrap_err();
     assert_eq!(d.code.as_str(), "sdpd::run::momentum_drift");
-    sim.state.vel[7] = DVec2::new(f64::NAN, 0.0);
+    sim.state.particles.vel[7] = DVec2::new(f64::NAN, 0.0);
     let d = sdpd::solver::guard::check(&sim).unwrap_err();
     assert_eq!(d.code.as_str(), "sdpd::run::non_finite");
     assert!(d.message.contains("velocity is not finite"), "{}", d.message);

@@ -44,21 +44,21 @@ impl Snapshot {
         let s = &sim.state;
         let order = {
             let mut o: Vec<usize> = (0..s.len()).collect();
-            o.sort_unstable_by_key(|&i| s.id[i]);
+            o.sort_unstable_by_key(|&i| s.particles.id[i]);
             o
         };
         let d = V::DIM;
         Snapshot {
             time: sim.time,
             dim: d,
-            pos: (0..d).map(|a| order.iter().map(|&i| s.pos[i].get(a)).collect()).collect(),
-            vel: (0..d).map(|a| order.iter().map(|&i| s.vel[i].get(a)).collect()).collect(),
+            pos: (0..d).map(|a| order.iter().map(|&i| s.particles.pos[i].get(a)).collect()).collect(),
+            vel: (0..d).map(|a| order.iter().map(|&i| s.particles.vel[i].get(a)).collect()).collect(),
             rho: order.iter().map(|&i| s.rho[i]).collect(),
             p: order.iter().map(|&i| s.p[i]).collect(),
-            mass: order.iter().map(|&i| s.mass[i]).collect(),
-            id: order.iter().map(|&i| s.id[i] as i32).collect(),
-            kind: order.iter().map(|&i| if s.kind[i] == Kind::Fluid { 0 } else { 1 }).collect(),
-            phase: order.iter().map(|&i| s.eos_phase[i] as i32).collect(),
+            mass: order.iter().map(|&i| s.particles.mass[i]).collect(),
+            id: order.iter().map(|&i| s.particles.id[i] as i32).collect(),
+            kind: order.iter().map(|&i| if s.particles.kind[i] == Kind::Fluid { 0 } else { 1 }).collect(),
+            phase: order.iter().map(|&i| s.particles.eos_phase[i] as i32).collect(),
         }
     }
 

@@ -71,8 +71,10 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
             .label(format!("t = {:.3e} s", b.time))
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
+    // The profiles bulge to the right: the legend goes where they do not.
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()

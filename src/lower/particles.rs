@@ -7,6 +7,12 @@
 
 use crate::math::Vector;
 
+/// Reorders one array: slot `k` receives the value that was in slot `perm[k]`.
+pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+    let out: Vec<T> = perm.iter().map(|&o| v[o as usize]).collect();
+    *v = out;
+}
+
 /// Fluid or wall.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
@@ -70,6 +76,17 @@ impl<V: Vector> ParticleSet<V> {
         self.pos.push(pos);
         self.vel.push(vel);
         self.mass.push(mass);
+    }
+
+    /// Reorders the particles: slot `k` receives the particle that was in slot `perm[k]`.
+    pub fn permute(&mut self, perm: &[u32]) {
+        permute(&mut self.id, perm);
+        permute(&mut self.kind, perm);
+        permute(&mut self.group, perm);
+        permute(&mut self.eos_phase, perm);
+        permute(&mut self.pos, perm);
+        permute(&mut self.vel, perm);
+        permute(&mut self.mass, perm);
     }
 
     /// The particles for which `keep(position)` holds, ids preserved.

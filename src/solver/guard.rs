@@ -23,27 +23,27 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     let dim = V::DIM;
     // The lowest slot with a fault: a deterministic choice whatever the thread count.
     let fault = (0..s.len()).into_par_iter().filter_map(|i| {
-        if s.kind[i] != Kind::Fluid {
+        if s.particles.kind[i] != Kind::Fluid {
             return None;
         }
         let finite = |v: V| (0..dim).all(|a| v.get(a).is_finite());
-        if !finite(s.pos[i]) {
+        if !finite(s.particles.pos[i]) {
             return Some((i, Fault::NonFinite("position")));
         }
-        if !finite(s.vel[i]) {
+        if !finite(s.particles.vel[i]) {
             return Some((i, Fault::NonFinite("velocity")));
         }
         if !s.rho[i].is_finite() {
             return Some((i, Fault::NonFinite("density")));
         }
-        let rho0 = sim.phases[s.group[i] as usize].rho0;
+        let rho0 = sim.phases[s.particles.group[i] as usize].rho0;
         let err = s.rho[i] / rho0 - 1.0;
         if err.abs() > tol {
             return Some((i, Fault::Density(err)));
         }
         for (w, wall) in sim.walls.iter().enumerate() {
             // The wall has moved by v t: test the particle in the wall's own frame.
-            let mut p = (s.pos[i] - wall.velocity * sim.time).to_dvec3();
+            let mut p = (s.particles.pos[i] - wall.velocity * sim.time).to_dvec3();
             for a in 0..dim {
                 if sim.periodic[a] {
                     let lo = sim.domain_min.get(a);
@@ -62,8 +62,10 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     }
     if sim.walls.is_empty() && sim.phases.iter().all(|p| p.g == V::ZERO) && sim.periodic[..dim].iter().all(|p| *p) {
         let m = sim.momentum();
-        let scale: f64 =
-            (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| s.mass[i] * s.vel[i].length()).sum();
+        let scale: f64 = (0..s.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+            .map(|i| s.particles.mass[i] * s.particles.vel[i].length())
+            .sum();
         let drift = (m - sim.momentum0).length();
         if drift > 1e-9 * scale.max(f64::MIN_POSITIVE) && drift > 0.0 {
             return Err(Diagnostic::error(
@@ -86,14 +88,14 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
 
 fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
     let s = &sim.state;
-    let ph = &sim.phases[s.group[i] as usize];
+    let ph = &sim.phases[s.particles.group[i] as usize];
     let at = format!(
         "step {}, t = {:.6e} s, particle {} (phase {}) at ({}) m",
         sim.steps,
         sim.time,
-        s.id[i],
+        s.particles.id[i],
         ph.name,
-        (0..V::DIM).map(|a| format!("{:.4e}", s.pos[i].get(a))).collect::<Vec<_>>().join(", ")
+        (0..V::DIM).map(|a| format!("{:.4e}", s.particles.pos[i].get(a))).collect::<Vec<_>>().join(", ")
     );
     match f {
         Fault::NonFinite(q) => Diagnostic::error(

@@ -27,11 +27,11 @@ pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Op
     let y0 = sim.domain_min.get(1);
     let (mut num, mut den, mut max, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for i in 0..s.len() {
-        if s.kind[i] != Kind::Fluid {
+        if s.particles.kind[i] != Kind::Fluid {
             continue;
         }
-        let exact = reference::velocity(kind, s.pos[i].get(1) - y0, sim.time)?;
-        let e = s.vel[i].get(0) - exact;
+        let exact = reference::velocity(kind, s.particles.pos[i].get(1) - y0, sim.time)?;
+        let e = s.particles.vel[i].get(0) - exact;
         num += e * e;
         den += exact * exact;
         max = max.max(e.abs());

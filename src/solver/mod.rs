@@ -14,6 +14,7 @@ use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::scene::{DensityMethod, Eos, Integrator, TimeStep};
 use crate::lang::source::Span;
 use crate::lower::particles::Kind;
+use crate::lower::particles::{permute, ParticleSet};
 use crate::lower::schedule::{ForceTerm, Stage};
 use crate::lower::timestep::Limit;
 use crate::lower::Lowered;
@@ -55,23 +56,12 @@ pub struct WallConst<V: Vector> {
     pub origin: Span,
 }
 
-/// The particle state, structure of arrays, in cell order.
+/// The particle state, structure of arrays, in cell order: the lowered particles plus the fields
+/// the schedule computes.
 #[derive(Clone, Debug, Default)]
 pub struct State<V: Vector> {
-    /// Persistent ids.
-    pub id: Vec<u32>,
-    /// Fluid or wall.
-    pub kind: Vec<Kind>,
-    /// Phase (fluid) or wall index.
-    pub group: Vec<u16>,
-    /// Phase whose EOS applies.
-    pub eos_phase: Vec<u16>,
-    /// Positions.
-    pub pos: Vec<V>,
-    /// Velocities (half-step velocity between the kicks).
-    pub vel: Vec<V>,
-    /// Masses.
-    pub mass: Vec<f64>,
+    /// Ids, kinds, groups, positions, velocities (half-step velocity between the kicks) and masses.
+    pub particles: ParticleSet<V>,
     /// Number density σ (fluid).
     pub sigma: Vec<f64>,
     /// Density ρ (fluid: m σ; wall: from the extrapolated pressure).
@@ -93,41 +83,28 @@ pub struct State<V: Vector> {
 
 impl<V: Vector> State<V> {
     fn permute(&mut self, perm: &[u32]) {
-        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {
-            let out: Vec<T> = perm.iter().map(|&o| v[o as usize]).collect();
-            *v = out;
+        self.particles.permute(perm);
+        for v in [&mut self.sigma, &mut self.rho, &mut self.p, &mut self.v2, &mut self.pv2, &mut self.eta] {
+            permute(v, perm);
         }
-        apply(&mut self.id, perm);
-        apply(&mut self.kind, perm);
-        apply(&mut self.group, perm);
-        apply(&mut self.eos_phase, perm);
-        apply(&mut self.pos, perm);
-        apply(&mut self.vel, perm);
-        apply(&mut self.mass, perm);
-        apply(&mut self.sigma, perm);
-        apply(&mut self.rho, perm);
-        apply(&mut self.p, perm);
-        apply(&mut self.acc, perm);
-        apply(&mut self.vdis, perm);
-        apply(&mut self.v2, perm);
-        apply(&mut self.pv2, perm);
-        apply(&mut self.eta, perm);
+        permute(&mut self.acc, perm);
+        permute(&mut self.vdis, perm);
     }
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.id.len()
+        self.particles.len()
     }
 
     /// True when empty.
     pub fn is_empty(&self) -> bool {
-        self.id.is_empty()
+        self.particles.is_empty()
     }
 
     /// Slot of each id: `slots[id] = index`.
     pub fn slots_by_id(&self) -> Vec<usize> {
-        let mut s = vec![0usize; self.id.len()];
-        for (i, &id) in self.id.iter().enumerate() {
+        let mut s = vec![0usize; self.particles.len()];
+        for (i, &id) in self.particles.id.iter().enumerate() {
             s[id as usize] = i;
         }
         s
@@ -291,13 +268,7 @@ impl<V: Vector> Simulation<V> {
             })
             .collect();
         let state = State {
-            id: p.id.clone(),
-            kind: p.kind.clone(),
-            group: p.group.clone(),
-            eos_phase: p.eos_phase.clone(),
-            pos: p.pos.clone(),
-            vel: p.vel.clone(),
-            mass: p.mass.clone(),
+            particles: p.clone(),
             sigma: vec![0.0; n],
             rho: (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect(),
             p: vec![0.0; n],
@@ -396,11 +367,12 @@ impl<V: Vector> Simulation<V> {
         let built = self.list.built();
         let fresh = built.len() == s.len();
         let moved2 = s
+            .particles
             .vel
             .par_iter_mut()
-            .zip(s.pos.par_iter_mut())
+            .zip(s.particles.pos.par_iter_mut())
             .zip(s.acc.par_iter())
-            .zip(s.kind.par_iter().zip(s.group.par_iter()))
+            .zip(s.particles.kind.par_iter().zip(s.particles.group.par_iter()))
             .enumerate()
             .map(|(i, (((v, x), a), (k, g)))| {
                 if *k == Kind::Fluid {
@@ -452,11 +424,11 @@ impl<V: Vector> Simulation<V> {
                 max[a] = self.domain_max.get(a);
             }
             let radius = support + self.list.skin;
-            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.pos) {
+            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.particles.pos) {
                 self.state.permute(&perm);
             }
-            let solid: Vec<bool> = self.state.kind.iter().map(|k| *k == Kind::Wall).collect();
-            self.list.build(&self.cells, &self.state.pos, &solid, radius);
+            let solid: Vec<bool> = self.state.particles.kind.iter().map(|k| *k == Kind::Wall).collect();
+            self.list.build(&self.cells, &self.state.particles.pos, &solid, radius);
             self.wd.resize(self.list.len(), 0.0);
             self.dwr.resize(self.list.len(), 0.0);
             self.fpair.resize(self.list.len(), V::ZERO);
@@ -471,7 +443,7 @@ impl<V: Vector> Simulation<V> {
         let flags = self.flags;
 
         // Kernel values of every pair, once per pair: (W, W'/r), both zero beyond the support.
-        let pos = &self.state.pos;
+        let pos = &self.state.particles.pos;
         let pairs: u64 = self
             .wd
             .par_iter_mut()
@@ -491,9 +463,16 @@ impl<V: Vector> Simulation<V> {
         // Number density, density, pressure and volume of fluid particles, and the dissipative
         // velocity estimate.
         let st = &mut self.state;
-        let (kind, mass, vel, acc, eos_phase, pos, eta) =
-            (&st.kind, &st.mass, &st.vel, &st.acc, &st.eos_phase, &st.pos, &st.eta);
-        self.hot.resize(st.kind.len(), Hot::default());
+        let (kind, mass, vel, acc, eos_phase, pos, eta) = (
+            &st.particles.kind,
+            &st.particles.mass,
+            &st.particles.vel,
+            &st.acc,
+            &st.particles.eos_phase,
+            &st.particles.pos,
+            &st.eta,
+        );
+        self.hot.resize(st.particles.kind.len(), Hot::default());
         st.sigma
             .par_iter_mut()
             .zip(st.rho.par_iter_mut())
@@ -528,8 +507,15 @@ impl<V: Vector> Simulation<V> {
         // and written after.
         if flags.walls {
             let st = &mut self.state;
-            let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) =
-                (&st.pos, &st.kind, &st.eos_phase, &st.group, &st.p, &st.rho, &st.vdis);
+            let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) = (
+                &st.particles.pos,
+                &st.particles.kind,
+                &st.particles.eos_phase,
+                &st.particles.group,
+                &st.p,
+                &st.rho,
+                &st.vdis,
+            );
             let out: Vec<(usize, f64, f64, V)> = (0..pos.len())
                 .into_par_iter()
                 .filter(|&w| kind[w] == Kind::Wall)
@@ -558,10 +544,10 @@ impl<V: Vector> Simulation<V> {
                 st.p[w] = p;
                 st.rho[w] = rho;
                 st.vdis[w] = v;
-                let vol = st.mass[w] / rho;
+                let vol = st.particles.mass[w] / rho;
                 st.v2[w] = vol * vol;
                 st.pv2[w] = p * vol * vol;
-                self.hot[w] = Hot { pos: st.pos[w], vd: v, pv2: st.pv2[w], v2: st.v2[w], eta: st.eta[w] };
+                self.hot[w] = Hot { pos: st.particles.pos[w], vd: v, pv2: st.pv2[w], v2: st.v2[w], eta: st.eta[w] };
             }
         }
 
@@ -588,11 +574,11 @@ impl<V: Vector> Simulation<V> {
         // takes the second half kick; the peak speed is kept for the next step's acoustic limit.
         let fpair = &self.fpair;
         let st = &mut self.state;
-        let (kind, group, mass) = (&st.kind, &st.group, &st.mass);
+        let (kind, group, mass) = (&st.particles.kind, &st.particles.group, &st.particles.mass);
         self.vmax = st
             .acc
             .par_iter_mut()
-            .zip(st.vel.par_iter_mut())
+            .zip(st.particles.vel.par_iter_mut())
             .enumerate()
             .map(|(i, (a, v))| {
                 if kind[i] != Kind::Fluid {
@@ -620,13 +606,18 @@ impl<V: Vector> Simulation<V> {
     /// Total fluid momentum (fixed-order sum).
     pub fn momentum(&self) -> V {
         let s = &self.state;
-        (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).fold(V::ZERO, |acc, i| acc + s.vel[i] * s.mass[i])
+        (0..s.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+            .fold(V::ZERO, |acc, i| acc + s.particles.vel[i] * s.particles.mass[i])
     }
 
     /// Total fluid kinetic energy (fixed-order sum).
     pub fn kinetic_energy(&self) -> f64 {
         let s = &self.state;
-        (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| 0.5 * s.mass[i] * s.vel[i].length_squared()).sum()
+        (0..s.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+            .map(|i| 0.5 * s.particles.mass[i] * s.particles.vel[i].length_squared())
+            .sum()
     }
 
     /// Bytes per particle held by the state arrays and the neighbour lists.
@@ -643,6 +634,6 @@ impl<V: Vector> Simulation<V> {
 
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
-        self.state.kind.iter().filter(|k| **k == Kind::Fluid).count()
+        self.state.particles.kind.iter().filter(|k| **k == Kind::Fluid).count()
     }
 }
