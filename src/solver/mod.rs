@@ -100,15 +100,6 @@ impl<V: Vector> State<V> {
     pub fn is_empty(&self) -> bool {
         self.particles.is_empty()
     }
-
-    /// Slot of each id: `slots[id] = index`.
-    pub fn slots_by_id(&self) -> Vec<usize> {
-        let mut s = vec![0usize; self.particles.len()];
-        for (i, &id) in self.particles.id.iter().enumerate() {
-            s[id as usize] = i;
-        }
-        s
-    }
 }
 
 /// One particle's values as the pair-force pass reads them.

@@ -207,20 +207,6 @@ impl<V: Vector> VerletList<V> {
         VerletList { skin, ..Default::default() }
     }
 
-    /// True when the list must be rebuilt: never built, particle count changed, or some particle
-    /// moved more than half the skin since the build.
-    pub fn stale(&self, cells: &CellList, pos: &[V]) -> bool {
-        use rayon::prelude::*;
-        if self.built.len() != pos.len() || self.upper_off.is_empty() {
-            return true;
-        }
-        let half2 = 0.25 * self.skin * self.skin;
-        pos.par_iter().zip(self.built.par_iter()).any(|(&p, &b)| {
-            let d2 = cells.delta(p, b).length_squared();
-            d2.is_nan() || d2 > half2
-        })
-    }
-
     /// Builds the pairs for positions already sorted by `cells`; `solid[i]` marks particles that
     /// never interact with each other (walls).
     pub fn build(&mut self, cells: &CellList, pos: &[V], solid: &[bool], radius: f64) {
