@@ -1,7 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
-use sdpd::{AnyLowered, Diagnostics, LowerOptions, Scenario};
+use sdpd::{AnyLowered, Diagnostics, LowerOptions};
 use std::path::{Path, PathBuf};
 
 /// The path relative to the package root (tests run there), so rendered file names are stable.
@@ -10,12 +10,10 @@ pub fn relative(path: &Path) -> PathBuf {
     path.strip_prefix(root).unwrap_or(path).to_path_buf()
 }
 
-/// parse → check → lower, returning the lowered scene and its warnings, or every diagnostic.
+/// parse → check → lower, returning the lowered scene and its warnings, or every diagnostic: the
+/// command line's own pipeline, without `--set`.
 pub fn pipeline(path: &Path, opts: &LowerOptions) -> Result<(AnyLowered, Diagnostics), Diagnostics> {
-    let checked = Scenario::load(path)?.check()?;
-    let sources = checked.scene.sources.clone();
-    let (lowered, warnings) = checked.lower_with(opts)?;
-    Ok((lowered, Diagnostics::new(warnings, sources)))
+    sdpd::cli::pipeline(path, &[], opts)
 }
 
 /// The codes a file's header expects: `# expect: CODE[, CODE ...]`.
