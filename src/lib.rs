@@ -88,10 +88,9 @@ impl Scenario {
         let name = path.display().to_string();
         let text = match lang::parse::read_source(path) {
             Ok(t) => t,
-            Err(msg) => {
+            Err((code, msg)) => {
                 let mut sources = Sources::new();
                 let id = sources.add(name, "");
-                let code = if msg.contains("UTF-8") { Code::NotUtf8 } else { Code::IncludeNotFound };
                 let d = Diagnostic::error(code, lang::source::Span::new(id, 0, 0), msg, "here")
                     .with_help("pass the path of a `.sdpd` text file");
                 return Err(Diagnostics::new(vec![d], Arc::new(sources)));

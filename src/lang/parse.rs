@@ -36,10 +36,13 @@ pub fn parse_text(
 }
 
 /// Reads a file as UTF-8 text within the size limit.
-pub fn read_source(path: &Path) -> Result<String, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+/// On failure, the catalogue code (`IncludeNotFound` for an unreadable file, `NotUtf8`) and the message.
+pub fn read_source(path: &Path) -> Result<String, (Code, String)> {
+    let bytes =
+        std::fs::read(path).map_err(|e| (Code::IncludeNotFound, format!("cannot read {}: {e}", path.display())))?;
     String::from_utf8(bytes).map_err(|e| {
-        format!("{} is not UTF-8 text (invalid byte at offset {})", path.display(), e.utf8_error().valid_up_to())
+        let at = e.utf8_error().valid_up_to();
+        (Code::NotUtf8, format!("{} is not UTF-8 text (invalid byte at offset {at})", path.display()))
     })
 }
 
@@ -175,9 +178,9 @@ fn expand(
     }
     let text = match read_source(&path) {
         Ok(t) => t,
-        Err(e) => {
+        Err((code, e)) => {
             diags.push(
-                Diagnostic::error(Code::IncludeNotFound, inc_span, e, "included here")
+                Diagnostic::error(code, inc_span, e, "included here")
                     .with_help("include paths are relative to the file that includes them"),
             );
             return;
