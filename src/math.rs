@@ -1,7 +1,7 @@
 //! The dimension-generic vector: one trait over glam's `DVec2` and `DVec3`, so that lowering and
 //! the solver are written once for 2D and 3D.
 
-use glam::{DVec2, DVec3};
+use glam::{DMat2, DMat3, DVec2, DVec3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
@@ -51,6 +51,19 @@ pub trait Vector:
     fn min(self, o: Self) -> Self;
     /// Componentwise maximum.
     fn max(self, o: Self) -> Self;
+
+    /// A `DIM × DIM` matrix (the interface stress).
+    type Mat: Copy + Debug + Send + Sync + Add<Output = Self::Mat> + Mul<f64, Output = Self::Mat> + 'static;
+    /// The zero matrix.
+    const MAT_ZERO: Self::Mat;
+    /// The identity matrix.
+    const MAT_IDENTITY: Self::Mat;
+    /// `self ⊗ o`.
+    fn outer(self, o: Self) -> Self::Mat;
+    /// `m · self`.
+    fn mat_mul(m: Self::Mat, v: Self) -> Self;
+    /// Entry (row, column).
+    fn mat_get(m: Self::Mat, r: usize, c: usize) -> f64;
 }
 
 impl Vector for DVec2 {
@@ -85,6 +98,21 @@ impl Vector for DVec2 {
     fn max(self, o: Self) -> Self {
         DVec2::max(self, o)
     }
+    type Mat = DMat2;
+    const MAT_ZERO: DMat2 = DMat2::ZERO;
+    const MAT_IDENTITY: DMat2 = DMat2::IDENTITY;
+    #[inline(always)]
+    fn outer(self, o: Self) -> DMat2 {
+        DMat2::from_cols(self * o.x, self * o.y)
+    }
+    #[inline(always)]
+    fn mat_mul(m: DMat2, v: Self) -> Self {
+        m * v
+    }
+    #[inline(always)]
+    fn mat_get(m: DMat2, r: usize, c: usize) -> f64 {
+        m.col(c)[r]
+    }
 }
 
 impl Vector for DVec3 {
@@ -118,5 +146,20 @@ impl Vector for DVec3 {
     #[inline(always)]
     fn max(self, o: Self) -> Self {
         DVec3::max(self, o)
+    }
+    type Mat = DMat3;
+    const MAT_ZERO: DMat3 = DMat3::ZERO;
+    const MAT_IDENTITY: DMat3 = DMat3::IDENTITY;
+    #[inline(always)]
+    fn outer(self, o: Self) -> DMat3 {
+        DMat3::from_cols(self * o.x, self * o.y, self * o.z)
+    }
+    #[inline(always)]
+    fn mat_mul(m: DMat3, v: Self) -> Self {
+        m * v
+    }
+    #[inline(always)]
+    fn mat_get(m: DMat3, r: usize, c: usize) -> f64 {
+        m.col(c)[r]
     }
 }

@@ -8,7 +8,7 @@ use crate::io::report::{Counts, ErrorPoint, Invariants, Report, TimeStepStats};
 use crate::io::{write_atomic, xdmf, Snapshot};
 use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lower::particles::Kind;
-use crate::lower::{AnyLowered, Lowered};
+use crate::lower::{AnyLowered, Lowered, Plot};
 use crate::math::Vector;
 use crate::solver::{measure, Simulation};
 use std::io::IsTerminal;
@@ -112,6 +112,12 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     let until = opts.until.unwrap_or(l.run.until);
     let every = l.output.every.min(until);
     let reference = l.references.iter().find(|r| crate::physics::reference::peak_speed(&r.kind).is_some());
+    let laplace = l.references.iter().find_map(|r| match r.kind {
+        crate::physics::reference::ReferenceKind::Laplace { radius, surface_tension } => {
+            Some((radius, surface_tension))
+        }
+        _ => None,
+    });
     let phase_names: Vec<String> = l.phases.iter().map(|p| p.name.clone()).collect();
     let mut outputs: Vec<String> = Vec::new();
 
@@ -135,12 +141,27 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     }
 
     let mut sim = Simulation::new(l)?;
+    let mut pictures = match l.output.plots.iter().find_map(|p| match p {
+        Plot::Particles(by) => Some(*by),
+        _ => None,
+    }) {
+        Some(by) => {
+            let (lo, hi) = ([l.domain_min.get(0), l.domain_min.get(1)], [l.domain_max.get(0), l.domain_max.get(1)]);
+            let path = out.join("particles.gif");
+            Some(
+                crate::io::picture::Pictures::new(out, &l.name, by, phase_names.clone(), lo, hi, l.spacing)
+                    .map_err(|e| output_error(&path, e, l.run.origin))?,
+            )
+        }
+        None => None,
+    };
     let mut tally = Tally {
         threads,
         fluid: sim.fluid_count(),
         mass0: 0.0,
         stepping: 0.0,
         errors: Vec::new(),
+        interface: Vec::new(),
         outputs,
         dt_first: None,
         dt_min: f64::INFINITY,
@@ -153,7 +174,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     let progress = Progress::new(opts.progress, until);
     let mut failure: Option<Diagnostic> = None;
     let mut k = 0u64;
-    let profile_name = |p: &crate::lang::scene::Profile| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
+    let profile_name = |p: &crate::lower::Profile| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
 
     loop {
         // Output at t = k · every (and at the end).
@@ -168,9 +189,28 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &xmf_steps))
                 .map_err(|e| output_error(&xmf, e, l.run.origin))?;
         }
-        let err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
+        if let Some(p) = pictures.as_mut() {
+            let name = p.frame(&snap).map_err(|e| output_error(&out.join("particles.gif"), e, l.run.origin))?;
+            tally.outputs.push(name);
+        }
+        let mut err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
         if let Some(e) = &err {
             tally.errors.push(ErrorPoint { t: e.t, wall_s: tally.stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
+        }
+        if let Some(shape) = measure::drop_shape(&sim, &l.surface_tension, laplace.map(|(r, _)| r)) {
+            if let Some((_, alpha)) = laplace {
+                // Against the reference's own α (the scene's first pair may differ when it warns).
+                let ratio = shape.laplace_ratio * l.surface_tension[0].2 / alpha;
+                let e = (ratio - 1.0).abs();
+                tally.errors.push(ErrorPoint {
+                    t: shape.t,
+                    wall_s: tally.stepping,
+                    l2_rel: Some(e),
+                    max_rel: shape.radius_spread,
+                });
+                err = Some(measure::ProfileError { t: shape.t, l2_rel: Some(e), max_rel: shape.radius_spread });
+            }
+            tally.interface.push(shape);
         }
         for (p, s) in l.output.profiles.iter().zip(series.iter_mut()) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
@@ -179,7 +219,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
         }
         for (k, (p, text)) in l.output.probes.iter().zip(probes.iter_mut()).enumerate() {
-            let (v, n) = profile::probe(&snap, &p.quantity, p.at, &l.kernel, period);
+            let (v, n) = profile::probe(&snap, p.quantity, p.at, &l.kernel, period);
             text.push_str(&format!(
                 "{:.10e},{},{}\n",
                 snap.time,
@@ -220,13 +260,15 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     for (p, s) in l.output.profiles.iter().zip(&series) {
         let name = profile_name(p);
         tally.outputs.push(format!("{name}.csv"));
-        if l.output.plots.iter().any(|x| x == "profile") {
+        if l.output.plots.contains(&Plot::Profile) {
             let path = out.join(format!("{name}.svg"));
+            let axis = ["x", "y", "z"][p.along];
             plot::profiles(
                 &path,
-                &format!("{}: {} along {} (markers: sdpd, lines: exact)", l.name, p.quantity, ["x", "y", "z"][p.along]),
-                &p.quantity,
-                ["x", "y", "z"][p.along],
+                &format!("{}: {} along {axis} (markers: sdpd, lines: exact)", l.name, p.quantity),
+                &p.quantity.label(V::DIM),
+                &format!("{axis} (mm)"),
+                1e3,
                 s,
             )
             .map_err(|e| output_error(&path, e, p.origin))?;
@@ -239,17 +281,16 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     if !tally.errors.is_empty() {
         let path = out.join("error.svg");
         let pts: Vec<(f64, f64)> = tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
-        plot::loglog(
-            &path,
-            &format!("{}: error against the exact solution", l.name),
-            "t (s)",
-            "relative L2 error",
-            false,
-            &[("L2".to_string(), pts)],
-        )
-        .map_err(|e| output_error(&path, e, l.run.origin))?;
+        let wall: Vec<(f64, f64)> =
+            tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.wall_s, v))).filter(|p| p.0 > 0.0).collect();
+        plot::error_vs_time(&path, &l.name, "relative L2 error", &pts, &wall)
+            .map_err(|e| output_error(&path, e, l.run.origin))?;
         tally.outputs.push("error.svg".into());
     }
+    if pictures.is_some() {
+        tally.outputs.push("particles.gif".into());
+    }
+    drop(pictures);
     tally.outputs.push("report.json".into());
     let status = if failure.is_some() { "failed" } else { "completed" };
     let report = tally.report(l, opts, &sim, status, failure.as_ref());
@@ -304,6 +345,7 @@ struct Tally {
     /// Wall time spent stepping, s.
     stepping: f64,
     errors: Vec<ErrorPoint>,
+    interface: Vec<measure::DropShape>,
     outputs: Vec<String>,
     dt_first: Option<f64>,
     dt_min: f64,
@@ -350,6 +392,7 @@ impl Tally {
             reference: l.references.first().map(|r| r.kind.name().to_string()),
             final_error: self.errors.last().cloned(),
             errors: self.errors.clone(),
+            interface: self.interface.clone(),
             invariants: Invariants {
                 mass_change: if self.mass0 > 0.0 { (mass - self.mass0) / self.mass0 } else { 0.0 },
                 momentum: (0..V::DIM).map(|a| m.get(a)).collect(),

@@ -40,7 +40,11 @@ fn single_phase_poiseuille_schedules_no_surface_tension_and_no_noise() {
     assert!(!s.has("colour_gradient"));
     assert!(s.has("wall_extrapolation"));
     assert!(s.has_term(ForceTerm::BodyForce));
-    assert!(!s.has("move_walls"));
+    let text = l.summary();
+    assert!(!text.contains("move with their velocity"));
+    // Neither the pass nor its fields.
+    let fields = text.lines().find(|l| l.starts_with("fields ")).unwrap();
+    assert!(!fields.contains("colour_gradient") && !fields.contains("interface_stress"), "{fields}");
 }
 
 #[test]
@@ -51,6 +55,38 @@ fn square_drop_schedules_colour_gradient_and_surface_tension() {
     assert!(s.has_term(ForceTerm::SurfaceTension));
     assert!(!s.has("wall_extrapolation"), "no walls, no wall stage");
     assert!(!s.has_term(ForceTerm::BodyForce), "no force, no term");
+    let text = l.summary();
+    let fields = text.lines().find(|l| l.starts_with("fields ")).unwrap();
+    assert!(fields.contains("colour_gradient") && fields.contains("interface_stress"), "{fields}");
+}
+
+#[test]
+fn the_printed_schedule_is_the_executed_order() {
+    // Kick and drift first (walls move inside the drift), the evaluation passes, the kick last.
+    let l = lower("scenarios/couette.sdpd");
+    let (s, _) = terms(&l);
+    let names: Vec<&str> = s.stages.iter().map(|st| st.name()).collect();
+    assert_eq!(
+        names,
+        [
+            "kick_drift",
+            "neighbour_search",
+            "density_summation",
+            "equation_of_state",
+            "wall_extrapolation",
+            "forces",
+            "kick"
+        ]
+    );
+    let text = l.summary();
+    let printed: Vec<&str> = text
+        .lines()
+        .skip_while(|l| *l != "schedule")
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .map(|l| l.split_whitespace().nth(1).unwrap())
+        .collect();
+    assert_eq!(printed, names);
 }
 
 #[test]
@@ -68,7 +104,7 @@ fn thermal_box_schedules_noise_in_2d_and_3d() {
 fn couette_moves_its_top_wall() {
     let l = lower("scenarios/couette.sdpd");
     let (s, _) = terms(&l);
-    assert!(s.has("move_walls"));
+    assert!(l.summary().contains("walls top move with their velocity"));
     assert!(!s.has_term(ForceTerm::BodyForce));
 }
 

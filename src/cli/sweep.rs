@@ -141,7 +141,8 @@ pub(super) fn sweep(
             "wall time (s)",
             "relative L2 error",
             true,
-            &[(file.display().to_string(), points)],
+            plotters::prelude::SeriesLabelPosition::UpperRight,
+            &[(file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), points)],
         )
         .is_err()
     {

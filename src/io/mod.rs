@@ -4,6 +4,7 @@
 pub mod compare;
 #[cfg(feature = "hdf5")]
 pub mod hdf5;
+pub mod picture;
 pub mod plot;
 pub mod profile;
 pub mod report;
@@ -20,6 +21,8 @@ pub struct Snapshot {
     pub time: f64,
     /// Dimension.
     pub dim: usize,
+    /// What turns a particle's mass into a real one: the out-of-plane thickness in 2D (m), 1 in 3D.
+    pub depth: f64,
     /// Positions, one vector per axis.
     pub pos: Vec<Vec<f64>>,
     /// Velocities, one vector per axis.
@@ -51,6 +54,7 @@ impl Snapshot {
         Snapshot {
             time: sim.time,
             dim: d,
+            depth: if d == 2 { sim.thickness } else { 1.0 },
             pos: (0..d).map(|a| order.iter().map(|&i| s.particles.pos[i].get(a)).collect()).collect(),
             vel: (0..d).map(|a| order.iter().map(|&i| s.particles.vel[i].get(a)).collect()).collect(),
             rho: order.iter().map(|&i| s.rho[i]).collect(),

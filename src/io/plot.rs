@@ -1,6 +1,6 @@
 //! SVG plots: a profile against the exact answer at several times, error against time, and the
-//! work-precision diagram of a sweep (error against wall time, log-log). SVG keeps text as text, so no
-//! font has to be installed.
+//! work-precision diagram of a sweep (error against wall time, log-log). Text is laid out with the font bundled
+//! in `assets/fonts/`, so no font has to be installed.
 
 use super::profile::Binned;
 use plotters::prelude::*;
@@ -25,8 +25,47 @@ fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Profile means (markers) and exact values (lines) at up to six of the given times.
-pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[Binned]) -> Result<(), String> {
+/// A tick label: three significant digits, and exactly 0 for a value that is zero up to the
+/// round-off of the axis range (no `-1.36e-20` at the origin).
+pub fn tick(v: f64, span: f64) -> String {
+    if v == 0.0 || v.abs() < 1e-9 * span.abs() {
+        return "0".to_string();
+    }
+    let a = v.abs();
+    if (1e-2..1e4).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        let t = format!("{v:.digits$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// A log-axis tick label: powers of ten as `1e-3`, others with two significant digits.
+fn log_tick(v: f64) -> String {
+    let e = v.log10();
+    if (e - e.round()).abs() < 1e-6 {
+        format!("1e{}", e.round() as i32)
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+/// Profile means (markers) and exact values (lines) at up to six of the given times; `y_scale`
+/// converts the axis coordinate (m) into the unit of `axis_label`.
+pub fn profiles(
+    path: &Path,
+    title: &str,
+    quantity_label: &str,
+    axis_label: &str,
+    y_scale: f64,
+    series: &[Binned],
+) -> Result<(), String> {
+    super::picture::register_font();
     let pick: Vec<&Binned> = if series.len() <= 6 {
         series.iter().collect()
     } else {
@@ -34,7 +73,7 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
     };
     let (xlo, xhi) =
         finite_range(pick.iter().flat_map(|b| b.mean.iter().copied().chain(b.exact.iter().flatten().copied())));
-    let (ylo, yhi) = finite_range(pick.iter().flat_map(|b| b.centre.iter().copied()));
+    let (ylo, yhi) = finite_range(pick.iter().flat_map(|b| b.centre.iter().map(|c| c * y_scale)));
     let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
@@ -46,17 +85,20 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
-        .x_desc(format!("{quantity} (SI)"))
-        .y_desc(format!("{axis} (m)"))
-        .x_label_formatter(&|v| format!("{v:.2e}"))
-        .y_label_formatter(&|v| format!("{v:.2e}"))
+        .x_desc(quantity_label)
+        .y_desc(axis_label)
+        .x_label_formatter(&|v| tick(*v, xhi - xlo))
+        .y_label_formatter(&|v| tick(*v, yhi - ylo))
         .draw()
         .map_err(|e| e.to_string())?;
     for (k, b) in pick.iter().enumerate() {
         let c = COLOURS[k % COLOURS.len()];
         if let Some(ex) = &b.exact {
             chart
-                .draw_series(LineSeries::new(ex.iter().zip(&b.centre).map(|(&x, &y)| (x, y)), c.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    ex.iter().zip(&b.centre).map(|(&x, &y)| (x, y * y_scale)),
+                    c.stroke_width(2),
+                ))
                 .map_err(|e| e.to_string())?;
         }
         chart
@@ -65,10 +107,10 @@ pub fn profiles(path: &Path, title: &str, quantity: &str, axis: &str, series: &[
                     .iter()
                     .zip(&b.centre)
                     .filter(|(m, _)| m.is_finite())
-                    .map(|(&x, &y)| Circle::new((x, y), 3, c.filled())),
+                    .map(|(&x, &y)| Circle::new((x, y * y_scale), 3, c.filled())),
             )
             .map_err(|e| e.to_string())?
-            .label(format!("t = {:.3e} s", b.time))
+            .label(format!("t = {} s", tick(b.time, b.time)))
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
     // The profiles bulge to the right: the legend goes where they do not.
@@ -89,6 +131,57 @@ pub fn loglog(
     xlabel: &str,
     ylabel: &str,
     log_x: bool,
+    legend: SeriesLabelPosition,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String> {
+    super::picture::register_font();
+    let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    loglog_on(&root, title, xlabel, ylabel, log_x, legend, series)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The error against simulated time and against wall time, side by side.
+pub fn error_vs_time(
+    path: &Path,
+    title: &str,
+    ylabel: &str,
+    simulated: &[(f64, f64)],
+    wall: &[(f64, f64)],
+) -> Result<(), String> {
+    super::picture::register_font();
+    let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (a, b) = root.split_horizontally(600);
+    let one = |name: &str, p: &[(f64, f64)]| vec![(name.to_string(), p.to_vec())];
+    loglog_on(
+        &a,
+        &format!("{title}: against simulated time"),
+        "t (s)",
+        ylabel,
+        false,
+        SeriesLabelPosition::UpperRight,
+        &one("sdpd", simulated),
+    )?;
+    loglog_on(
+        &b,
+        "against wall time",
+        "wall time (s)",
+        ylabel,
+        false,
+        SeriesLabelPosition::UpperRight,
+        &one("sdpd", wall),
+    )?;
+    root.present().map_err(|e| e.to_string())
+}
+
+fn loglog_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    log_x: bool,
+    legend: SeriesLabelPosition,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
     let pts =
@@ -104,11 +197,10 @@ pub fn loglog(
     if yhi <= ylo {
         yhi = ylo * 2.0;
     }
-    let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
     let yr = (ylo * 0.7..yhi * 1.4).log_scale();
-    let mut builder = ChartBuilder::on(&root);
-    builder.caption(title, ("sans-serif", 22)).margin(15).x_label_area_size(45).y_label_area_size(70);
+    let mut builder = ChartBuilder::on(root);
+    builder.caption(title, ("sans-serif", 20)).margin(15).x_label_area_size(45).y_label_area_size(70);
+    let xspan = xhi - xlo;
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart.map_err(|e| e.to_string())?;
@@ -116,8 +208,8 @@ pub fn loglog(
                 .configure_mesh()
                 .x_desc(xlabel)
                 .y_desc(ylabel)
-                .x_label_formatter(&|v| format!("{v:.2e}"))
-                .y_label_formatter(&|v| format!("{v:.1e}"))
+                .x_label_formatter(&|v| if log_x { log_tick(*v) } else { tick(*v, xspan) })
+                .y_label_formatter(&|v| log_tick(*v))
                 .draw()
                 .map_err(|e| e.to_string())?;
             for (k, (name, s)) in series.iter().enumerate() {
@@ -132,6 +224,7 @@ pub fn loglog(
             }
             chart
                 .configure_series_labels()
+                .position(legend.clone())
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()
@@ -143,5 +236,19 @@ pub fn loglog(
     } else {
         draw!(builder.build_cartesian_2d(xlo..xhi, yr));
     }
-    root.present().map_err(|e| e.to_string())
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_have_no_round_off_artefacts() {
+        assert_eq!(tick(-1.36e-20, 1.0), "0");
+        assert_eq!(tick(0.25, 1.0), "0.25");
+        assert_eq!(tick(2.5e-5, 1e-5), "2.50e-5");
+        assert_eq!(tick(12.0, 10.0), "12");
+        assert_eq!(log_tick(1e-3), "1e-3");
+    }
 }

@@ -2,8 +2,10 @@
 //! along an axis, with the exact value at each bin centre where a reference gives one.
 
 use super::Snapshot;
-use crate::lang::scene::{Profile, ReferenceKind};
+use crate::lower::timestep::K_B;
+use crate::lower::{Profile, Quantity};
 use crate::physics::reference;
+use crate::physics::reference::ReferenceKind;
 use std::fmt::Write;
 
 /// One profile at one time.
@@ -22,18 +24,20 @@ pub struct Binned {
 }
 
 /// The value of an output quantity for particle `i` of a snapshot.
-pub fn quantity(s: &Snapshot, q: &str, i: usize) -> f64 {
+pub fn quantity(s: &Snapshot, q: Quantity, i: usize) -> f64 {
     let comp = |v: &[Vec<f64>], a: usize| v.get(a).map(|c| c[i]).unwrap_or(0.0);
+    let v2 = || (0..s.dim).map(|a| s.vel[a][i] * s.vel[a][i]).sum::<f64>();
     match q {
-        "u.x" => comp(&s.vel, 0),
-        "u.y" => comp(&s.vel, 1),
-        "u.z" => comp(&s.vel, 2),
-        "speed" => (0..s.dim).map(|a| s.vel[a][i] * s.vel[a][i]).sum::<f64>().sqrt(),
-        "rho" => s.rho[i],
-        "p" => s.p[i],
-        "mass" => s.mass[i],
-        "phase" => f64::from(s.phase[i]),
-        _ => f64::NAN,
+        Quantity::Ux => comp(&s.vel, 0),
+        Quantity::Uy => comp(&s.vel, 1),
+        Quantity::Uz => comp(&s.vel, 2),
+        Quantity::Speed => v2().sqrt(),
+        Quantity::Rho => s.rho[i],
+        Quantity::P => s.p[i],
+        Quantity::Mass => s.mass[i],
+        Quantity::Phase => f64::from(s.phase[i]),
+        // A 2D mass is per unit depth: the thickness makes it a real one.
+        Quantity::TKin => s.mass[i] * s.depth * v2() / (s.dim as f64 * K_B),
     }
 }
 
@@ -60,12 +64,12 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
         if b < 0.0 || b >= nb as f64 {
             continue;
         }
-        sum[b as usize] += quantity(s, &spec.quantity, i);
+        sum[b as usize] += quantity(s, spec.quantity, i);
         count[b as usize] += 1;
     }
     let centre: Vec<f64> = (0..nb).map(|b| lo + (b as f64 + 0.5) * width).collect();
-    let exact = match (reference, spec.quantity.as_str(), spec.along) {
-        (Some(r), "u.x", 1) => {
+    let exact = match (reference, spec.quantity, spec.along) {
+        (Some(r), Quantity::Ux, 1) => {
             centre.iter().map(|&y| reference::velocity(r, y - lo, s.time)).collect::<Option<Vec<f64>>>()
         }
         _ => None,
@@ -96,7 +100,7 @@ pub fn csv(series: &[Binned]) -> String {
 /// the kernel support of `at`, with their number; NaN when none is near.
 pub fn probe(
     s: &Snapshot,
-    q: &str,
+    q: Quantity,
     at: glam::DVec3,
     kernel: &crate::physics::kernels::Kernel,
     period: [f64; 3],

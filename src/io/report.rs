@@ -86,8 +86,12 @@ pub struct Report {
     pub particle_steps_per_s: f64,
     /// The reference measured against, if any.
     pub reference: Option<String>,
-    /// Error against simulated time (and wall time).
+    /// Error against simulated time (and wall time). For a `laplace` reference `l2_rel` is
+    /// `|Δp / (α/R) - 1|` (2D; `2α/R` in 3D) and `max_rel` the interface radius spread.
     pub errors: Vec<ErrorPoint>,
+    /// The drop's shape and pressure jump at every output time, in scenes with surface tension.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub interface: Vec<crate::solver::measure::DropShape>,
     /// The last error point.
     pub final_error: Option<ErrorPoint>,
     /// Invariants at the end.

@@ -238,8 +238,8 @@ pub enum OutputItem {
     },
     /// `report`
     Report(Span),
-    /// `plot profile` / `plot error`
-    Plot(Ident),
+    /// `plot profile` / `plot error` / `plot particles [by QUANTITY]`
+    Plot(Ident, Option<QuantityPath>),
 }
 
 /// A top-level statement.

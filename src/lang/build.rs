@@ -168,7 +168,11 @@ impl Builder {
                 OutputItem::Probe { quantity, at, span }
             }
             Rule::report => OutputItem::Report(span),
-            Rule::plot => OutputItem::Plot(self.ident(inner(item).next().expect("grammar: plot what"))),
+            Rule::plot => {
+                let mut it = inner(item);
+                let what = self.ident(it.next().expect("grammar: plot what"));
+                OutputItem::Plot(what, it.next().map(|q| self.quantity(q)))
+            }
             _ => OutputItem::Setting(self.setting(item)),
         }
     }
@@ -333,6 +337,7 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::kw_probe
             | Rule::kw_report
             | Rule::kw_plot
+            | Rule::kw_by
             | Rule::kw_reference
             | Rule::kw_box
             | Rule::kw_to

@@ -3,6 +3,9 @@
 
 use super::source::{Sources, Span};
 use crate::geometry::Shape;
+pub use crate::physics::eos::{Eos, EosKind};
+pub use crate::physics::kernels::KernelKind;
+pub use crate::physics::reference::ReferenceKind;
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -10,62 +13,6 @@ use std::sync::Arc;
 pub type PhaseId = usize;
 /// Index of a wall in file order.
 pub type WallId = usize;
-
-/// The smoothing kernels.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum KernelKind {
-    /// Morris (1997) quintic spline, support 3h.
-    Quintic,
-    /// Wendland C2, support 2h.
-    WendlandC2,
-    /// Cubic B-spline, support 2h.
-    CubicSpline,
-}
-
-impl KernelKind {
-    /// The language's names, in the order of the enum.
-    pub const NAMES: &'static [&'static str] = &["quintic", "wendland_c2", "cubic_spline"];
-
-    /// The language name.
-    pub fn name(self) -> &'static str {
-        match self {
-            KernelKind::Quintic => "quintic",
-            KernelKind::WendlandC2 => "wendland_c2",
-            KernelKind::CubicSpline => "cubic_spline",
-        }
-    }
-
-    /// Support radius in units of h.
-    pub fn support_factor(self) -> f64 {
-        match self {
-            KernelKind::Quintic => 3.0,
-            KernelKind::WendlandC2 | KernelKind::CubicSpline => 2.0,
-        }
-    }
-}
-
-/// Equation of state.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub enum EosKind {
-    /// `p = c² (ρ - ρ0) + p_b`
-    Linear,
-    /// `p = (c² ρ0 / γ) [(ρ/ρ0)^γ - 1] + p_b`
-    Tait {
-        /// Exponent (default 7).
-        gamma: f64,
-    },
-}
-
-/// Equation of state with its constants (SI).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Eos {
-    /// Linear or Tait.
-    pub kind: EosKind,
-    /// Sound speed c, m/s.
-    pub sound_speed: f64,
-    /// Background pressure p_b, Pa.
-    pub background_pressure: f64,
-}
 
 /// A fluid phase.
 #[derive(Clone, Debug, PartialEq)]
@@ -130,8 +77,8 @@ pub struct Wall {
 pub struct SurfaceTension {
     /// First phase.
     pub a: PhaseId,
-    /// Second phase.
-    pub b: PhaseId,
+    /// Second phase, or `None` for empty space (a free surface: `surface_tension water empty α`).
+    pub b: Option<PhaseId>,
     /// Coefficient α, N/m.
     pub alpha: f64,
     /// The statement.
@@ -225,14 +172,129 @@ pub struct Run {
     pub origin: Span,
 }
 
-/// Quantities outputs can measure.
-pub const OUTPUT_QUANTITIES: &[&str] = &["u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin"];
+/// A per-particle quantity that outputs measure.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Velocity x component, m/s.
+    Ux,
+    /// Velocity y component, m/s.
+    Uy,
+    /// Velocity z component, m/s.
+    Uz,
+    /// Speed |v|, m/s.
+    Speed,
+    /// Density, kg/m³.
+    Rho,
+    /// Pressure, Pa.
+    P,
+    /// Particle mass (per unit depth in 2D).
+    Mass,
+    /// Phase index in file order.
+    Phase,
+    /// Kinetic temperature of the particle, `m |v|² / (d k_B)` (2D: `m` times the thickness), K.
+    TKin,
+}
+
+impl Quantity {
+    /// Every quantity, in the order of [`Quantity::NAMES`].
+    pub const ALL: [Quantity; 9] = [
+        Quantity::Ux,
+        Quantity::Uy,
+        Quantity::Uz,
+        Quantity::Speed,
+        Quantity::Rho,
+        Quantity::P,
+        Quantity::Mass,
+        Quantity::Phase,
+        Quantity::TKin,
+    ];
+    /// The language names.
+    pub const NAMES: &'static [&'static str] = &["u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin"];
+
+    /// The quantity a language name stands for.
+    pub fn from_name(name: &str) -> Option<Quantity> {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
+    }
+
+    /// The language name (also in file names).
+    pub fn name(self) -> &'static str {
+        Self::NAMES[Self::ALL.iter().position(|q| *q == self).unwrap_or(0)]
+    }
+
+    /// An axis label with the SI unit; `dim` picks the 2D per-depth mass unit.
+    pub fn label(self, dim: usize) -> String {
+        let unit = match self {
+            Quantity::Ux | Quantity::Uy | Quantity::Uz | Quantity::Speed => "m/s",
+            Quantity::Rho => "kg/m³",
+            Quantity::P => "Pa",
+            Quantity::Mass => {
+                if dim == 2 {
+                    "kg/m"
+                } else {
+                    "kg"
+                }
+            }
+            Quantity::Phase => "",
+            Quantity::TKin => "K",
+        };
+        let sym = match self {
+            Quantity::Ux => "u_x",
+            Quantity::Uy => "u_y",
+            Quantity::Uz => "u_z",
+            Quantity::Speed => "|u|",
+            Quantity::Rho => "ρ",
+            Quantity::P => "p",
+            Quantity::Mass => "m",
+            Quantity::Phase => "phase",
+            Quantity::TKin => "T_kin",
+        };
+        if unit.is_empty() {
+            sym.to_string()
+        } else {
+            format!("{sym} ({unit})")
+        }
+    }
+}
+
+impl std::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A plot an output block asks for.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Plot {
+    /// Each profile against the exact one at several times (SVG).
+    Profile,
+    /// The error against simulated and wall time (SVG).
+    Error,
+    /// The particles at every output time (PNG frames and an animated GIF), coloured by phase or by
+    /// a quantity.
+    Particles(Option<Quantity>),
+}
+
+impl Plot {
+    /// The language names.
+    pub const NAMES: &'static [&'static str] = &["profile", "error", "particles"];
+}
+
+impl std::fmt::Display for Plot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Plot::Profile => f.write_str("profile"),
+            Plot::Error => f.write_str("error"),
+            Plot::Particles(None) => f.write_str("particles"),
+            Plot::Particles(Some(q)) => write!(f, "particles by {q}"),
+        }
+    }
+}
 
 /// A binned profile.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Profile {
-    /// One of [`OUTPUT_QUANTITIES`].
-    pub quantity: String,
+    /// What is measured.
+    pub quantity: Quantity,
     /// Axis of the bins.
     pub along: usize,
     /// Optional slab position.
@@ -246,8 +308,8 @@ pub struct Profile {
 /// A point probe.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Probe {
-    /// One of [`OUTPUT_QUANTITIES`].
-    pub quantity: String,
+    /// What is measured.
+    pub quantity: Quantity,
     /// Where.
     pub at: DVec3,
     /// The entry.
@@ -267,103 +329,8 @@ pub struct Output {
     pub probes: Vec<Probe>,
     /// JSON run report.
     pub report: bool,
-    /// Plots asked for (`profile`, `error`).
-    pub plots: Vec<String>,
-}
-
-/// Exact solutions a run measures itself against.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ReferenceKind {
-    /// Body-force-driven channel (Morris 1997 series).
-    Poiseuille {
-        /// Channel width L, m.
-        width: f64,
-        /// Body force F, m/s².
-        force: f64,
-        /// Kinematic viscosity ν, m²/s.
-        viscosity: f64,
-    },
-    /// Shear-driven channel (Morris 1997 series).
-    Couette {
-        /// Channel width L, m.
-        width: f64,
-        /// Top wall speed V0, m/s.
-        wall_velocity: f64,
-        /// Kinematic viscosity ν, m²/s.
-        viscosity: f64,
-    },
-    /// Two layers in Couette flow (steady, piecewise linear).
-    TwoLayerCouette {
-        /// Channel width L, m.
-        width: f64,
-        /// Interface height a, m.
-        interface: f64,
-        /// Top wall speed V0, m/s.
-        wall_velocity: f64,
-        /// Lower layer dynamic viscosity, Pa·s.
-        viscosity_lower: f64,
-        /// Upper layer dynamic viscosity, Pa·s.
-        viscosity_upper: f64,
-    },
-    /// Two layers in Poiseuille flow (steady, piecewise parabolic).
-    TwoLayerPoiseuille {
-        /// Channel width L, m.
-        width: f64,
-        /// Interface height a, m.
-        interface: f64,
-        /// Body force F, m/s².
-        force: f64,
-        /// Density of both layers, kg/m³.
-        density: f64,
-        /// Lower layer dynamic viscosity, Pa·s.
-        viscosity_lower: f64,
-        /// Upper layer dynamic viscosity, Pa·s.
-        viscosity_upper: f64,
-    },
-    /// Pressure jump across a drop interface.
-    Laplace {
-        /// Drop radius R, m.
-        radius: f64,
-        /// Surface tension α, N/m.
-        surface_tension: f64,
-    },
-    /// Kinetic temperature equals T.
-    Equipartition {
-        /// Temperature, K.
-        temperature: f64,
-    },
-}
-
-impl ReferenceKind {
-    /// The language names.
-    pub const NAMES: &'static [&'static str] =
-        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition"];
-
-    /// The language name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            ReferenceKind::Poiseuille { .. } => "poiseuille",
-            ReferenceKind::Couette { .. } => "couette",
-            ReferenceKind::TwoLayerCouette { .. } => "two_layer_couette",
-            ReferenceKind::TwoLayerPoiseuille { .. } => "two_layer_poiseuille",
-            ReferenceKind::Laplace { .. } => "laplace",
-            ReferenceKind::Equipartition { .. } => "equipartition",
-        }
-    }
-
-    /// A characteristic speed of the flow, m/s, where the reference implies one.
-    pub fn peak_speed(&self) -> Option<f64> {
-        match *self {
-            ReferenceKind::Poiseuille { width, force, viscosity } => Some(force * width * width / (8.0 * viscosity)),
-            ReferenceKind::Couette { wall_velocity, .. } | ReferenceKind::TwoLayerCouette { wall_velocity, .. } => {
-                Some(wall_velocity.abs())
-            }
-            ReferenceKind::TwoLayerPoiseuille { width, force, density, viscosity_lower, viscosity_upper, .. } => {
-                Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper)))
-            }
-            _ => None,
-        }
-    }
+    /// Plots asked for.
+    pub plots: Vec<Plot>,
 }
 
 /// A reference with its origin.

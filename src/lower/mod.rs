@@ -7,8 +7,13 @@ pub mod schedule;
 pub mod summary;
 pub mod timestep;
 
+/// The scene types the lowered scene carries on, so that later stages read lowered types only.
+pub use crate::lang::scene::{
+    DensityMethod, Integrator, Output, Plot, Probe, Profile, Quantity, Reference, Run, Thermal, TimeStep,
+};
+
 use crate::lang::diagnostics::{Code, Diagnostic};
-use crate::lang::scene::{Eos, Layers, Output, Reference, Run, Scene, Thermal, TimeStep};
+use crate::lang::scene::{Eos, Layers, Scene};
 use crate::lang::source::Sources;
 use crate::math::Vector;
 use crate::physics::kernels::Kernel;
@@ -108,8 +113,8 @@ pub struct Lowered<V: Vector> {
     pub domain_max: V,
     /// Periodic axes.
     pub periodic: [bool; 3],
-    /// Surface tension α per pair (a, b, α) where it is scheduled.
-    pub surface_tension: Vec<(usize, usize, f64)>,
+    /// Surface tension α per pair (a, b, α) where it is scheduled; `b = None` is empty space.
+    pub surface_tension: Vec<(usize, Option<usize>, f64)>,
     /// Thermal fluctuations, if scheduled.
     pub thermal: Option<Thermal>,
     /// The stages of one step.
@@ -405,7 +410,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         scene
             .surface_tension
             .iter()
-            .filter(|s| s.alpha > 0.0 && fluid_phases[s.a] && fluid_phases[s.b])
+            .filter(|s| s.alpha > 0.0 && fluid_phases[s.a] && s.b.is_none_or(|b| fluid_phases[b]))
             .map(|s| (s.a, s.b, s.alpha))
             .collect()
     } else {
@@ -492,10 +497,12 @@ fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>
     let lat = &s.lattice;
     let reach = (scene.particles.support() / scene.particles.spacing).ceil() as i64;
     for st in &scene.surface_tension {
+        // A free surface meets empty space wherever it is.
+        let Some(sb) = st.b else { continue };
         if st.alpha == 0.0 {
             continue;
         }
-        let (a, b) = (st.a as u16 + 1, st.b as u16 + 1);
+        let (a, b) = (st.a as u16 + 1, sb as u16 + 1);
         let met = s
             .class
             .iter()
@@ -503,7 +510,7 @@ fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>
             .filter(|(_, &c)| c == a)
             .any(|(l, _)| cube(lat, lat.split(l), reach).any(|(j, _)| s.class[lat.join(j)] == b));
         if !met {
-            let (na, nb) = (&scene.phases[st.a].name, &scene.phases[st.b].name);
+            let (na, nb) = (&scene.phases[st.a].name, &scene.phases[sb].name);
             diags.push(
                 Diagnostic::error(
                     Code::PhasesApart,

@@ -23,9 +23,9 @@ pub enum Field {
     Pressure,
     /// Extrapolated wall velocity ṽ (d f64).
     WallVelocity,
-    /// Colour gradient per other phase (d f64 each).
+    /// Total colour gradient towards the other phases (d f64): the interface normal.
     ColourGradient,
-    /// Interface stress Π (d×d f64).
+    /// Interface stress Π V² (d×d f64), also packed for the pair loop.
     InterfaceStress,
     /// Cell index and sort permutation for the neighbour search (2 u32).
     CellIndex,
@@ -36,7 +36,7 @@ pub enum Field {
 impl Field {
     /// Bytes per particle in dimension `dim` with `phases` phases and about `neighbours` list
     /// entries per particle.
-    pub fn bytes(self, dim: usize, phases: usize, neighbours: usize) -> usize {
+    pub fn bytes(self, dim: usize, _phases: usize, neighbours: usize) -> usize {
         match self {
             // Per unordered pair: the pair (2 u32), its lower-slot index (u32), (W, W'/r) and the
             // pair force; each particle holds half of its `neighbours` entries' pairs.
@@ -45,8 +45,8 @@ impl Field {
             Field::NeighbourList => (28 + 8 * dim) * neighbours / 2 + 24 * dim + 32,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
-            Field::ColourGradient => 8 * dim * phases.saturating_sub(1),
-            Field::InterfaceStress => 8 * dim * dim,
+            Field::ColourGradient => 8 * dim,
+            Field::InterfaceStress => 16 * dim * dim,
             Field::CellIndex => 8,
         }
     }
@@ -97,10 +97,15 @@ impl ForceTerm {
     }
 }
 
-/// One stage of a step.
+/// One pass of a step. The solver executes exactly this list, in this order, and `sdpd lower`
+/// prints it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stage {
-    /// Cell-list build with periodic images, particles reordered by cell.
+    /// First half kick of the fluid, drift of every particle (walls with their velocity), periodic
+    /// wrap.
+    KickDrift(Integrator),
+    /// Verlet pair lists (rebuilt, particles re-sorted by cell, once some particle moved half the
+    /// skin) and the kernel values of every pair.
     NeighbourSearch,
     /// `σ_i = Σ_j W_ij`, `ρ_i = m_i σ_i` (Hu & Adams 2006).
     DensitySummation,
@@ -110,20 +115,19 @@ pub enum Stage {
     EquationOfState,
     /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours.
     WallExtrapolation,
-    /// `∇C^{kl}` per pair of phases, then the interface stress Π.
+    /// `∇C^{kl}` per pair of phases (or against empty space), then the interface stress Π.
     ColourGradient,
-    /// The fused pair loop over all force terms listed.
+    /// The fused pair loop over the force terms listed, gathered per particle.
     Forces(Vec<ForceTerm>),
-    /// Time integration.
-    Integrate(Integrator),
-    /// Walls translate with their velocity.
-    MoveWalls,
+    /// Second half kick of the fluid.
+    Kick(Integrator),
 }
 
 impl Stage {
     /// Name in the summary.
     pub fn name(&self) -> &'static str {
         match self {
+            Stage::KickDrift(_) => "kick_drift",
             Stage::NeighbourSearch => "neighbour_search",
             Stage::DensitySummation => "density_summation",
             Stage::Continuity => "continuity",
@@ -131,8 +135,7 @@ impl Stage {
             Stage::WallExtrapolation => "wall_extrapolation",
             Stage::ColourGradient => "colour_gradient",
             Stage::Forces(_) => "forces",
-            Stage::Integrate(_) => "integrate",
-            Stage::MoveWalls => "move_walls",
+            Stage::Kick(_) => "kick",
         }
     }
 
@@ -141,15 +144,19 @@ impl Stage {
         match self {
             Stage::NeighbourSearch => &[Field::CellIndex, Field::NeighbourList],
             Stage::DensitySummation => &[Field::NumberDensity, Field::Density],
-            Stage::Continuity => &[Field::NumberDensity, Field::Density, Field::DensityRate],
+            Stage::Continuity => &[Field::Density, Field::DensityRate],
             Stage::EquationOfState => &[Field::Pressure],
             Stage::WallExtrapolation => &[Field::WallVelocity],
             Stage::ColourGradient => &[Field::ColourGradient, Field::InterfaceStress],
             Stage::Forces(_) => &[Field::Acceleration],
-            Stage::Integrate(Integrator::Verlet) => &[Field::HalfVelocity],
-            Stage::Integrate(Integrator::Splitting) => &[Field::HalfVelocity],
-            Stage::MoveWalls => &[],
+            Stage::KickDrift(_) | Stage::Kick(_) => &[Field::HalfVelocity],
         }
+    }
+
+    /// True for the stages that evaluate the state at fixed positions (everything but the kicks
+    /// and the drift): the initial evaluation at t = 0 runs these.
+    pub fn evaluates(&self) -> bool {
+        !matches!(self, Stage::KickDrift(_) | Stage::Kick(_))
     }
 }
 
@@ -163,7 +170,7 @@ pub struct Schedule {
 impl Schedule {
     /// The schedule for a scene: one inclusion rule per term.
     pub fn for_scene(scene: &Scene, fluid_phases: &[bool]) -> Schedule {
-        let mut stages = vec![Stage::NeighbourSearch];
+        let mut stages = vec![Stage::KickDrift(scene.run.integrator), Stage::NeighbourSearch];
         stages.push(match scene.run.density {
             DensityMethod::Summation => Stage::DensitySummation,
             DensityMethod::Continuity => Stage::Continuity,
@@ -187,10 +194,7 @@ impl Schedule {
             terms.push(ForceTerm::ThermalNoise);
         }
         stages.push(Stage::Forces(terms));
-        stages.push(Stage::Integrate(scene.run.integrator));
-        if rule_move_walls(scene) {
-            stages.push(Stage::MoveWalls);
-        }
+        stages.push(Stage::Kick(scene.run.integrator));
         Schedule { stages }
     }
 
@@ -218,14 +222,11 @@ fn rule_walls(scene: &Scene) -> bool {
     !scene.walls.is_empty()
 }
 
-/// Surface tension needs at least two phases that are filled, with a non-zero coefficient between
-/// two of them.
+/// Surface tension needs a non-zero coefficient between two filled phases, or between a filled
+/// phase and empty space (a free surface).
 fn rule_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
-    scene.surface_tension.iter().any(|st| {
-        st.alpha > 0.0
-            && fluid_phases.get(st.a).copied().unwrap_or(false)
-            && fluid_phases.get(st.b).copied().unwrap_or(false)
-    })
+    let filled = |p: Option<usize>| p.is_none_or(|p| fluid_phases.get(p).copied().unwrap_or(false));
+    scene.surface_tension.iter().any(|st| st.alpha > 0.0 && filled(Some(st.a)) && filled(st.b))
 }
 
 /// A body force term only where some phase feels a non-zero force.
@@ -236,9 +237,4 @@ fn rule_body_force(scene: &Scene) -> bool {
 /// Noise only with `thermal`.
 fn rule_thermal_noise(scene: &Scene) -> bool {
     scene.thermal.is_some()
-}
-
-/// Walls move only if one has a velocity.
-fn rule_move_walls(scene: &Scene) -> bool {
-    scene.walls.iter().any(|w| w.velocity != glam::DVec3::ZERO)
 }

@@ -146,9 +146,12 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 let pairs: Vec<String> = l
                     .surface_tension
                     .iter()
-                    .map(|(a, b, al)| format!("{}/{} alpha {} N/m", l.phases[*a].name, l.phases[*b].name, e(*al)))
+                    .map(|(a, b, al)| {
+                        let b = b.map_or("empty", |b| l.phases[b].name.as_str());
+                        format!("{}/{} alpha {} N/m", l.phases[*a].name, b, e(*al))
+                    })
                     .collect();
-                format!("fluid <- other phases: {}", pairs.join(", "))
+                format!("fluid <- other phases: {}  (then the interface stress Π)", pairs.join(", "))
             }
             Stage::Forces(terms) => {
                 let t: Vec<String> = terms
@@ -163,12 +166,17 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                     .collect();
                 format!("fluid <- {sources}: {}", t.join(", "))
             }
-            Stage::Integrate(i) => i.name().to_string(),
-            Stage::MoveWalls => {
+            Stage::KickDrift(i) => {
                 let moving: Vec<&str> =
                     l.walls.iter().filter(|w| w.velocity != DVec3::ZERO).map(|w| w.name.as_str()).collect();
-                moving.join(", ")
+                let walls = if moving.is_empty() {
+                    String::new()
+                } else {
+                    format!("; walls {} move with their velocity", moving.join(", "))
+                };
+                format!("{}: fluid v += a dt/2, x += v dt{walls}", i.name())
             }
+            Stage::Kick(i) => format!("{}: fluid v += a dt/2", i.name()),
         };
         let _ = writeln!(o, "  {} {:<20} {}", n + 1, st.name(), detail);
     }

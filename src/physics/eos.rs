@@ -1,7 +1,28 @@
 //! Equations of state (physics.md, seed Eqs. 2-3) and their inverses, which the wall boundary
 //! condition needs to turn an extrapolated pressure back into a density.
 
-use crate::lang::scene::{Eos, EosKind};
+/// Equation of state.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum EosKind {
+    /// `p = c² (ρ - ρ0) + p_b`
+    Linear,
+    /// `p = (c² ρ0 / γ) [(ρ/ρ0)^γ - 1] + p_b`
+    Tait {
+        /// Exponent (default 7).
+        gamma: f64,
+    },
+}
+
+/// Equation of state with its constants (SI).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Eos {
+    /// Linear or Tait.
+    pub kind: EosKind,
+    /// Sound speed c, m/s.
+    pub sound_speed: f64,
+    /// Background pressure p_b, Pa.
+    pub background_pressure: f64,
+}
 
 /// Pressure from density.
 #[inline]

@@ -1,7 +1,39 @@
 //! Smoothing kernels `W(r, h)` and their radial derivatives `dW/dr`, in 2D and 3D (physics.md).
 
-use crate::lang::scene::KernelKind;
 use std::f64::consts::PI;
+
+/// The smoothing kernels.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum KernelKind {
+    /// Morris (1997) quintic spline, support 3h.
+    Quintic,
+    /// Wendland C2, support 2h.
+    WendlandC2,
+    /// Cubic B-spline, support 2h.
+    CubicSpline,
+}
+
+impl KernelKind {
+    /// The language's names, in the order of the enum.
+    pub const NAMES: &'static [&'static str] = &["quintic", "wendland_c2", "cubic_spline"];
+
+    /// The language name.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::Quintic => "quintic",
+            KernelKind::WendlandC2 => "wendland_c2",
+            KernelKind::CubicSpline => "cubic_spline",
+        }
+    }
+
+    /// Support radius in units of h.
+    pub fn support_factor(self) -> f64 {
+        match self {
+            KernelKind::Quintic => 3.0,
+            KernelKind::WendlandC2 | KernelKind::CubicSpline => 2.0,
+        }
+    }
+}
 
 /// A kernel bound to a smoothing length and a dimension.
 #[derive(Copy, Clone, Debug, PartialEq)]

@@ -1,7 +1,101 @@
 //! Exact solutions a run measures itself against (validation.md §1-§5).
 
-use crate::lang::scene::ReferenceKind;
 use std::f64::consts::PI;
+
+/// Exact solutions a run measures itself against.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReferenceKind {
+    /// Body-force-driven channel (Morris 1997 series).
+    Poiseuille {
+        /// Channel width L, m.
+        width: f64,
+        /// Body force F, m/s².
+        force: f64,
+        /// Kinematic viscosity ν, m²/s.
+        viscosity: f64,
+    },
+    /// Shear-driven channel (Morris 1997 series).
+    Couette {
+        /// Channel width L, m.
+        width: f64,
+        /// Top wall speed V0, m/s.
+        wall_velocity: f64,
+        /// Kinematic viscosity ν, m²/s.
+        viscosity: f64,
+    },
+    /// Two layers in Couette flow (steady, piecewise linear).
+    TwoLayerCouette {
+        /// Channel width L, m.
+        width: f64,
+        /// Interface height a, m.
+        interface: f64,
+        /// Top wall speed V0, m/s.
+        wall_velocity: f64,
+        /// Lower layer dynamic viscosity, Pa·s.
+        viscosity_lower: f64,
+        /// Upper layer dynamic viscosity, Pa·s.
+        viscosity_upper: f64,
+    },
+    /// Two layers in Poiseuille flow (steady, piecewise parabolic).
+    TwoLayerPoiseuille {
+        /// Channel width L, m.
+        width: f64,
+        /// Interface height a, m.
+        interface: f64,
+        /// Body force F, m/s².
+        force: f64,
+        /// Density of both layers, kg/m³.
+        density: f64,
+        /// Lower layer dynamic viscosity, Pa·s.
+        viscosity_lower: f64,
+        /// Upper layer dynamic viscosity, Pa·s.
+        viscosity_upper: f64,
+    },
+    /// Pressure jump across a drop interface.
+    Laplace {
+        /// Drop radius R, m.
+        radius: f64,
+        /// Surface tension α, N/m.
+        surface_tension: f64,
+    },
+    /// Kinetic temperature equals T.
+    Equipartition {
+        /// Temperature, K.
+        temperature: f64,
+    },
+}
+
+impl ReferenceKind {
+    /// The language names.
+    pub const NAMES: &'static [&'static str] =
+        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition"];
+
+    /// The language name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ReferenceKind::Poiseuille { .. } => "poiseuille",
+            ReferenceKind::Couette { .. } => "couette",
+            ReferenceKind::TwoLayerCouette { .. } => "two_layer_couette",
+            ReferenceKind::TwoLayerPoiseuille { .. } => "two_layer_poiseuille",
+            ReferenceKind::Laplace { .. } => "laplace",
+            ReferenceKind::Equipartition { .. } => "equipartition",
+        }
+    }
+
+    /// A characteristic speed of the flow, m/s, where the reference implies one.
+    pub fn peak_speed(&self) -> Option<f64> {
+        match *self {
+            ReferenceKind::Poiseuille { width, force, viscosity } => Some(force * width * width / (8.0 * viscosity)),
+            ReferenceKind::Couette { wall_velocity, .. } | ReferenceKind::TwoLayerCouette { wall_velocity, .. } => {
+                Some(wall_velocity.abs())
+            }
+            ReferenceKind::TwoLayerPoiseuille { width, force, density, viscosity_lower, viscosity_upper, .. } => {
+                Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper)))
+            }
+            _ => None,
+        }
+    }
+}
 
 /// Most series terms summed (the series converge fast for t > 0; this bounds t → 0).
 const MAX_TERMS: usize = 200_000;

@@ -66,6 +66,15 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
             .filter(|&i| s.particles.kind[i] == Kind::Fluid)
             .map(|i| s.particles.mass[i] * s.particles.vel[i].length())
             .sum();
+        // Round-off in the pair sums scales with the gross pair impulses, not the net momentum: a
+        // scene near rest under a large pressure has Σ m|v| ≈ 0 but impulses of order p V / h · t.
+        let h = sim.kernel.h;
+        let gross: f64 = (0..s.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+            .map(|i| s.p[i].abs() * s.v2[i].sqrt() / h)
+            .sum::<f64>()
+            * sim.time;
+        let scale = scale + gross;
         let drift = (m - sim.momentum0).length();
         if drift > 1e-9 * scale.max(f64::MIN_POSITIVE) && drift > 0.0 {
             return Err(Diagnostic::error(

@@ -45,3 +45,176 @@ pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Op
         max_rel: max / peak,
     })
 }
+
+/// The shape and pressure jump of a drop at one time (scenes with surface tension).
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct DropShape {
+    /// Simulated time, s.
+    pub t: f64,
+    /// The drop's phase.
+    pub phase: String,
+    /// Centroid, m (periodic axes by circular mean).
+    pub centroid: Vec<f64>,
+    /// Mean interface radius over angular sectors, m.
+    pub radius: f64,
+    /// Standard deviation over mean of the sector radii.
+    pub radius_spread: f64,
+    /// Mean pressure well inside minus well outside (empty space: the EOS background pressure), Pa.
+    pub pressure_jump: f64,
+    /// `Δp / (α/R)` in 2D, `Δp / (2α/R)` in 3D, with the reference's R (or the measured one).
+    pub laplace_ratio: f64,
+    /// `(a - b)/(a + b)` from the principal second moments of the drop (in the plane of the
+    /// first two axes).
+    pub deformation: f64,
+    /// Angle of the long axis from x, degrees, in (-90, 90].
+    pub angle_deg: f64,
+    /// `M_xx - M_yy`, the second-moment difference, m² (its sign changes once per half period of a
+    /// mode-2 oscillation).
+    pub moment_difference: f64,
+    /// Peak fluid speed times the largest viscosity over α: the spurious-current measure.
+    pub spurious_speed: f64,
+}
+
+/// Measures the drop of a scene with surface tension: the phase on the inside of the first
+/// surface-tension pair (with empty space: that phase; else the one with fewer particles).
+/// `reference_radius` and `alpha` come from a `laplace` reference when there is one.
+pub fn drop_shape<V: Vector>(
+    sim: &Simulation<V>,
+    pairs: &[(usize, Option<usize>, f64)],
+    reference_radius: Option<f64>,
+) -> Option<DropShape> {
+    let &(a, b, alpha) = pairs.first()?;
+    let s = &sim.state;
+    let count = |ph: usize| {
+        (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid && s.particles.group[i] as usize == ph).count()
+    };
+    let drop = match b {
+        None => a,
+        Some(b) => {
+            if count(b) < count(a) {
+                b
+            } else {
+                a
+            }
+        }
+    };
+    let members: Vec<usize> =
+        (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid && s.particles.group[i] as usize == drop).collect();
+    if members.is_empty() {
+        return None;
+    }
+    let d = V::DIM;
+    // Centroid: the circular mean on periodic axes, so a drop across the seam is measured whole.
+    let mut c = V::ZERO;
+    for ax in 0..d {
+        let lo = sim.domain_min.get(ax);
+        let len = sim.domain_max.get(ax) - lo;
+        let v = if sim.periodic[ax] {
+            let (mut cs, mut sn) = (0.0, 0.0);
+            for &i in &members {
+                let th = 2.0 * std::f64::consts::PI * (s.particles.pos[i].get(ax) - lo) / len;
+                cs += th.cos();
+                sn += th.sin();
+            }
+            lo + (sn.atan2(cs) / (2.0 * std::f64::consts::PI)).rem_euclid(1.0) * len
+        } else {
+            members.iter().map(|&i| s.particles.pos[i].get(ax)).sum::<f64>() / members.len() as f64
+        };
+        c.set(ax, v);
+    }
+    let rel = |i: usize| sim_delta(sim, s.particles.pos[i], c);
+    // Sector radii: the farthest drop particle per sector, plus half a spacing to its surface.
+    let dx = s.particles.mass[members[0]] / sim.phases[drop].rho0;
+    let dx = if d == 2 { dx.sqrt() } else { dx.cbrt() };
+    // About two spacings of interface per sector, so that every sector holds a surface particle.
+    let r_est = if d == 2 {
+        (members.len() as f64 / std::f64::consts::PI).sqrt() * dx
+    } else {
+        (members.len() as f64 * 3.0 / (4.0 * std::f64::consts::PI)).cbrt() * dx
+    };
+    let around = (std::f64::consts::PI * r_est / dx).round().clamp(8.0, 256.0) as usize;
+    let (nt, np) = if d == 2 { (1usize, around) } else { ((around / 2).clamp(2, 32), around) };
+    let mut sector = vec![0.0f64; nt * np];
+    let mut moments = [0.0f64; 3];
+    for &i in &members {
+        let r = rel(i).to_dvec3();
+        let len = r.length();
+        let phi = r.y.atan2(r.x);
+        let kp = (((phi + std::f64::consts::PI) / (2.0 * std::f64::consts::PI) * np as f64) as usize).min(np - 1);
+        let kt = if d == 2 { 0 } else { ((((r.z / len.max(1e-300)) + 1.0) * 0.5 * nt as f64) as usize).min(nt - 1) };
+        let k = kt * np + kp;
+        sector[k] = sector[k].max(len + 0.5 * dx);
+        moments[0] += r.x * r.x;
+        moments[1] += r.y * r.y;
+        moments[2] += r.x * r.y;
+    }
+    let radii: Vec<f64> = sector.into_iter().filter(|&r| r > 0.0).collect();
+    let mean = radii.iter().sum::<f64>() / radii.len() as f64;
+    let var = radii.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / radii.len() as f64;
+    let radius = reference_radius.unwrap_or(mean);
+    // Pressure well inside and well outside: one kernel support clear of the interface.
+    let support = sim.kernel.support();
+    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0usize, 0.0, 0usize);
+    for i in 0..s.len() {
+        if s.particles.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let r = rel(i).length();
+        let g = s.particles.group[i] as usize;
+        if g == drop && r < radius - support {
+            pin += s.p[i];
+            nin += 1;
+        } else if g != drop && r > radius + support {
+            pout += s.p[i];
+            nout += 1;
+        }
+    }
+    let p_out = match b {
+        None => sim.phases[drop].eos.background_pressure,
+        Some(_) => {
+            if nout > 0 {
+                pout / nout as f64
+            } else {
+                f64::NAN
+            }
+        }
+    };
+    let jump = if nin > 0 { pin / nin as f64 - p_out } else { f64::NAN };
+    let curvature = (d - 1) as f64 / radius;
+    let n = members.len() as f64;
+    let (mxx, myy, mxy) = (moments[0] / n, moments[1] / n, moments[2] / n);
+    let half = 0.5 * (mxx + myy);
+    let root = (0.25 * (mxx - myy).powi(2) + mxy * mxy).sqrt();
+    let (l1, l2) = ((half + root).max(0.0).sqrt(), (half - root).max(0.0).sqrt());
+    let eta = sim.phases.iter().map(|p| p.eta).fold(0.0, f64::max);
+    let umax = (0..s.len())
+        .filter(|&i| s.particles.kind[i] == Kind::Fluid)
+        .map(|i| s.particles.vel[i].length())
+        .fold(0.0, f64::max);
+    Some(DropShape {
+        t: sim.time,
+        phase: sim.phases[drop].name.clone(),
+        centroid: (0..d).map(|a| c.get(a)).collect(),
+        radius: mean,
+        radius_spread: var.sqrt() / mean,
+        pressure_jump: jump,
+        laplace_ratio: jump / (alpha * curvature),
+        deformation: if l1 + l2 > 0.0 { (l1 - l2) / (l1 + l2) } else { 0.0 },
+        angle_deg: 0.5 * (2.0 * mxy).atan2(mxx - myy).to_degrees(),
+        moment_difference: mxx - myy,
+        spurious_speed: if alpha > 0.0 { umax * eta / alpha } else { f64::NAN },
+    })
+}
+
+/// `a - b` with the minimum image on the simulation's periodic axes.
+fn sim_delta<V: Vector>(sim: &Simulation<V>, a: V, b: V) -> V {
+    let mut d = a - b;
+    for ax in 0..V::DIM {
+        if sim.periodic[ax] {
+            let len = sim.domain_max.get(ax) - sim.domain_min.get(ax);
+            let x = d.get(ax);
+            d.set(ax, x - len * (x / len).round());
+        }
+    }
+    d
+}

@@ -1,30 +1,31 @@
-//! The solver: runs the lowered schedule step after step.
+//! The solver: executes the lowered schedule step after step.
 //!
-//! One step is velocity-Verlet (kick-drift-kick): half kick, drift, neighbour search, number
-//! density, equation of state, wall extrapolation, the fused pair loop of the scheduled force terms,
-//! half kick. Every per-particle sum is a gather over that particle's own neighbours in a fixed order
-//! (no atomics, no order dependence), so a run is bit-identical for any thread count.
+//! A step is exactly the schedule's list of passes, in its order (`sdpd lower` prints the same
+//! list): for velocity-Verlet, kick and drift, neighbour search, density (summation or continuity),
+//! equation of state, wall extrapolation, colour gradient and interface stress, the fused pair loop
+//! of the scheduled force terms, kick. Every per-particle sum is a gather over that particle's own
+//! neighbours in a fixed order (no atomics, no order dependence), so a run is bit-identical for any
+//! thread count.
 
+pub mod forces;
 pub mod guard;
 pub mod measure;
 pub mod neighbours;
+mod passes;
 
 use crate::geometry::Shape;
 use crate::lang::diagnostics::{Code, Diagnostic};
-use crate::lang::scene::{DensityMethod, Eos, Integrator, TimeStep};
 use crate::lang::source::Span;
 use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
 use crate::lower::schedule::{ForceTerm, Stage};
 use crate::lower::timestep::Limit;
-use crate::lower::Lowered;
+use crate::lower::{Integrator, Lowered, TimeStep};
 use crate::math::Vector;
-use crate::physics::eos;
+use crate::physics::eos::Eos;
 use crate::physics::kernels::Kernel;
-use crate::physics::terms::wall_adami2012::WallSums;
-use crate::physics::terms::{body_force, density_summation, pressure_gradient, viscous};
+use forces::Forces;
 use neighbours::{CellList, VerletList};
-use rayon::prelude::*;
 
 /// Constants of one phase.
 #[derive(Clone, Debug)]
@@ -57,14 +58,14 @@ pub struct WallConst<V: Vector> {
 }
 
 /// The particle state, structure of arrays, in cell order: the lowered particles plus the fields
-/// the schedule computes.
+/// the schedule computes. Fields of stages that are not scheduled stay empty.
 #[derive(Clone, Debug, Default)]
 pub struct State<V: Vector> {
     /// Ids, kinds, groups, positions, velocities (half-step velocity between the kicks) and masses.
     pub particles: ParticleSet<V>,
-    /// Number density σ (fluid).
+    /// Number density σ = ρ/m (fluid; walls from their extrapolated density).
     pub sigma: Vec<f64>,
-    /// Density ρ (fluid: m σ; wall: from the extrapolated pressure).
+    /// Density ρ (fluid: m σ or the continuity equation; wall: from the extrapolated pressure).
     pub rho: Vec<f64>,
     /// Pressure.
     pub p: Vec<f64>,
@@ -79,16 +80,31 @@ pub struct State<V: Vector> {
     /// Dynamic viscosity of a fluid particle's phase; 0 for walls, which take their fluid
     /// neighbour's.
     pub eta: Vec<f64>,
+    /// dρ/dt of the last evaluation (continuity only).
+    pub drho: Vec<f64>,
+    /// Interface stress times V², Π V² (surface tension only).
+    pub stress_v2: Vec<V::Mat>,
+    /// Total colour gradient towards the other phases or empty space: the interface normal, of
+    /// magnitude about one over the interface width (surface tension only).
+    pub colour: Vec<V>,
 }
 
 impl<V: Vector> State<V> {
     fn permute(&mut self, perm: &[u32]) {
         self.particles.permute(perm);
-        for v in [&mut self.sigma, &mut self.rho, &mut self.p, &mut self.v2, &mut self.pv2, &mut self.eta] {
-            permute(v, perm);
+        for v in
+            [&mut self.sigma, &mut self.rho, &mut self.p, &mut self.v2, &mut self.pv2, &mut self.eta, &mut self.drho]
+        {
+            if !v.is_empty() {
+                permute(v, perm);
+            }
         }
         permute(&mut self.acc, perm);
         permute(&mut self.vdis, perm);
+        if !self.stress_v2.is_empty() {
+            permute(&mut self.stress_v2, perm);
+            permute(&mut self.colour, perm);
+        }
     }
 
     /// Number of particles.
@@ -102,22 +118,28 @@ impl<V: Vector> State<V> {
     }
 }
 
-/// One particle's values as the pair-force pass reads them.
-#[derive(Copy, Clone, Debug, Default)]
-struct Hot<V: Vector> {
-    pos: V,
-    vd: V,
-    pv2: f64,
-    v2: f64,
-    eta: f64,
+/// The passes the solver executes, one per scheduled stage, in schedule order.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Pass {
+    KickDrift,
+    NeighbourSearch,
+    DensitySummation,
+    Continuity,
+    EquationOfState,
+    WallExtrapolation,
+    ColourGradient,
+    Forces,
+    Kick,
 }
 
-/// Which scheduled parts the step runs.
-#[derive(Copy, Clone, Debug, Default)]
-struct Flags {
-    walls: bool,
-    body_force: bool,
+impl Pass {
+    fn evaluates(self) -> bool {
+        !matches!(self, Pass::KickDrift | Pass::Kick)
+    }
 }
+
+/// For each phase, the other sides it has surface tension with (`None`: empty space) and α.
+type Partners = Vec<Vec<(Option<u16>, f64)>>;
 
 /// A running simulation of one lowered scene.
 pub struct Simulation<V: Vector> {
@@ -145,6 +167,8 @@ pub struct Simulation<V: Vector> {
     pub domain_max: V,
     /// Periodic axes.
     pub periodic: [bool; 3],
+    /// 2D out-of-plane thickness t_z, m.
+    pub thickness: f64,
     /// Allowed relative density deviation.
     pub density_tolerance: f64,
     /// Total momentum at t = 0 (for the drift check in closed scenes).
@@ -154,20 +178,36 @@ pub struct Simulation<V: Vector> {
     fixed_dt: Option<f64>,
     static_limits: Vec<(Limit, f64)>,
     c_max: f64,
-    flags: Flags,
+    passes: Vec<Pass>,
+    body_force: bool,
+    partners: Partners,
+    forces: Forces<V>,
     cells: CellList,
     /// The Verlet pair lists.
     pub list: VerletList<V>,
-    /// (W, W'/r) of each pair.
+    /// W of each pair.
     wd: Vec<f64>,
     /// W'/r of each pair.
     dwr: Vec<f64>,
-    /// The per-particle values the pair-force pass reads, packed together for locality.
-    hot: Vec<Hot<V>>,
     /// Peak fluid speed after the last step.
     vmax: f64,
-    /// Pressure and viscous force of each pair on its first particle.
+    /// The force of each pair on its first particle.
     fpair: Vec<V>,
+    /// True when the last drift made the pair lists stale.
+    stale: bool,
+    /// Scratch, one value per particle.
+    scratch: Vec<f64>,
+}
+
+/// The space's box as arrays.
+fn box_arrays<V: Vector>(lo: V, hi: V) -> ([f64; 3], [f64; 3]) {
+    let mut min = [0.0; 3];
+    let mut max = [0.0; 3];
+    for a in 0..V::DIM {
+        min[a] = lo.get(a);
+        max[a] = hi.get(a);
+    }
+    (min, max)
 }
 
 /// Verlet-list skin as a fraction of the kernel support.
@@ -179,48 +219,35 @@ fn unsupported(what: &str, span: Span, help: &str) -> Diagnostic {
 }
 
 impl<V: Vector> Simulation<V> {
-    /// Prepares a run: copies the particles, checks that every scheduled stage is one the solver
-    /// runs, and evaluates the forces at t = 0.
+    /// Prepares a run: turns the schedule into the passes of a step (refusing stages the solver
+    /// does not run yet), copies the particles, allocates the fields the schedule needs and
+    /// evaluates the forces at t = 0.
     pub fn new(l: &Lowered<V>) -> Result<Self, Diagnostic> {
-        let mut flags = Flags::default();
+        let mut passes = Vec::new();
+        let mut body_force = false;
+        let mut terms: &[ForceTerm] = &[];
         for st in &l.schedule.stages {
-            match st {
-                Stage::NeighbourSearch | Stage::DensitySummation | Stage::EquationOfState | Stage::MoveWalls => {}
-                Stage::WallExtrapolation => flags.walls = true,
-                Stage::Continuity => {
-                    return Err(unsupported(
-                        "the continuity equation",
-                        l.run.origin,
-                        "use `density summation` for now; free-surface scenes need the continuity solver",
-                    ))
-                }
-                Stage::ColourGradient => {
-                    return Err(unsupported(
-                        "surface tension (colour gradient and CSF stress)",
-                        l.run.origin,
-                        "remove the `surface_tension` lines to run this scene without it",
-                    ))
-                }
-                Stage::Integrate(Integrator::Splitting) => {
+            passes.push(match st {
+                Stage::KickDrift(Integrator::Verlet) => Pass::KickDrift,
+                Stage::Kick(Integrator::Verlet) => Pass::Kick,
+                Stage::KickDrift(Integrator::Splitting) | Stage::Kick(Integrator::Splitting) => {
                     return Err(unsupported(
                         "the splitting integrator",
                         l.run.origin,
                         "use `integrator verlet` with `time_step auto`",
                     ))
                 }
-                Stage::Integrate(Integrator::Verlet) => {}
-                Stage::Forces(terms) => {
-                    for t in terms {
+                Stage::NeighbourSearch => Pass::NeighbourSearch,
+                Stage::DensitySummation => Pass::DensitySummation,
+                Stage::Continuity => Pass::Continuity,
+                Stage::EquationOfState => Pass::EquationOfState,
+                Stage::WallExtrapolation => Pass::WallExtrapolation,
+                Stage::ColourGradient => Pass::ColourGradient,
+                Stage::Forces(ts) => {
+                    for t in ts {
                         match t {
-                            ForceTerm::PressureGradient | ForceTerm::Viscous => {}
-                            ForceTerm::BodyForce => flags.body_force = true,
-                            ForceTerm::SurfaceTension => {
-                                return Err(unsupported(
-                                    "surface tension",
-                                    l.run.origin,
-                                    "remove the `surface_tension` lines to run this scene without it",
-                                ))
-                            }
+                            ForceTerm::PressureGradient | ForceTerm::Viscous | ForceTerm::SurfaceTension => {}
+                            ForceTerm::BodyForce => body_force = true,
                             ForceTerm::ThermalNoise => {
                                 return Err(unsupported(
                                     "thermal noise",
@@ -230,10 +257,11 @@ impl<V: Vector> Simulation<V> {
                             }
                         }
                     }
+                    terms = ts;
+                    Pass::Forces
                 }
-            }
+            });
         }
-        debug_assert_eq!(l.run.density, DensityMethod::Summation);
         let p = &l.particles;
         let n = p.len();
         let phases: Vec<PhaseConst<V>> = l
@@ -258,16 +286,28 @@ impl<V: Vector> Simulation<V> {
                 origin: w.origin,
             })
             .collect();
+        let capillary = passes.contains(&Pass::ColourGradient);
+        let mut partners: Partners = vec![Vec::new(); l.phases.len()];
+        for &(a, b, alpha) in &l.surface_tension {
+            partners[a].push((b.map(|b| b as u16), alpha));
+            if let Some(b) = b {
+                partners[b].push((Some(a as u16), alpha));
+            }
+        }
+        let rho: Vec<f64> = (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect();
         let state = State {
             particles: p.clone(),
-            sigma: vec![0.0; n],
-            rho: (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect(),
+            sigma: (0..n).map(|i| rho[i] / p.mass[i]).collect(),
+            rho,
             p: vec![0.0; n],
             acc: vec![V::ZERO; n],
             vdis: p.vel.clone(),
             v2: vec![0.0; n],
             pv2: vec![0.0; n],
             eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
+            drho: if passes.contains(&Pass::Continuity) { vec![0.0; n] } else { Vec::new() },
+            stress_v2: if capillary { vec![V::MAT_ZERO; n] } else { Vec::new() },
+            colour: if capillary { vec![V::ZERO; n] } else { Vec::new() },
         };
         let static_limits: Vec<(Limit, f64)> =
             l.time_step.limits.iter().copied().filter(|(k, _)| *k != Limit::Acoustic).collect();
@@ -275,15 +315,12 @@ impl<V: Vector> Simulation<V> {
             TimeStep::Fixed(v, span) => (Some(v), span),
             TimeStep::Auto => (None, l.run.origin),
         };
-        let mut min = [0.0; 3];
-        let mut max = [0.0; 3];
-        for a in 0..V::DIM {
-            min[a] = l.domain_min.get(a);
-            max[a] = l.domain_max.get(a);
-        }
+        let (min, max) = box_arrays(l.domain_min, l.domain_max);
         let skin = SKIN * l.kernel.support();
         let cells = CellList::new(V::DIM, l.kernel.support() + skin, min, max, l.periodic);
-        let momentum0 = (0..n).filter(|&i| p.kind[i] == Kind::Fluid).fold(V::ZERO, |acc, i| acc + p.vel[i] * p.mass[i]);
+        let fluid = |i: &usize| p.kind[*i] == Kind::Fluid;
+        let momentum0 = (0..n).filter(fluid).fold(V::ZERO, |acc, i| acc + p.vel[i] * p.mass[i]);
+        let vmax = (0..n).filter(fluid).map(|i| p.vel[i].length()).fold(0.0, f64::max);
         let mut sim = Simulation {
             state,
             time: 0.0,
@@ -297,22 +334,27 @@ impl<V: Vector> Simulation<V> {
             domain_min: l.domain_min,
             domain_max: l.domain_max,
             periodic: l.periodic,
+            thickness: l.thickness,
             density_tolerance: l.run.density_tolerance,
             momentum0,
             run_origin,
             fixed_dt,
             static_limits,
             c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
-            flags,
+            passes,
+            body_force,
+            partners,
+            forces: Forces::for_terms(terms),
             cells,
             list: VerletList::new(skin),
             wd: Vec::new(),
             dwr: Vec::new(),
-            hot: Vec::new(),
-            vmax: 0.0,
+            vmax,
             fpair: Vec::new(),
+            stale: true,
+            scratch: Vec::new(),
         };
-        sim.evaluate(0.0, 0.0, true);
+        sim.execute(0.0, true);
         Ok(sim)
     }
 
@@ -336,7 +378,7 @@ impl<V: Vector> Simulation<V> {
         dt
     }
 
-    /// Advances one velocity-Verlet step. Returns a diagnostic if an invariant broke.
+    /// Advances one step. Returns a diagnostic if an invariant broke.
     pub fn step(&mut self) -> Result<(), Diagnostic> {
         self.step_until(f64::INFINITY)
     }
@@ -350,248 +392,33 @@ impl<V: Vector> Simulation<V> {
             dt = t_end - self.time;
         }
         self.dt = dt;
-        // Half kick and drift, measuring how far particles moved since the pair lists were built.
-        let s = &mut self.state;
-        let walls = &self.walls;
-        let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
-        let cells = &self.cells;
-        let built = self.list.built();
-        let fresh = built.len() == s.len();
-        let moved2 = s
-            .particles
-            .vel
-            .par_iter_mut()
-            .zip(s.particles.pos.par_iter_mut())
-            .zip(s.acc.par_iter())
-            .zip(s.particles.kind.par_iter().zip(s.particles.group.par_iter()))
-            .enumerate()
-            .map(|(i, (((v, x), a), (k, g)))| {
-                if *k == Kind::Fluid {
-                    *v += *a * (0.5 * dt);
-                    *x += *v * dt;
-                } else {
-                    *x += walls[*g as usize].velocity * dt;
-                }
-                for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
-                    let lo = min.get(ax);
-                    let len = max.get(ax) - lo;
-                    let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
-                    // rem_euclid can round up to `len` itself for a tiny negative offset.
-                    if y >= lo + len {
-                        y = lo;
-                    }
-                    x.set(ax, y);
-                }
-                if fresh {
-                    let d2 = cells.delta(*x, built[i]).length_squared();
-                    if d2.is_nan() {
-                        f64::INFINITY
-                    } else {
-                        d2
-                    }
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .reduce(|| 0.0, f64::max);
-        let stale = moved2 > 0.25 * self.list.skin * self.list.skin;
+        self.execute(dt, false);
         // A step shortened to reach `t_end` lands on it exactly, so outputs carry their nominal times.
         self.time = if clamped { t_end } else { self.time + dt };
-        self.evaluate(dt, 0.5 * dt, stale);
         self.steps += 1;
         guard::check(self)
     }
 
-    /// Neighbour search, density, EOS, walls and forces at the current positions. `dt` is the
-    /// step just taken (0 at start), used to estimate the end-of-step velocity for the dissipative
-    /// terms.
-    fn evaluate(&mut self, dt: f64, kick: f64, stale: bool) {
-        let support = self.kernel.support();
-        if stale {
-            let mut min = [0.0; 3];
-            let mut max = [0.0; 3];
-            for a in 0..V::DIM {
-                min[a] = self.domain_min.get(a);
-                max[a] = self.domain_max.get(a);
+    /// Executes the schedule's passes in order; `initial` runs only the evaluation passes, at the
+    /// current positions (t = 0).
+    fn execute(&mut self, dt: f64, initial: bool) {
+        for k in 0..self.passes.len() {
+            let pass = self.passes[k];
+            if initial && !pass.evaluates() {
+                continue;
             }
-            let radius = support + self.list.skin;
-            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.particles.pos) {
-                self.state.permute(&perm);
-            }
-            let solid: Vec<bool> = self.state.particles.kind.iter().map(|k| *k == Kind::Wall).collect();
-            self.list.build(&self.cells, &self.state.particles.pos, &solid, radius);
-            self.wd.resize(self.list.len(), 0.0);
-            self.dwr.resize(self.list.len(), 0.0);
-            self.fpair.resize(self.list.len(), V::ZERO);
-        }
-        let cells = &self.cells;
-        let list = &self.list;
-        let kernel = self.kernel;
-        let s2 = support * support;
-        let w0 = kernel.w(0.0);
-        let phases = &self.phases;
-        let walls = &self.walls;
-        let flags = self.flags;
-
-        // Kernel values of every pair, once per pair: (W, W'/r), both zero beyond the support.
-        let pos = &self.state.particles.pos;
-        let pairs: u64 = self
-            .wd
-            .par_iter_mut()
-            .zip(self.dwr.par_iter_mut())
-            .zip(list.pairs.par_iter())
-            .map(|((wd, dwr), &[i, j])| {
-                let r2 = cells.delta(pos[i as usize], pos[j as usize]).length_squared();
-                let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
-                *wd = w;
-                *dwr = g;
-                u64::from(r2 < s2)
-            })
-            .sum();
-        self.pairs = pairs;
-        let wd = &self.wd;
-
-        // Number density, density, pressure and volume of fluid particles, and the dissipative
-        // velocity estimate.
-        let st = &mut self.state;
-        let (kind, mass, vel, acc, eos_phase, pos, eta) = (
-            &st.particles.kind,
-            &st.particles.mass,
-            &st.particles.vel,
-            &st.acc,
-            &st.particles.eos_phase,
-            &st.particles.pos,
-            &st.eta,
-        );
-        self.hot.resize(st.particles.kind.len(), Hot::default());
-        st.sigma
-            .par_iter_mut()
-            .zip(st.rho.par_iter_mut())
-            .zip(st.vdis.par_iter_mut())
-            .zip(st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())))
-            .zip(self.hot.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, ((((sigma, rho), vd), (p, (v2, pv2))), hot))| {
-                if kind[i] != Kind::Fluid {
-                    return;
-                }
-                *vd = vel[i] + acc[i] * (0.5 * dt);
-                let mut sum = w0;
-                for &u in list.lower_of(i) {
-                    sum += wd[u as usize];
-                }
-                for u in list.upper_of(i) {
-                    sum += wd[u];
-                }
-                *sigma = sum;
-                *rho = density_summation::density(mass[i], sum);
-                let ph = &phases[eos_phase[i] as usize];
-                *p = eos::pressure(&ph.eos, ph.rho0, *rho);
-                let vol = 1.0 / sum;
-                *v2 = vol * vol;
-                *pv2 = *p * *v2;
-                *hot = Hot { pos: pos[i], vd: *vd, pv2: *pv2, v2: *v2, eta: eta[i] };
-            });
-
-        // Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
-        // wall's pairs are all with fluid). Walls read only fluid values, so they are computed first
-        // and written after.
-        if flags.walls {
-            let st = &mut self.state;
-            let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) = (
-                &st.particles.pos,
-                &st.particles.kind,
-                &st.particles.eos_phase,
-                &st.particles.group,
-                &st.p,
-                &st.rho,
-                &st.vdis,
-            );
-            let out: Vec<(usize, f64, f64, V)> = (0..pos.len())
-                .into_par_iter()
-                .filter(|&w| kind[w] == Kind::Wall)
-                .map(|w| {
-                    let pw = pos[w];
-                    let mut sums = WallSums::<V>::default();
-                    let mut add = |f: usize, u: usize| {
-                        let d = cells.delta(pw, pos[f]);
-                        sums.add(wd[u], p_in[f], rho_in[f], d, vd_in[f]);
-                    };
-                    for &u in list.lower_of(w) {
-                        add(list.pairs[u as usize][0] as usize, u as usize);
-                    }
-                    for u in list.upper_of(w) {
-                        add(list.pairs[u][1] as usize, u);
-                    }
-                    let ph = &phases[eos_phase[w] as usize];
-                    let vwall = walls[group[w] as usize].velocity;
-                    match sums.finish(ph.g, V::ZERO, vwall) {
-                        Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
-                        None => (w, ph.eos.background_pressure, ph.rho0, vwall),
-                    }
-                })
-                .collect();
-            for (w, p, rho, v) in out {
-                st.p[w] = p;
-                st.rho[w] = rho;
-                st.vdis[w] = v;
-                let vol = st.particles.mass[w] / rho;
-                st.v2[w] = vol * vol;
-                st.pv2[w] = p * vol * vol;
-                self.hot[w] = Hot { pos: st.particles.pos[w], vd: v, pv2: st.pv2[w], v2: st.v2[w], eta: st.eta[w] };
+            match pass {
+                Pass::KickDrift => self.kick_drift(dt),
+                Pass::NeighbourSearch => self.neighbour_search(),
+                Pass::DensitySummation => self.density_summation(),
+                Pass::Continuity => self.continuity(dt),
+                Pass::EquationOfState => self.equation_of_state(),
+                Pass::WallExtrapolation => self.wall_extrapolation(),
+                Pass::ColourGradient => self.colour_gradient(),
+                Pass::Forces => self.forces(),
+                Pass::Kick => self.kick(0.5 * dt),
             }
         }
-
-        // Pressure gradient and viscous force of every pair, once per pair (F_ji = -F_ij exactly).
-        let hot = &self.hot;
-        self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(self.dwr.par_iter()).for_each(
-            |((f, &[i, j]), &dwr)| {
-                let (a, b) = (&hot[i as usize], &hot[j as usize]);
-                let d = cells.delta(a.pos, b.pos);
-                // A wall (η = 0 here) takes its fluid partner's viscosity; equal viscosities need no mean.
-                let eta_ij = if a.eta == b.eta || b.eta == 0.0 {
-                    a.eta
-                } else if a.eta == 0.0 {
-                    b.eta
-                } else {
-                    viscous::mean_viscosity(a.eta, b.eta)
-                };
-                *f = pressure_gradient::pair(a.pv2, b.pv2, dwr, d)
-                    + viscous::pair(eta_ij, a.v2 + b.v2, dwr, a.vd - b.vd);
-            },
-        );
-
-        // Each fluid particle gathers its pair forces in a fixed order, adds the body force, and
-        // takes the second half kick; the peak speed is kept for the next step's acoustic limit.
-        let fpair = &self.fpair;
-        let st = &mut self.state;
-        let (kind, group, mass) = (&st.particles.kind, &st.particles.group, &st.particles.mass);
-        self.vmax = st
-            .acc
-            .par_iter_mut()
-            .zip(st.particles.vel.par_iter_mut())
-            .enumerate()
-            .map(|(i, (a, v))| {
-                if kind[i] != Kind::Fluid {
-                    *a = V::ZERO;
-                    return 0.0;
-                }
-                let mut f = V::ZERO;
-                for &u in list.lower_of(i) {
-                    f -= fpair[u as usize];
-                }
-                for u in list.upper_of(i) {
-                    f += fpair[u];
-                }
-                let mut acc = f / mass[i];
-                if flags.body_force {
-                    acc += body_force::acceleration(phases[group[i] as usize].g);
-                }
-                *a = acc;
-                *v += acc * kick;
-                v.length()
-            })
-            .reduce(|| 0.0, f64::max);
     }
 
     /// Total fluid momentum (fixed-order sum).
@@ -615,10 +442,15 @@ impl<V: Vector> Simulation<V> {
     pub fn bytes_per_particle(&self) -> usize {
         let n = self.state.len().max(1);
         let d = V::DIM;
+        let s = &self.state;
+        let optional = s.drho.capacity() * 8
+            + s.stress_v2.capacity() * std::mem::size_of::<V::Mat>()
+            + s.colour.capacity() * 8 * d;
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
         let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)
             + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4
-            + self.state.len() * (8 * d + std::mem::size_of::<Hot<V>>()))
+            + optional
+            + self.state.len() * (8 * d + self.forces.packed_bytes()))
             / n;
         state + lists
     }

@@ -77,7 +77,9 @@ fn example(d: Dim) -> Option<&'static str> {
 const AXES: [&str; 3] = ["x", "y", "z"];
 /// Most wall layers accepted: the support of the widest kernel at the largest smoothing is 12 spacings.
 const MAX_LAYERS: u64 = 16;
-const PLOTS: &[&str] = &["profile", "error"];
+
+/// The name that stands for empty space in `surface_tension PHASE empty α`.
+pub const EMPTY_SPACE: &str = "empty";
 
 impl Cx {
     fn err(&mut self, d: Diagnostic) {
@@ -437,12 +439,17 @@ impl Cx {
         for st in sts {
             if let StatementKind::SurfaceTension { a, b, value } = &st.kind {
                 let ia = self.phase_id(a, &phase_names);
-                let ib = self.phase_id(b, &phase_names);
+                // `empty` names empty space: the surface tension of a free surface.
+                let ib = if b.name == EMPTY_SPACE && !phase_names.contains(&EMPTY_SPACE) {
+                    Some(None)
+                } else {
+                    self.phase_id(b, &phase_names).map(Some)
+                };
                 let alpha = self.non_negative("surface_tension", value, Dim::SURFACE_TENSION);
                 let (Some(ia), Some(ib), Some(alpha)) = (ia, ib, alpha) else {
                     continue;
                 };
-                if ia == ib {
+                if Some(ia) == ib {
                     self.err(
                         Diagnostic::error(
                             Code::SurfaceTensionSamePhase,
@@ -456,7 +463,9 @@ impl Cx {
                     );
                     continue;
                 }
-                if let Some(prev) = surface_tension.iter().find(|s| (s.a, s.b) == (ia, ib) || (s.a, s.b) == (ib, ia)) {
+                if let Some(prev) =
+                    surface_tension.iter().find(|s| (s.a, s.b) == (ia, ib) || (Some(s.a) == ib && s.b == Some(ia)))
+                {
                     let prev = prev.origin;
                     self.err(
                         Diagnostic::error(
@@ -470,7 +479,8 @@ impl Cx {
                     );
                     continue;
                 }
-                for (id, ident) in [(ia, a), (ib, b)] {
+                for (id, ident) in [(Some(ia), a), (ib, b)] {
+                    let Some(id) = id else { continue };
                     if !fills.iter().any(|f: &Fill| f.phase == id) {
                         let other = if id == ia { &b.name } else { &a.name };
                         self.err(
@@ -1216,14 +1226,14 @@ impl Cx {
         })
     }
 
-    fn quantity(&mut self, q: &QuantityPath) -> Option<String> {
-        let ok = OUTPUT_QUANTITIES.contains(&q.text.as_str());
-        let axis_ok = !(self.dim == 2 && q.text == "u.z");
-        if ok && axis_ok {
-            return Some(q.text.clone());
+    fn quantity(&mut self, q: &QuantityPath) -> Option<Quantity> {
+        let found = Quantity::from_name(&q.text);
+        let axis_ok = !(self.dim == 2 && found == Some(Quantity::Uz));
+        if let (Some(found), true) = (found, axis_ok) {
+            return Some(found);
         }
         let help =
-            if !axis_ok { "a 2d space has no z velocity".to_string() } else { choice_help(&q.text, OUTPUT_QUANTITIES) };
+            if !axis_ok { "a 2d space has no z velocity".to_string() } else { choice_help(&q.text, Quantity::NAMES) };
         self.err(
             Diagnostic::error(
                 Code::UnknownQuantity,
@@ -1258,11 +1268,32 @@ impl Cx {
         for it in items {
             match it {
                 OutputItem::Report(_) => out.report = true,
-                OutputItem::Plot(what) => {
+                OutputItem::Plot(what, by) => {
                     let e = Expr { kind: ExprKind::Name(what.clone()), span: what.span };
-                    if let Some(i) = self.word("plot", &e, PLOTS, Code::UnknownChoice) {
-                        if !out.plots.iter().any(|p| p == PLOTS[i]) {
-                            out.plots.push(PLOTS[i].to_string());
+                    let by = by.as_ref().map(|q| (q.span, self.quantity(q)));
+                    if let Some(i) = self.word("plot", &e, Plot::NAMES, Code::UnknownChoice) {
+                        let plot = match (i, by) {
+                            (0, None) => Some(Plot::Profile),
+                            (1, None) => Some(Plot::Error),
+                            (_, None) => Some(Plot::Particles(None)),
+                            (2, Some((_, q))) => q.map(|q| Plot::Particles(Some(q))),
+                            (_, Some((span, _))) => {
+                                self.err(
+                                    Diagnostic::error(
+                                        Code::UnknownSetting,
+                                        span,
+                                        format!("`plot {}` takes no `by`", Plot::NAMES[i]),
+                                        "only `plot particles` is coloured by a quantity",
+                                    )
+                                    .with_help("write `plot particles by p`, or drop `by ...`"),
+                                );
+                                None
+                            }
+                        };
+                        if let Some(plot) = plot {
+                            if !out.plots.contains(&plot) {
+                                out.plots.push(plot);
+                            }
                         }
                     }
                 }

@@ -1,0 +1,323 @@
+//! The passes of a step, one method each. Each reads and writes named fields of the state; the
+//! schedule decides which run and in what order (see `Simulation::execute`).
+
+use super::{box_arrays, Simulation};
+use crate::lower::particles::Kind;
+use crate::math::Vector;
+use crate::physics::eos;
+use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
+use crate::physics::terms::wall_adami2012::WallSums;
+use crate::physics::terms::{body_force, colour_gradient, continuity, density_summation, Inputs};
+use rayon::prelude::*;
+
+impl<V: Vector> Simulation<V> {
+    /// First half kick of the fluid, drift of every particle (walls with their own velocity),
+    /// periodic wrap; the pair lists are marked stale once some particle has moved more than half
+    /// the skin since they were built. Also sets the end-of-step velocity estimate the
+    /// dissipative terms see, `v½ + ½ dt a` (second order).
+    pub(super) fn kick_drift(&mut self, dt: f64) {
+        let s = &mut self.state;
+        let walls = &self.walls;
+        let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
+        let cells = &self.cells;
+        let built = self.list.built();
+        let fresh = built.len() == s.len();
+        let moved2 = s
+            .particles
+            .vel
+            .par_iter_mut()
+            .zip(s.particles.pos.par_iter_mut())
+            .zip(s.acc.par_iter().zip(s.vdis.par_iter_mut()))
+            .zip(s.particles.kind.par_iter().zip(s.particles.group.par_iter()))
+            .enumerate()
+            .map(|(i, (((v, x), (a, vd)), (k, g)))| {
+                if *k == Kind::Fluid {
+                    *v += *a * (0.5 * dt);
+                    *x += *v * dt;
+                    *vd = *v + *a * (0.5 * dt);
+                } else {
+                    *x += walls[*g as usize].velocity * dt;
+                }
+                for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
+                    let lo = min.get(ax);
+                    let len = max.get(ax) - lo;
+                    let mut y = lo + (x.get(ax) - lo).rem_euclid(len);
+                    // rem_euclid can round up to `len` itself for a tiny negative offset.
+                    if y >= lo + len {
+                        y = lo;
+                    }
+                    x.set(ax, y);
+                }
+                if fresh {
+                    let d2 = cells.delta(*x, built[i]).length_squared();
+                    if d2.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        d2
+                    }
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .reduce(|| 0.0, f64::max);
+        self.stale = moved2 > 0.25 * self.list.skin * self.list.skin;
+    }
+
+    /// Rebuilds the pair lists when stale (particles re-sorted by cell), then the kernel values of
+    /// every pair, once per pair: (W, W'/r), both zero beyond the support.
+    pub(super) fn neighbour_search(&mut self) {
+        let support = self.kernel.support();
+        if self.stale {
+            let (min, max) = box_arrays(self.domain_min, self.domain_max);
+            let radius = support + self.list.skin;
+            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.particles.pos) {
+                self.state.permute(&perm);
+            }
+            let solid: Vec<bool> = self.state.particles.kind.iter().map(|k| *k == Kind::Wall).collect();
+            self.list.build(&self.cells, &self.state.particles.pos, &solid, radius);
+            self.wd.resize(self.list.len(), 0.0);
+            self.dwr.resize(self.list.len(), 0.0);
+            self.fpair.resize(self.list.len(), V::ZERO);
+            self.stale = false;
+        }
+        let (cells, kernel) = (&self.cells, self.kernel);
+        let s2 = support * support;
+        let pos = &self.state.particles.pos;
+        self.pairs = self
+            .wd
+            .par_iter_mut()
+            .zip(self.dwr.par_iter_mut())
+            .zip(self.list.pairs.par_iter())
+            .map(|((wd, dwr), &[i, j])| {
+                let r2 = cells.delta(pos[i as usize], pos[j as usize]).length_squared();
+                let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
+                *wd = w;
+                *dwr = g;
+                u64::from(r2 < s2)
+            })
+            .sum();
+    }
+
+    /// Number density `σ_i = Σ_j W_ij` (self included) and `ρ_i = m_i σ_i` of fluid particles.
+    pub(super) fn density_summation(&mut self) {
+        let (list, wd) = (&self.list, &self.wd);
+        let w0 = self.kernel.w(0.0);
+        let st = &mut self.state;
+        let (kind, mass) = (&st.particles.kind, &st.particles.mass);
+        st.sigma.par_iter_mut().zip(st.rho.par_iter_mut()).enumerate().for_each(|(i, (sigma, rho))| {
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            let mut sum = w0;
+            for &u in list.lower_of(i) {
+                sum += wd[u as usize];
+            }
+            for u in list.upper_of(i) {
+                sum += wd[u];
+            }
+            *sigma = sum;
+            *rho = density_summation::density(mass[i], sum);
+        });
+    }
+
+    /// Continuity: `dρ_i/dt = ρ_i Σ_j V_j v_ij · ∇W_ij` at the new positions with the volumes of the
+    /// last step, then `ρ += dt/2 (dρ/dt_old + dρ/dt_new)` (trapezoidal, second order). Wall
+    /// neighbours enter with their own velocity.
+    pub(super) fn continuity(&mut self, dt: f64) {
+        let (list, dwr, cells, walls) = (&self.list, &self.dwr, &self.cells, &self.walls);
+        let st = &self.state;
+        let (kind, group, mass, pos, rho, vd) =
+            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.particles.pos, &st.rho, &st.vdis);
+        let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { walls[group[j] as usize].velocity };
+        (0..st.len())
+            .into_par_iter()
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return 0.0;
+                }
+                let mut sum = 0.0;
+                let mut add = |j: usize, u: usize| {
+                    sum += continuity::term(mass[j] / rho[j], dwr[u], cells.delta(pos[i], pos[j]), vd[i] - vel(j));
+                };
+                for &u in list.lower_of(i) {
+                    add(list.pairs[u as usize][0] as usize, u as usize);
+                }
+                for u in list.upper_of(i) {
+                    add(list.pairs[u][1] as usize, u);
+                }
+                rho[i] * sum
+            })
+            .collect_into_vec(&mut self.scratch);
+        let st = &mut self.state;
+        let (kind, mass, new) = (&st.particles.kind, &st.particles.mass, &self.scratch);
+        st.rho.par_iter_mut().zip(st.drho.par_iter_mut()).zip(st.sigma.par_iter_mut()).enumerate().for_each(
+            |(i, ((rho, drho), sigma))| {
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                *rho += 0.5 * dt * (*drho + new[i]);
+                *drho = new[i];
+                *sigma = *rho / mass[i];
+            },
+        );
+    }
+
+    /// Pressure from density, and the volumes `V = 1/σ` the pair terms read, of fluid particles.
+    pub(super) fn equation_of_state(&mut self) {
+        let phases = &self.phases;
+        let st = &mut self.state;
+        let (kind, eos_phase, sigma, rho) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.rho);
+        st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())).enumerate().for_each(
+            |(i, (p, (v2, pv2)))| {
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                let ph = &phases[eos_phase[i] as usize];
+                *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
+                let vol = 1.0 / sigma[i];
+                *v2 = vol * vol;
+                *pv2 = *p * *v2;
+            },
+        );
+    }
+
+    /// Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
+    /// wall's pairs are all with fluid). Walls read only fluid values, so they are computed first
+    /// and written after.
+    pub(super) fn wall_extrapolation(&mut self) {
+        let (list, wd, cells, phases, walls) = (&self.list, &self.wd, &self.cells, &self.phases, &self.walls);
+        let st = &mut self.state;
+        let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) = (
+            &st.particles.pos,
+            &st.particles.kind,
+            &st.particles.eos_phase,
+            &st.particles.group,
+            &st.p,
+            &st.rho,
+            &st.vdis,
+        );
+        let out: Vec<(usize, f64, f64, V)> = (0..pos.len())
+            .into_par_iter()
+            .filter(|&w| kind[w] == Kind::Wall)
+            .map(|w| {
+                let pw = pos[w];
+                let mut sums = WallSums::<V>::default();
+                let mut add = |f: usize, u: usize| {
+                    let d = cells.delta(pw, pos[f]);
+                    sums.add(wd[u], p_in[f], rho_in[f], d, vd_in[f]);
+                };
+                for &u in list.lower_of(w) {
+                    add(list.pairs[u as usize][0] as usize, u as usize);
+                }
+                for u in list.upper_of(w) {
+                    add(list.pairs[u][1] as usize, u);
+                }
+                let ph = &phases[eos_phase[w] as usize];
+                let vwall = walls[group[w] as usize].velocity;
+                match sums.finish(ph.g, V::ZERO, vwall) {
+                    Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
+                    None => (w, ph.eos.background_pressure, ph.rho0, vwall),
+                }
+            })
+            .collect();
+        for (w, p, rho, v) in out {
+            st.p[w] = p;
+            st.rho[w] = rho;
+            st.sigma[w] = rho / st.particles.mass[w];
+            st.vdis[w] = v;
+            let vol = st.particles.mass[w] / rho;
+            st.v2[w] = vol * vol;
+            st.pv2[w] = p * vol * vol;
+        }
+    }
+
+    /// Colour gradient of every fluid particle towards each side it has surface tension with (Hu &
+    /// Adams 2006; empty space from the deficit of the own colour field), and the interface stress
+    /// `Π V²` the CSF pair term reads.
+    pub(super) fn colour_gradient(&mut self) {
+        let (list, dwr, cells, partners) = (&self.list, &self.dwr, &self.cells, &self.partners);
+        let min_gradient = MIN_GRADIENT_H / self.kernel.h;
+        let st = &mut self.state;
+        let (kind, group, pos, sigma, v2) =
+            (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.v2);
+        st.stress_v2.par_iter_mut().zip(st.colour.par_iter_mut()).enumerate().for_each(|(i, (pi, normal))| {
+            *pi = V::MAT_ZERO;
+            *normal = V::ZERO;
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            for &(side, alpha) in &partners[group[i] as usize] {
+                let mut g = V::ZERO;
+                let mut add = |j: usize, u: usize| match side {
+                    Some(l) => {
+                        if kind[j] == Kind::Fluid && group[j] == l {
+                            g += colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j]));
+                        }
+                    }
+                    None => g -= colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j])),
+                };
+                for &u in list.lower_of(i) {
+                    add(list.pairs[u as usize][0] as usize, u as usize);
+                }
+                for u in list.upper_of(i) {
+                    add(list.pairs[u][1] as usize, u);
+                }
+                // Against empty space only the fluid's half of the transition exists: it carries the
+                // whole unit jump of the colour (see `colour_gradient`).
+                let g = g * (sigma[i] * if side.is_none() { 2.0 } else { 1.0 });
+                *pi = *pi + stress(alpha, g, min_gradient);
+                *normal += g;
+            }
+            *pi = *pi * v2[i];
+        });
+    }
+
+    /// The scheduled pair terms, fused into one pass over the pairs, then each fluid particle
+    /// gathers its pair forces in a fixed order and adds the body force.
+    pub(super) fn forces(&mut self) {
+        let st = &self.state;
+        let x = Inputs { pv2: &st.pv2, v2: &st.v2, vdis: &st.vdis, eta: &st.eta, stress_v2: &st.stress_v2 };
+        self.forces.run(&x, &st.particles.pos, &self.list, &self.dwr, &self.cells, &mut self.fpair);
+        let (list, fpair, phases, body) = (&self.list, &self.fpair, &self.phases, self.body_force);
+        let st = &mut self.state;
+        let (kind, group, mass) = (&st.particles.kind, &st.particles.group, &st.particles.mass);
+        st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
+            if kind[i] != Kind::Fluid {
+                *a = V::ZERO;
+                return;
+            }
+            let mut f = V::ZERO;
+            for &u in list.lower_of(i) {
+                f -= fpair[u as usize];
+            }
+            for u in list.upper_of(i) {
+                f += fpair[u];
+            }
+            let mut acc = f / mass[i];
+            if body {
+                acc += body_force::acceleration(phases[group[i] as usize].g);
+            }
+            *a = acc;
+        });
+    }
+
+    /// Second half kick; the peak speed is kept for the next step's acoustic limit.
+    pub(super) fn kick(&mut self, half_dt: f64) {
+        let st = &mut self.state;
+        let kind = &st.particles.kind;
+        self.vmax = st
+            .particles
+            .vel
+            .par_iter_mut()
+            .zip(st.acc.par_iter())
+            .enumerate()
+            .map(|(i, (v, a))| {
+                if kind[i] != Kind::Fluid {
+                    return 0.0;
+                }
+                *v += *a * half_dt;
+                v.length()
+            })
+            .reduce(|| 0.0, f64::max);
+    }
+}

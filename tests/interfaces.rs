@@ -1,0 +1,132 @@
+//! Surface tension and free surfaces at coarse resolution (seconds in `cargo test`): the Laplace
+//! pressure jump of a drop in 2D and 3D, the drop keeping its shape and mass, and a flat interface
+//! feeling no net force.
+
+use glam::{DVec2, DVec3};
+use sdpd::lower::Lowered;
+use sdpd::math::Vector;
+use sdpd::solver::{measure, Simulation};
+use sdpd::{AnyLowered, Scenario};
+
+fn lowered<V: Vector>(name: &str, text: &str, pick: impl Fn(AnyLowered) -> Option<Lowered<V>>) -> Lowered<V> {
+    let l = Scenario::parse(name, text).unwrap().check().unwrap().lower().unwrap();
+    pick(l).expect("dimension")
+}
+
+fn run<V: Vector>(l: &Lowered<V>, until: f64) -> Simulation<V> {
+    let mut sim = Simulation::new(l).unwrap();
+    while sim.time < until * (1.0 - 1e-12) {
+        sim.step_until(until).unwrap_or_else(|d| panic!("{}", d.message));
+    }
+    sim
+}
+
+/// A circular oil drop of radius 8 spacings in water, at rest from the start.
+const DROP_2D: &str = r#"scenario "drop" {
+  let dx = 10 um
+  let W = 32 * dx
+  let R = 8 * dx
+  space 2d { box (0, 0) to (W, W)   periodic x y }
+  particles { spacing dx   kernel quintic }
+  phase water { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 400 Pa } }
+  phase oil   { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 400 Pa } }
+  fill water { everywhere }
+  fill oil   { circle (0.5 * W, 0.5 * W) radius R }
+  surface_tension oil water 0.01 N/m
+  run { until 0.6 ms }
+  reference laplace { radius R   surface_tension 0.01 N/m }
+}"#;
+
+#[test]
+fn a_2d_drop_holds_the_laplace_pressure_jump() {
+    let l = lowered("drop.sdpd", DROP_2D, |l| match l {
+        AnyLowered::D2(l) => Some(l),
+        _ => None,
+    });
+    let sim: Simulation<DVec2> = run(&l, 0.6e-3);
+    let shape = measure::drop_shape(&sim, &l.surface_tension, Some(80e-6)).unwrap();
+    eprintln!("2d: {shape:?}");
+    // At R = 8 spacings (the spec's 3% holds from 15 spacings, measured in the note).
+    assert!((shape.laplace_ratio - 1.0).abs() < 0.05, "Δp/(α/R) = {}", shape.laplace_ratio);
+    assert!(shape.radius_spread < 0.03, "radius spread {}", shape.radius_spread);
+    assert!(shape.deformation < 0.02, "the drop stays round: D = {}", shape.deformation);
+    assert!(shape.spurious_speed < 0.05, "spurious u η/α = {}", shape.spurious_speed);
+}
+
+/// Without surface tension the same drop feels no pressure jump: the jump above is the term's.
+#[test]
+fn without_surface_tension_there_is_no_jump() {
+    let text = DROP_2D.replace("surface_tension oil water 0.01 N/m", "surface_tension oil water 0 N/m");
+    let l = lowered("drop.sdpd", &text, |l| match l {
+        AnyLowered::D2(l) => Some(l),
+        _ => None,
+    });
+    assert!(!l.schedule.has("colour_gradient"));
+    let sim: Simulation<DVec2> = run(&l, 0.1e-3);
+    let shape = measure::drop_shape(&sim, &[(1, Some(0), 0.01)], Some(80e-6)).unwrap();
+    assert!(shape.laplace_ratio.abs() < 0.01, "Δp/(α/R) = {}", shape.laplace_ratio);
+}
+
+const DROP_3D: &str = r#"scenario "drop3d" {
+  let dx = 10 um
+  let W = 20 * dx
+  let R = 5 * dx
+  space 3d { box (0, 0, 0) to (W, W, W)   periodic x y z }
+  particles { spacing dx   kernel wendland_c2   smoothing 1.3 }
+  phase water { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 1000 Pa } }
+  phase oil   { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 1000 Pa } }
+  fill water { everywhere }
+  fill oil   { sphere (0.5 * W, 0.5 * W, 0.5 * W) radius R }
+  surface_tension oil water 0.01 N/m
+  run { until 0.3 ms }
+}"#;
+
+#[test]
+fn a_3d_drop_holds_twice_the_2d_jump() {
+    let l = lowered("drop3d.sdpd", DROP_3D, |l| match l {
+        AnyLowered::D3(l) => Some(l),
+        _ => None,
+    });
+    let sim: Simulation<DVec3> = run(&l, 0.3e-3);
+    let shape = measure::drop_shape(&sim, &l.surface_tension, Some(50e-6)).unwrap();
+    eprintln!("3d: {shape:?}");
+    // 2α/R; R = 5 spacings is coarse: within 10%.
+    assert!((shape.laplace_ratio - 1.0).abs() < 0.10, "Δp/(2α/R) = {}", shape.laplace_ratio);
+}
+
+/// validation.md §3 with surface tension on the flat interface: a flat interface feels no net
+/// force, so the two-layer Couette error at L/20 is what it is without it. (α is chosen so that the
+/// interface stress α|∇C| ≈ α/dx is 1% of the scene's background pressure c²ρ0: a weakly
+/// compressible interface layer takes up its stress by compressing, 1% here.)
+#[test]
+fn a_flat_interface_with_surface_tension_keeps_the_two_layer_answer() {
+    let base = std::fs::read_to_string("scenarios/two_layer_couette.sdpd").unwrap();
+    let base = base.replace("let spacing = L / 40", "let spacing = L / 20");
+    let tension = base.replace("  run    {", "  surface_tension lower upper 3e-11 N/m\n  run    {");
+    let mut errors = Vec::new();
+    for text in [&base, &tension] {
+        let l = lowered("two_layer.sdpd", text, |l| match l {
+            AnyLowered::D2(l) => Some(l),
+            _ => None,
+        });
+        let sim: Simulation<DVec2> = run(&l, 0.5);
+        errors.push(measure::profile_error(&sim, &l.references[0].kind).unwrap().l2_rel.unwrap());
+        if text.contains("surface_tension") {
+            assert!(l.schedule.has("colour_gradient"));
+            // No particle changed phase (phases are fixed) and the layers stayed apart: every upper
+            // particle is still above every lower one but for one row of mixing at most.
+            let s = &sim.state;
+            let fluid = |g: u16| {
+                (0..s.len()).filter(move |&i| {
+                    s.particles.kind[i] == sdpd::lower::particles::Kind::Fluid && s.particles.group[i] == g
+                })
+            };
+            let top_lower = fluid(0).map(|i| s.particles.pos[i].y).fold(f64::MIN, f64::max);
+            let bottom_upper = fluid(1).map(|i| s.particles.pos[i].y).fold(f64::MAX, f64::min);
+            assert!(top_lower < bottom_upper + 1e-12, "{top_lower} vs {bottom_upper}");
+        }
+    }
+    eprintln!("two-layer Couette L/20 at t = 0.5 s: without {:.4}%, with {:.4}%", 100.0 * errors[0], 100.0 * errors[1]);
+    assert!(errors[0] < 0.02 && errors[1] < 0.02, "{errors:?}");
+    assert!((errors[1] - errors[0]).abs() < 0.1 * errors[0] + 1e-4, "{errors:?}");
+}
