@@ -64,6 +64,10 @@ pub trait Vector:
     fn mat_mul(m: Self::Mat, v: Self) -> Self;
     /// Entry (row, column).
     fn mat_get(m: Self::Mat, r: usize, c: usize) -> f64;
+    /// Determinant.
+    fn mat_det(m: Self::Mat) -> f64;
+    /// Inverse (of a matrix with a non-zero determinant).
+    fn mat_inverse(m: Self::Mat) -> Self::Mat;
 }
 
 impl Vector for DVec2 {
@@ -113,6 +117,14 @@ impl Vector for DVec2 {
     fn mat_get(m: DMat2, r: usize, c: usize) -> f64 {
         m.col(c)[r]
     }
+    #[inline(always)]
+    fn mat_det(m: DMat2) -> f64 {
+        m.determinant()
+    }
+    #[inline(always)]
+    fn mat_inverse(m: DMat2) -> DMat2 {
+        m.inverse()
+    }
 }
 
 impl Vector for DVec3 {
@@ -161,5 +173,13 @@ impl Vector for DVec3 {
     #[inline(always)]
     fn mat_get(m: DMat3, r: usize, c: usize) -> f64 {
         m.col(c)[r]
+    }
+    #[inline(always)]
+    fn mat_det(m: DMat3) -> f64 {
+        m.determinant()
+    }
+    #[inline(always)]
+    fn mat_inverse(m: DMat3) -> DMat3 {
+        m.inverse()
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::io::plot;
 use crate::io::profile::{self, Binned};
-use crate::io::report::{Counts, ErrorPoint, Invariants, Report, TimeStepStats};
+use crate::io::report::{Counts, ErrorPoint, Invariants, ProfileIntegral, Report, TimeStepStats};
 use crate::io::{write_atomic, xdmf, Snapshot};
 use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lower::particles::Kind;
@@ -141,12 +141,23 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     }
 
     let mut sim = Simulation::new(l)?;
+    if l.output.plots.contains(&Plot::Energy) {
+        sim.track_energy();
+    }
     let mut pictures = match l.output.plots.iter().find_map(|p| match p {
         Plot::Particles(by) => Some(*by),
         _ => None,
     }) {
         Some(by) => {
-            let (lo, hi) = ([l.domain_min.get(0), l.domain_min.get(1)], [l.domain_max.get(0), l.domain_max.get(1)]);
+            // The space's box, widened to show the walls around it.
+            let (mut lo, mut hi) =
+                ([l.domain_min.get(0), l.domain_min.get(1)], [l.domain_max.get(0), l.domain_max.get(1)]);
+            for x in &l.particles.pos {
+                for a in 0..2 {
+                    lo[a] = lo[a].min(x.get(a) - 0.5 * l.spacing);
+                    hi[a] = hi[a].max(x.get(a) + 0.5 * l.spacing);
+                }
+            }
             let path = out.join("particles.gif");
             Some(
                 crate::io::picture::Pictures::new(out, &l.name, by, phase_names.clone(), lo, hi, l.spacing)
@@ -162,6 +173,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         stepping: 0.0,
         errors: Vec::new(),
         interface: Vec::new(),
+        energy: Vec::new(),
+        integrals: Vec::new(),
         outputs,
         dt_first: None,
         dt_min: f64::INFINITY,
@@ -174,7 +187,21 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     let progress = Progress::new(opts.progress, until);
     let mut failure: Option<Diagnostic> = None;
     let mut k = 0u64;
-    let profile_name = |p: &crate::lower::Profile| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
+    // `profile_<quantity>_<axis>`, with `_2`, `_3`, ... for further profiles of the same kind (at
+    // other slabs).
+    let profile_names: Vec<String> = {
+        let mut names: Vec<String> = Vec::new();
+        for p in &l.output.profiles {
+            let base = format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
+            let k = names.iter().filter(|n| **n == base || n.starts_with(&format!("{base}_"))).count();
+            names.push(if k == 0 { base } else { format!("{base}_{}", k + 1) });
+        }
+        names
+    };
+    let profile_name = |p: &crate::lower::Profile| {
+        let k = l.output.profiles.iter().position(|q| std::ptr::eq(q, p)).unwrap_or(0);
+        profile_names[k].clone()
+    };
 
     loop {
         // Output at t = k · every (and at the end).
@@ -192,6 +219,11 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         if let Some(p) = pictures.as_mut() {
             let name = p.frame(&snap).map_err(|e| output_error(&out.join("particles.gif"), e, l.run.origin))?;
             tally.outputs.push(name);
+        }
+        if let Some(e) = sim.energy_point() {
+            tally.energy.push(e);
+            let path = out.join("energy.csv");
+            write_atomic(&path, &energy_csv(&tally.energy)).map_err(|e| output_error(&path, e, l.run.origin))?;
         }
         let mut err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
         if let Some(e) = &err {
@@ -215,6 +247,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         for (p, s) in l.output.profiles.iter().zip(series.iter_mut()) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
             s.push(profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind)));
+            if let Some(b) = s.last() {
+                tally.integrals.push(ProfileIntegral { profile: profile_name(p), t: b.time, integral: b.integral() });
+            }
             let path = out.join(format!("{}.csv", profile_name(p)));
             write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
         }
@@ -287,6 +322,33 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             .map_err(|e| output_error(&path, e, l.run.origin))?;
         tally.outputs.push("error.svg".into());
     }
+    if !tally.energy.is_empty() {
+        tally.outputs.push("energy.csv".into());
+        let path = out.join("energy.svg");
+        let e0 = &tally.energy[0];
+        let series = |name: &str, f: &dyn Fn(&crate::solver::energy::EnergyPoint) -> f64| {
+            (name.to_string(), tally.energy.iter().map(|e| (e.t, f(e))).collect::<Vec<_>>())
+        };
+        let (pot0, tot0) = (e0.potential, e0.total);
+        let unit = if V::DIM == 2 { "J/m" } else { "J" };
+        plot::lines(
+            &path,
+            &format!("{}: energy budget", l.name),
+            "t (s)",
+            &format!("energy ({unit})"),
+            &[
+                series("kinetic", &|e| e.kinetic),
+                series("potential - initial", &|e| e.potential - pot0),
+                series("compression", &|e| e.compression),
+                series("dissipated", &|e| e.dissipated),
+                series("wall work", &|e| e.wall_work),
+                series("density diffusion", &|e| e.diffused),
+                series("total - initial", &|e| e.total - tot0),
+            ],
+        )
+        .map_err(|e| output_error(&path, e, l.run.origin))?;
+        tally.outputs.push("energy.svg".into());
+    }
     if pictures.is_some() {
         tally.outputs.push("particles.gif".into());
     }
@@ -296,6 +358,29 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     let report = tally.report(l, opts, &sim, status, failure.as_ref());
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
+}
+
+fn energy_csv(points: &[crate::solver::energy::EnergyPoint]) -> String {
+    let mut o = String::from("t,kinetic,potential,compression,dissipated,wall_work,diffused,total\n");
+    for e in points {
+        o.push_str(&format!(
+            "{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}\n",
+            e.t, e.kinetic, e.potential, e.compression, e.dissipated, e.wall_work, e.diffused, e.total
+        ));
+    }
+    o
+}
+
+/// The largest change of the budget's total over the run, relative to the mechanical energy
+/// (kinetic + potential) the fluid gave up by the end: what dissipation and compression must
+/// account for.
+fn energy_drift(points: &[crate::solver::energy::EnergyPoint]) -> Option<f64> {
+    let (first, last) = (points.first()?, points.last()?);
+    let released = (first.kinetic + first.potential) - (last.kinetic + last.potential);
+    if released.abs() <= 0.0 {
+        return None;
+    }
+    Some(points.iter().map(|e| (e.total - first.total).abs()).fold(0.0, f64::max) / released.abs())
 }
 
 fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> bool {
@@ -346,6 +431,8 @@ struct Tally {
     stepping: f64,
     errors: Vec<ErrorPoint>,
     interface: Vec<measure::DropShape>,
+    energy: Vec<crate::solver::energy::EnergyPoint>,
+    integrals: Vec<ProfileIntegral>,
     outputs: Vec<String>,
     dt_first: Option<f64>,
     dt_min: f64,
@@ -393,6 +480,9 @@ impl Tally {
             final_error: self.errors.last().cloned(),
             errors: self.errors.clone(),
             interface: self.interface.clone(),
+            energy_drift: energy_drift(&self.energy),
+            profile_integrals: self.integrals.clone(),
+            energy: self.energy.clone(),
             invariants: Invariants {
                 mass_change: if self.mass0 > 0.0 { (mass - self.mass0) / self.mass0 } else { 0.0 },
                 momentum: (0..V::DIM).map(|a| m.get(a)).collect(),

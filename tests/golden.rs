@@ -3,6 +3,9 @@
 //! After an intended change of the numerics, regenerate them with
 //! `SDPD_UPDATE_GOLDEN=1 cargo test --test golden` and review the diff of the reports.
 
+// These tests read and write HDF5 snapshots: they need the `hdf5` feature (on by default).
+#![cfg(feature = "hdf5")]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -2,6 +2,9 @@
 //! for the `.xmf`. Needs the Python environment that `./setup` creates in `.venv` (or a Python with
 //! h5py and vtk named by `SDPD_PYTHON`).
 
+// These tests read and write HDF5 snapshots: they need the `hdf5` feature (on by default).
+#![cfg(feature = "hdf5")]
+
 use std::path::PathBuf;
 use std::process::Command;
 

@@ -83,6 +83,16 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
     }
 }
 
+impl Binned {
+    /// `∫ mean d(axis)` over the bins, empty bins counting zero: for the velocity component normal
+    /// to a slab (`profile u.x along y at X`) the volume flux through that cross-section (per unit
+    /// depth in 2D), m²/s.
+    pub fn integral(&self) -> f64 {
+        let width = if self.centre.len() > 1 { self.centre[1] - self.centre[0] } else { 0.0 };
+        self.mean.iter().filter(|m| m.is_finite()).sum::<f64>() * width
+    }
+}
+
 /// CSV text for a series of binned profiles (long format: one row per bin per time).
 pub fn csv(series: &[Binned]) -> String {
     let mut o = String::from("t,bin_centre,mean,count,exact\n");

@@ -15,6 +15,17 @@ pub struct ErrorPoint {
     pub max_rel: f64,
 }
 
+/// A profile's integral at one time.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ProfileIntegral {
+    /// The profile's file name without extension.
+    pub profile: String,
+    /// Simulated time, s.
+    pub t: f64,
+    /// `∫ mean d(axis)`.
+    pub integral: f64,
+}
+
 /// Particle counts.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Counts {
@@ -92,6 +103,16 @@ pub struct Report {
     /// The drop's shape and pressure jump at every output time, in scenes with surface tension.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub interface: Vec<crate::solver::measure::DropShape>,
+    /// Each profile's integral over its axis at every output time (the volume flux through the
+    /// slab for a normal velocity component).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub profile_integrals: Vec<ProfileIntegral>,
+    /// The energy budget at every output time, with `plot energy`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub energy: Vec<crate::solver::energy::EnergyPoint>,
+    /// Largest change of the budget's total, relative to the mechanical energy released.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_drift: Option<f64>,
     /// The last error point.
     pub final_error: Option<ErrorPoint>,
     /// Invariants at the end.

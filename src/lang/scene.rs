@@ -272,11 +272,13 @@ pub enum Plot {
     /// The particles at every output time (PNG frames and an animated GIF), coloured by phase or by
     /// a quantity.
     Particles(Option<Quantity>),
+    /// The energy budget against time (`energy.csv`, SVG).
+    Energy,
 }
 
 impl Plot {
     /// The language names.
-    pub const NAMES: &'static [&'static str] = &["profile", "error", "particles"];
+    pub const NAMES: &'static [&'static str] = &["profile", "error", "particles", "energy"];
 }
 
 impl std::fmt::Display for Plot {
@@ -286,6 +288,7 @@ impl std::fmt::Display for Plot {
             Plot::Error => f.write_str("error"),
             Plot::Particles(None) => f.write_str("particles"),
             Plot::Particles(Some(q)) => write!(f, "particles by {q}"),
+            Plot::Energy => f.write_str("energy"),
         }
     }
 }

@@ -302,7 +302,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     }
     let fluid_phases: Vec<bool> = fluid_count.iter().map(|&n| n > 0).collect();
     let schedule = Schedule::for_scene(scene, &fluid_phases);
-    let st_scheduled = schedule.has_term(ForceTerm::SurfaceTension);
+    let st_scheduled = schedule.has_term(ForceTerm::SurfaceTension) || schedule.has_term(ForceTerm::FreeSurfaceTension);
     if st_scheduled {
         phases_meet(scene, &sampled, &mut diags);
     }

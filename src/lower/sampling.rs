@@ -83,7 +83,7 @@ pub struct Sampled {
     pub lattice: Lattice,
     /// `EMPTY`, `phase + 1`, or `WALL_BIT | wall`.
     pub class: Vec<u16>,
-    /// Lattice (Chebyshev) distance to the nearest fluid point, capped.
+    /// Lattice (Chebyshev) distance to the nearest open point of the space (fluid or unfilled), capped.
     pub fluid_distance: Vec<u8>,
     /// Points each fill won (after later fills and walls took theirs).
     pub fill_wins: Vec<usize>,
@@ -119,6 +119,9 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
     let mut class = vec![EMPTY; lattice.len()];
     let mut overlaps: Vec<(usize, usize)> = Vec::new();
     let mut fill_wins = vec![0usize; scene.fills.len()];
+    // Points of the space that no wall covers: fluid may reach them later (a splash climbing a
+    // wall) even where none is filled at t = 0, so walls keep their layers next to all of them.
+    let mut open = vec![false; lattice.len()];
     for (l, c) in class.iter_mut().enumerate() {
         let ix = lattice.split(l);
         let p = lattice.position(ix);
@@ -144,6 +147,7 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
         if !inside {
             continue;
         }
+        open[l] = true;
         if let Some(f) = scene.fills.iter().rposition(|f| f.shape.contains(p, dim)) {
             fill_wins[f] += 1;
             *c = scene.fills[f].phase as u16 + 1;
@@ -162,15 +166,16 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
             .with_help("a particle cannot belong to two walls: make the shapes disjoint, or give them one velocity"),
         );
     }
-    let fluid_distance = fluid_distance(&lattice, &class, max_layers);
+    let fluid_distance = fluid_distance(&lattice, &open, max_layers);
     Sampled { lattice, class, fluid_distance, fill_wins }
 }
 
-/// Chebyshev distance (in lattice steps, capped at `cap + 1`) from each point to the nearest fluid
-/// point. The L∞ distance transform is separable: one capped min-max pass per axis.
-fn fluid_distance(lat: &Lattice, class: &[u16], cap: usize) -> Vec<u8> {
+/// Chebyshev distance (in lattice steps, capped at `cap + 1`) from each point to the nearest open
+/// point of the space (fluid or not yet filled). The L∞ distance transform is separable: one
+/// capped min-max pass per axis.
+fn fluid_distance(lat: &Lattice, open: &[bool], cap: usize) -> Vec<u8> {
     let far = (cap + 1).min(254) as u8;
-    let mut d: Vec<u8> = class.iter().map(|&c| if c != EMPTY && c & WALL_BIT == 0 { 0 } else { far }).collect();
+    let mut d: Vec<u8> = open.iter().map(|&o| if o { 0 } else { far }).collect();
     let reach = far as i64;
     for axis in 0..lat.dim {
         let prev = d.clone();

@@ -27,6 +27,8 @@ pub enum Field {
     ColourGradient,
     /// Interface stress Π V² (d×d f64), also packed for the pair loop.
     InterfaceStress,
+    /// Free-surface curvature force per unit mass (d f64).
+    SurfaceForce,
     /// Cell index and sort permutation for the neighbour search (2 u32).
     CellIndex,
     /// Verlet pair list with its per-pair buffers, and the positions at the last build.
@@ -47,6 +49,7 @@ impl Field {
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
             Field::ColourGradient => 8 * dim,
             Field::InterfaceStress => 16 * dim * dim,
+            Field::SurfaceForce => 8 * dim,
             Field::CellIndex => 8,
         }
     }
@@ -63,6 +66,7 @@ impl Field {
             Field::WallVelocity => "wall_velocity",
             Field::ColourGradient => "colour_gradient",
             Field::InterfaceStress => "interface_stress",
+            Field::SurfaceForce => "surface_force",
             Field::CellIndex => "cell_index",
             Field::NeighbourList => "neighbour_list",
         }
@@ -78,6 +82,8 @@ pub enum ForceTerm {
     Viscous,
     /// `(1/m_i) Σ (Π_i V_i² + Π_j V_j²) · W' e_ij` (CSF in stress form, Hu & Adams 2006).
     SurfaceTension,
+    /// `-α κ n / ρ` on a free surface (CSF in force form, Brackbill et al. 1992, Morris 2000).
+    FreeSurfaceTension,
     /// Constant acceleration g (scene and per phase).
     BodyForce,
     /// SDPD random pair forces (Español & Revenga 2003), counter-based stream.
@@ -91,6 +97,7 @@ impl ForceTerm {
             ForceTerm::PressureGradient => "pressure_gradient",
             ForceTerm::Viscous => "viscous",
             ForceTerm::SurfaceTension => "surface_tension",
+            ForceTerm::FreeSurfaceTension => "free_surface_tension",
             ForceTerm::BodyForce => "body_force",
             ForceTerm::ThermalNoise => "thermal_noise",
         }
@@ -117,6 +124,8 @@ pub enum Stage {
     WallExtrapolation,
     /// `∇C^{kl}` per pair of phases (or against empty space), then the interface stress Π.
     ColourGradient,
+    /// Free surfaces: unit normals, curvature `κ = ∇·n̂` and the CSF force `-α κ n / ρ`.
+    Curvature,
     /// The fused pair loop over the force terms listed, gathered per particle.
     Forces(Vec<ForceTerm>),
     /// Second half kick of the fluid.
@@ -134,22 +143,30 @@ impl Stage {
             Stage::EquationOfState => "equation_of_state",
             Stage::WallExtrapolation => "wall_extrapolation",
             Stage::ColourGradient => "colour_gradient",
+            Stage::Curvature => "curvature",
             Stage::Forces(_) => "forces",
             Stage::Kick(_) => "kick",
         }
     }
 
     /// The fields this stage writes or reads beyond the core arrays.
-    pub fn fields(&self) -> &'static [Field] {
+    pub fn fields(&self) -> Vec<Field> {
         match self {
-            Stage::NeighbourSearch => &[Field::CellIndex, Field::NeighbourList],
-            Stage::DensitySummation => &[Field::NumberDensity, Field::Density],
-            Stage::Continuity => &[Field::Density, Field::DensityRate],
-            Stage::EquationOfState => &[Field::Pressure],
-            Stage::WallExtrapolation => &[Field::WallVelocity],
-            Stage::ColourGradient => &[Field::ColourGradient, Field::InterfaceStress],
-            Stage::Forces(_) => &[Field::Acceleration],
-            Stage::KickDrift(_) | Stage::Kick(_) => &[Field::HalfVelocity],
+            Stage::NeighbourSearch => vec![Field::CellIndex, Field::NeighbourList],
+            Stage::DensitySummation => vec![Field::NumberDensity, Field::Density],
+            Stage::Continuity => vec![Field::Density, Field::DensityRate],
+            Stage::EquationOfState => vec![Field::Pressure],
+            Stage::WallExtrapolation => vec![Field::WallVelocity],
+            Stage::ColourGradient => vec![Field::ColourGradient],
+            Stage::Curvature => vec![Field::SurfaceForce],
+            Stage::Forces(terms) => {
+                let mut f = vec![Field::Acceleration];
+                if terms.contains(&ForceTerm::SurfaceTension) {
+                    f.push(Field::InterfaceStress);
+                }
+                f
+            }
+            Stage::KickDrift(_) | Stage::Kick(_) => vec![Field::HalfVelocity],
         }
     }
 
@@ -180,12 +197,19 @@ impl Schedule {
             stages.push(Stage::WallExtrapolation);
         }
         let surface_tension = rule_surface_tension(scene, fluid_phases);
-        if surface_tension {
+        let free_surface = rule_free_surface_tension(scene, fluid_phases);
+        if surface_tension || free_surface {
             stages.push(Stage::ColourGradient);
+        }
+        if free_surface {
+            stages.push(Stage::Curvature);
         }
         let mut terms = vec![ForceTerm::PressureGradient, ForceTerm::Viscous];
         if surface_tension {
             terms.push(ForceTerm::SurfaceTension);
+        }
+        if free_surface {
+            terms.push(ForceTerm::FreeSurfaceTension);
         }
         if rule_body_force(scene) {
             terms.push(ForceTerm::BodyForce);
@@ -210,7 +234,7 @@ impl Schedule {
 
     /// The per-particle fields the schedule needs, sorted and without repeats.
     pub fn fields(&self) -> Vec<Field> {
-        let mut f: Vec<Field> = self.stages.iter().flat_map(|s| s.fields().iter().copied()).collect();
+        let mut f: Vec<Field> = self.stages.iter().flat_map(|s| s.fields()).collect();
         f.sort();
         f.dedup();
         f
@@ -222,11 +246,16 @@ fn rule_walls(scene: &Scene) -> bool {
     !scene.walls.is_empty()
 }
 
-/// Surface tension needs a non-zero coefficient between two filled phases, or between a filled
-/// phase and empty space (a free surface).
+/// Interface stress needs a non-zero coefficient between two filled phases.
 fn rule_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
-    let filled = |p: Option<usize>| p.is_none_or(|p| fluid_phases.get(p).copied().unwrap_or(false));
-    scene.surface_tension.iter().any(|st| st.alpha > 0.0 && filled(Some(st.a)) && filled(st.b))
+    let filled = |p: usize| fluid_phases.get(p).copied().unwrap_or(false);
+    scene.surface_tension.iter().any(|st| st.alpha > 0.0 && filled(st.a) && st.b.is_some_and(filled))
+}
+
+/// The free-surface force needs a non-zero coefficient between a filled phase and empty space.
+fn rule_free_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
+    let filled = |p: usize| fluid_phases.get(p).copied().unwrap_or(false);
+    scene.surface_tension.iter().any(|st| st.alpha > 0.0 && filled(st.a) && st.b.is_none())
 }
 
 /// A body force term only where some phase feels a non-zero force.

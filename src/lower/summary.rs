@@ -151,7 +151,10 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                         format!("{}/{} alpha {} N/m", l.phases[*a].name, b, e(*al))
                     })
                     .collect();
-                format!("fluid <- other phases: {}  (then the interface stress Π)", pairs.join(", "))
+                format!("fluid <- other phases: {}", pairs.join(", "))
+            }
+            Stage::Curvature => {
+                "fluid <- fluid, walls  (free surface: n̂, κ = ∇·n̂, force -α κ n / ρ; Morris 2000)".to_string()
             }
             Stage::Forces(terms) => {
                 let t: Vec<String> = terms

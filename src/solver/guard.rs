@@ -20,6 +20,7 @@ enum Fault {
 pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     let s = &sim.state;
     let tol = sim.density_tolerance;
+    let half_spacing = 0.5 * sim.spacing;
     let dim = V::DIM;
     // The lowest slot with a fault: a deterministic choice whatever the thread count.
     let fault = (0..s.len()).into_par_iter().filter_map(|i| {
@@ -51,8 +52,20 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
                     p[a] = lo + (p[a] - lo).rem_euclid(len);
                 }
             }
+            // Inside the wall by more than half a spacing, i.e. past where the wall's first
+            // particle layer sits: a particle exactly on the surface (a contact line sliding
+            // along the wall) has broken nothing.
             if wall.shape.contains(p, dim) {
-                return Some((i, Fault::InWall(w)));
+                let deep = (0..dim).all(|a| {
+                    [-1.0, 1.0].iter().all(|sgn| {
+                        let mut q = p;
+                        q[a] += sgn * half_spacing;
+                        wall.shape.contains(q, dim)
+                    })
+                });
+                if deep {
+                    return Some((i, Fault::InWall(w)));
+                }
             }
         }
         None

@@ -7,6 +7,7 @@
 //! neighbours in a fixed order (no atomics, no order dependence), so a run is bit-identical for any
 //! thread count.
 
+pub mod energy;
 pub mod forces;
 pub mod guard;
 pub mod measure;
@@ -87,6 +88,10 @@ pub struct State<V: Vector> {
     /// Total colour gradient towards the other phases or empty space: the interface normal, of
     /// magnitude about one over the interface width (surface tension only).
     pub colour: Vec<V>,
+    /// Colour gradient towards empty space, the free-surface normal `n` (free surfaces only).
+    pub surface_normal: Vec<V>,
+    /// The free-surface force per unit mass, `-α κ n / ρ` (free surfaces only).
+    pub surface_acc: Vec<V>,
 }
 
 impl<V: Vector> State<V> {
@@ -103,7 +108,11 @@ impl<V: Vector> State<V> {
         permute(&mut self.vdis, perm);
         if !self.stress_v2.is_empty() {
             permute(&mut self.stress_v2, perm);
-            permute(&mut self.colour, perm);
+        }
+        for v in [&mut self.colour, &mut self.surface_normal, &mut self.surface_acc] {
+            if !v.is_empty() {
+                permute(v, perm);
+            }
         }
     }
 
@@ -128,6 +137,7 @@ enum Pass {
     EquationOfState,
     WallExtrapolation,
     ColourGradient,
+    Curvature,
     Forces,
     Kick,
 }
@@ -169,6 +179,8 @@ pub struct Simulation<V: Vector> {
     pub periodic: [bool; 3],
     /// 2D out-of-plane thickness t_z, m.
     pub thickness: f64,
+    /// Lattice spacing, m.
+    pub spacing: f64,
     /// Allowed relative density deviation.
     pub density_tolerance: f64,
     /// Total momentum at t = 0 (for the drift check in closed scenes).
@@ -197,6 +209,10 @@ pub struct Simulation<V: Vector> {
     stale: bool,
     /// Scratch, one value per particle.
     scratch: Vec<f64>,
+    /// Scratch, two values per particle.
+    scratch2: Vec<(f64, f64)>,
+    /// The energy bookkeeping, where a run asked for it.
+    energy: Option<energy::EnergyTally>,
 }
 
 /// The space's box as arrays.
@@ -243,10 +259,14 @@ impl<V: Vector> Simulation<V> {
                 Stage::EquationOfState => Pass::EquationOfState,
                 Stage::WallExtrapolation => Pass::WallExtrapolation,
                 Stage::ColourGradient => Pass::ColourGradient,
+                Stage::Curvature => Pass::Curvature,
                 Stage::Forces(ts) => {
                     for t in ts {
                         match t {
-                            ForceTerm::PressureGradient | ForceTerm::Viscous | ForceTerm::SurfaceTension => {}
+                            ForceTerm::PressureGradient
+                            | ForceTerm::Viscous
+                            | ForceTerm::SurfaceTension
+                            | ForceTerm::FreeSurfaceTension => {}
                             ForceTerm::BodyForce => body_force = true,
                             ForceTerm::ThermalNoise => {
                                 return Err(unsupported(
@@ -287,6 +307,8 @@ impl<V: Vector> Simulation<V> {
             })
             .collect();
         let capillary = passes.contains(&Pass::ColourGradient);
+        let free_surface = passes.contains(&Pass::Curvature);
+        let stress = terms.contains(&ForceTerm::SurfaceTension);
         let mut partners: Partners = vec![Vec::new(); l.phases.len()];
         for &(a, b, alpha) in &l.surface_tension {
             partners[a].push((b.map(|b| b as u16), alpha));
@@ -306,8 +328,10 @@ impl<V: Vector> Simulation<V> {
             pv2: vec![0.0; n],
             eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
             drho: if passes.contains(&Pass::Continuity) { vec![0.0; n] } else { Vec::new() },
-            stress_v2: if capillary { vec![V::MAT_ZERO; n] } else { Vec::new() },
+            stress_v2: if stress { vec![V::MAT_ZERO; n] } else { Vec::new() },
             colour: if capillary { vec![V::ZERO; n] } else { Vec::new() },
+            surface_normal: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
+            surface_acc: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
         };
         let static_limits: Vec<(Limit, f64)> =
             l.time_step.limits.iter().copied().filter(|(k, _)| *k != Limit::Acoustic).collect();
@@ -335,6 +359,7 @@ impl<V: Vector> Simulation<V> {
             domain_max: l.domain_max,
             periodic: l.periodic,
             thickness: l.thickness,
+            spacing: l.spacing,
             density_tolerance: l.run.density_tolerance,
             momentum0,
             run_origin,
@@ -353,6 +378,8 @@ impl<V: Vector> Simulation<V> {
             fpair: Vec::new(),
             stale: true,
             scratch: Vec::new(),
+            scratch2: Vec::new(),
+            energy: None,
         };
         sim.execute(0.0, true);
         Ok(sim)
@@ -393,6 +420,7 @@ impl<V: Vector> Simulation<V> {
         }
         self.dt = dt;
         self.execute(dt, false);
+        self.account_energy(dt);
         // A step shortened to reach `t_end` lands on it exactly, so outputs carry their nominal times.
         self.time = if clamped { t_end } else { self.time + dt };
         self.steps += 1;
@@ -415,6 +443,7 @@ impl<V: Vector> Simulation<V> {
                 Pass::EquationOfState => self.equation_of_state(),
                 Pass::WallExtrapolation => self.wall_extrapolation(),
                 Pass::ColourGradient => self.colour_gradient(),
+                Pass::Curvature => self.curvature(),
                 Pass::Forces => self.forces(),
                 Pass::Kick => self.kick(0.5 * dt),
             }
@@ -445,7 +474,7 @@ impl<V: Vector> Simulation<V> {
         let s = &self.state;
         let optional = s.drho.capacity() * 8
             + s.stress_v2.capacity() * std::mem::size_of::<V::Mat>()
-            + s.colour.capacity() * 8 * d;
+            + (s.colour.capacity() + s.surface_normal.capacity() + s.surface_acc.capacity()) * 8 * d;
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
         let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)
             + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4

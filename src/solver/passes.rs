@@ -128,26 +128,73 @@ impl<V: Vector> Simulation<V> {
         let st = &self.state;
         let (kind, group, mass, pos, rho, vd) =
             (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.particles.pos, &st.rho, &st.vdis);
+        let neighbours = |i: usize, f: &mut dyn FnMut(usize, usize)| {
+            for &u in list.lower_of(i) {
+                f(list.pairs[u as usize][0] as usize, u as usize);
+            }
+            for u in list.upper_of(i) {
+                f(list.pairs[u][1] as usize, u);
+            }
+        };
+        // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
+        let grad: Vec<V> = (0..st.len())
+            .into_par_iter()
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return V::ZERO;
+                }
+                let (mut m, mut g) = (V::MAT_ZERO, V::ZERO);
+                neighbours(i, &mut |j, u| {
+                    if kind[j] == Kind::Fluid {
+                        let d = cells.delta(pos[i], pos[j]);
+                        let vol = mass[j] / rho[j];
+                        m = m + d.outer(d) * (-vol * dwr[u]);
+                        g += d * (vol * dwr[u] * (rho[j] - rho[i]));
+                    }
+                });
+                let scale = V::mat_get(m, 0, 0) + V::mat_get(m, 1, 1);
+                if V::mat_det(m).abs() <= 1e-6 * scale.powi(V::DIM as i32) {
+                    V::ZERO
+                } else {
+                    V::mat_mul(V::mat_inverse(m), g)
+                }
+            })
+            .collect();
         let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { walls[group[j] as usize].velocity };
+        let (phases, eos_phase, h) = (&self.phases, &st.particles.eos_phase, self.kernel.h);
         (0..st.len())
             .into_par_iter()
             .map(|i| {
                 if kind[i] != Kind::Fluid {
-                    return 0.0;
+                    return (0.0, 0.0);
                 }
-                let mut sum = 0.0;
-                let mut add = |j: usize, u: usize| {
-                    sum += continuity::term(mass[j] / rho[j], dwr[u], cells.delta(pos[i], pos[j]), vd[i] - vel(j));
-                };
-                for &u in list.lower_of(i) {
-                    add(list.pairs[u as usize][0] as usize, u as usize);
-                }
-                for u in list.upper_of(i) {
-                    add(list.pairs[u][1] as usize, u);
-                }
-                rho[i] * sum
+                let (mut sum, mut diffusion) = (0.0, 0.0);
+                neighbours(i, &mut |j, u| {
+                    let vol = mass[j] / rho[j];
+                    let d = cells.delta(pos[i], pos[j]);
+                    sum += continuity::term(vol, dwr[u], d, vd[i] - vel(j));
+                    if kind[j] == Kind::Fluid {
+                        diffusion += continuity::diffusion(rho[i], rho[j], vol, dwr[u], d, grad[i], grad[j]);
+                    }
+                });
+                let c = phases[eos_phase[i] as usize].eos.sound_speed;
+                (rho[i] * sum, continuity::DELTA * h * c * diffusion)
             })
-            .collect_into_vec(&mut self.scratch);
+            .collect_into_vec(&mut self.scratch2);
+        // The diffusion's share of the compression energy's rate, Σ m p/ρ² D: numerical
+        // dissipation that the energy budget reports on its own.
+        if self.energy.is_some() {
+            let p = &st.p;
+            let rate: f64 = (0..st.len())
+                .filter(|&i| kind[i] == Kind::Fluid)
+                .map(|i| mass[i] * p[i] / (rho[i] * rho[i]) * self.scratch2[i].1)
+                .sum();
+            if let Some(e) = self.energy.as_mut() {
+                e.add_diffusion(-rate * dt);
+            }
+        }
+        self.scratch.clear();
+        self.scratch.extend(self.scratch2.iter().map(|(a, b)| a + b));
         let st = &mut self.state;
         let (kind, mass, new) = (&st.particles.kind, &st.particles.mass, &self.scratch);
         st.rho.par_iter_mut().zip(st.drho.par_iter_mut()).zip(st.sigma.par_iter_mut()).enumerate().for_each(
@@ -233,18 +280,24 @@ impl<V: Vector> Simulation<V> {
 
     /// Colour gradient of every fluid particle towards each side it has surface tension with (Hu &
     /// Adams 2006; empty space from the deficit of the own colour field), and the interface stress
-    /// `Π V²` the CSF pair term reads.
+    /// `Π V²` the CSF pair term reads; towards empty space, the free-surface normal instead.
     pub(super) fn colour_gradient(&mut self) {
         let (list, dwr, cells, partners) = (&self.list, &self.dwr, &self.cells, &self.partners);
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
         let (kind, group, pos, sigma, v2) =
             (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.v2);
-        st.stress_v2.par_iter_mut().zip(st.colour.par_iter_mut()).enumerate().for_each(|(i, (pi, normal))| {
-            *pi = V::MAT_ZERO;
-            *normal = V::ZERO;
+        let (stress_on, surface_on) = (!st.stress_v2.is_empty(), !st.surface_normal.is_empty());
+        let n = st.len();
+        let mut stress_v2 = std::mem::take(&mut st.stress_v2);
+        let mut surface = std::mem::take(&mut st.surface_normal);
+        if !stress_on {
+            stress_v2 = vec![V::MAT_ZERO; 0];
+        }
+        let one = |i: usize| {
+            let (mut pi, mut normal, mut free) = (V::MAT_ZERO, V::ZERO, V::ZERO);
             if kind[i] != Kind::Fluid {
-                return;
+                return (pi, normal, free);
             }
             for &(side, alpha) in &partners[group[i] as usize] {
                 let mut g = V::ZERO;
@@ -262,13 +315,86 @@ impl<V: Vector> Simulation<V> {
                 for u in list.upper_of(i) {
                     add(list.pairs[u][1] as usize, u);
                 }
-                // Against empty space only the fluid's half of the transition exists: it carries the
-                // whole unit jump of the colour (see `colour_gradient`).
-                let g = g * (sigma[i] * if side.is_none() { 2.0 } else { 1.0 });
-                *pi = *pi + stress(alpha, g, min_gradient);
-                *normal += g;
+                match side {
+                    Some(_) => {
+                        let g = g * sigma[i];
+                        pi = pi + stress(alpha, g, min_gradient);
+                        normal += g;
+                    }
+                    None => {
+                        // Only the fluid's half of the transition exists: it carries the whole
+                        // unit jump of the colour (see `colour_gradient`).
+                        let g = g * (2.0 * sigma[i]);
+                        free += g;
+                        normal += g;
+                    }
+                }
             }
-            *pi = *pi * v2[i];
+            (pi * v2[i], normal, free)
+        };
+        let out: Vec<(V::Mat, V, V)> = (0..n).into_par_iter().map(one).collect();
+        if stress_on {
+            stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
+        }
+        st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
+        if surface_on {
+            surface.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
+        }
+        st.stress_v2 = stress_v2;
+        st.surface_normal = surface;
+    }
+
+    /// Free surfaces (CSF in force form; Brackbill, Kothe & Zemach 1992, Morris 2000): unit normals
+    /// `n̂ = n/|n|` where `|n| > 0.1/h`, curvature `κ = d Σ_j V_j (n̂_j - n̂_i)·∇W_ij / Σ_j V_j (r_j -
+    /// r_i)·∇W_ij` over the neighbours with a normal (the denominator renormalises the truncated
+    /// support, so that `κ` is right where the support leaves the fluid), and the force per unit
+    /// mass `-α κ n / ρ`. It needs no negative pressure in the surface layer, which the stress form
+    /// would (see `surface_tension_csf::free_surface_stress`).
+    pub(super) fn curvature(&mut self) {
+        let (list, dwr, cells) = (&self.list, &self.dwr, &self.cells);
+        let eps = 0.1 / self.kernel.h;
+        let alpha_of: Vec<f64> = self
+            .partners
+            .iter()
+            .map(|ps| ps.iter().filter(|(side, _)| side.is_none()).map(|(_, a)| *a).sum())
+            .collect();
+        let st = &mut self.state;
+        let (kind, group, pos, sigma, rho, normal) =
+            (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.rho, &st.surface_normal);
+        let unit = |i: usize| {
+            let m = normal[i].length();
+            (kind[i] == Kind::Fluid && m > eps).then(|| normal[i] / m)
+        };
+        st.surface_acc.par_iter_mut().enumerate().for_each(|(i, a)| {
+            *a = V::ZERO;
+            let alpha = if kind[i] == Kind::Fluid { alpha_of[group[i] as usize] } else { 0.0 };
+            let Some(ni) = (alpha > 0.0).then(|| unit(i)).flatten() else { return };
+            // ∇·n̂ with the kernel gradient renormalised by `L = (Σ_j V_j ∇W_ij ⊗ (r_j - r_i))⁻¹`
+            // (Bonet & Lok 1999) over the neighbours that have a normal: the surface band is
+            // thin across and wide along, and a scalar renormalisation would double κ there.
+            let (mut m, mut pairs) = (V::MAT_ZERO, Vec::with_capacity(64));
+            let mut add = |j: usize, u: usize| {
+                if let Some(nj) = unit(j) {
+                    let d = cells.delta(pos[i], pos[j]);
+                    let vol = 1.0 / sigma[j];
+                    m = m + d.outer(d) * (-vol * dwr[u]);
+                    pairs.push((nj - ni, d * (vol * dwr[u])));
+                }
+            };
+            for &u in list.lower_of(i) {
+                add(list.pairs[u as usize][0] as usize, u as usize);
+            }
+            for u in list.upper_of(i) {
+                add(list.pairs[u][1] as usize, u);
+            }
+            // A particle alone in its band (or in a line) has no curvature to speak of.
+            let scale = V::mat_get(m, 0, 0) + V::mat_get(m, 1, 1);
+            if V::mat_det(m).abs() <= 1e-6 * scale.powi(V::DIM as i32) {
+                return;
+            }
+            let l = V::mat_inverse(m);
+            let kappa: f64 = pairs.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
+            *a = normal[i] * (-alpha * kappa / rho[i]);
         });
     }
 
@@ -280,7 +406,8 @@ impl<V: Vector> Simulation<V> {
         self.forces.run(&x, &st.particles.pos, &self.list, &self.dwr, &self.cells, &mut self.fpair);
         let (list, fpair, phases, body) = (&self.list, &self.fpair, &self.phases, self.body_force);
         let st = &mut self.state;
-        let (kind, group, mass) = (&st.particles.kind, &st.particles.group, &st.particles.mass);
+        let (kind, group, mass, surface) =
+            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.surface_acc);
         st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
             if kind[i] != Kind::Fluid {
                 *a = V::ZERO;
@@ -296,6 +423,9 @@ impl<V: Vector> Simulation<V> {
             let mut acc = f / mass[i];
             if body {
                 acc += body_force::acceleration(phases[group[i] as usize].g);
+            }
+            if let Some(s) = surface.get(i) {
+                acc += *s;
             }
             *a = acc;
         });

@@ -1275,7 +1275,8 @@ impl Cx {
                         let plot = match (i, by) {
                             (0, None) => Some(Plot::Profile),
                             (1, None) => Some(Plot::Error),
-                            (_, None) => Some(Plot::Particles(None)),
+                            (2, None) => Some(Plot::Particles(None)),
+                            (_, None) => Some(Plot::Energy),
                             (2, Some((_, q))) => q.map(|q| Plot::Particles(Some(q))),
                             (_, Some((span, _))) => {
                                 self.err(
@@ -1424,6 +1425,37 @@ impl Cx {
                         fmt_si(10.0 * v_ref, Dim::VELOCITY)
                     )),
                 );
+            }
+        }
+        // Between two phases the interface stress has an isotropic part that the pressure balances
+        // inside the interface layer: about (1 - 1/d) α |∇C| with |∇C| up to 1/(2h). Below that
+        // background pressure the layer is in tension and breaks up (the tensile instability).
+        let h = scene.particles.h();
+        let d = scene.dim() as f64;
+        for st in &scene.surface_tension {
+            let Some(b) = st.b else { continue };
+            let need = (1.0 - 1.0 / d) * st.alpha / (2.0 * h);
+            for &k in &[st.a, b] {
+                let p = &scene.phases[k];
+                if st.alpha > 0.0 && p.eos.background_pressure < need * (1.0 - 1e-9) {
+                    self.err(
+                        Diagnostic::warning(
+                            Code::LowBackgroundPressure,
+                            p.eos_origin,
+                            format!(
+                                "phase `{}`: background pressure {} is below the interface stress {} of its surface tension",
+                                p.name,
+                                fmt_si(p.eos.background_pressure, Dim::PRESSURE),
+                                fmt_si(need, Dim::PRESSURE)
+                            ),
+                            "this equation of state",
+                        )
+                        .with_help(format!(
+                            "the interface layer would need a negative pressure and break up; set `background_pressure` to at least {} (a few times that, not far more: the pressure term's error grows with it)",
+                            fmt_si(need, Dim::PRESSURE)
+                        )),
+                    );
+                }
             }
         }
         let height = scene.space.max.y - scene.space.min.y;

@@ -14,15 +14,33 @@ use crate::math::Vector;
 /// Below this colour-gradient magnitude (times h) a particle is taken to be off the interface.
 pub const MIN_GRADIENT_H: f64 = 1e-8;
 
-/// The stress of one phase pair from its colour gradient `g`.
+/// The stress of one phase pair from its colour gradient `g` (Hu & Adams 2006, traceless).
 #[inline]
 pub fn stress<V: Vector>(alpha: f64, g: V, min_gradient: f64) -> V::Mat {
+    stress_with_trace(alpha, g, min_gradient, 1.0 / V::DIM as f64)
+}
+
+/// The stress on a free surface: the tangential tension `α |∇C| (I - n n)` alone.
+///
+/// The traceless form carries an isotropic part `-α |∇C| (1 - 1/d) I` that the pressure has to
+/// balance inside the interface layer: between two phases the background pressure absorbs it, but
+/// a free surface has zero pressure outside, so the layer would need a negative pressure (about
+/// `α |∇C| / 2` in 2D, three times the Laplace jump of a 15-spacing drop) and falls into the
+/// tensile instability. An isotropic stress that vanishes on both sides of the interface only
+/// shifts the pressure inside the layer, so leaving it out keeps the Laplace jump `α κ`.
+#[inline]
+pub fn free_surface_stress<V: Vector>(alpha: f64, g: V, min_gradient: f64) -> V::Mat {
+    stress_with_trace(alpha, g, min_gradient, 1.0)
+}
+
+#[inline]
+fn stress_with_trace<V: Vector>(alpha: f64, g: V, min_gradient: f64, trace: f64) -> V::Mat {
     let m2 = g.length_squared();
     let m = m2.sqrt();
     if m <= min_gradient {
         return V::MAT_ZERO;
     }
-    (V::MAT_IDENTITY * (m2 / V::DIM as f64) + g.outer(g) * -1.0) * (alpha / m)
+    (V::MAT_IDENTITY * (m2 * trace) + g.outer(g) * -1.0) * (alpha / m)
 }
 
 /// The surface-tension pair term; reads `Π V²`.
@@ -64,6 +82,9 @@ mod tests {
         assert!((DVec3::mat_get(s3, 0, 0) - 1.0).abs() < 1e-12);
         assert!((DVec3::mat_get(s3, 2, 2) + 2.0).abs() < 1e-12);
         assert_eq!(stress(1.0, DVec2::ZERO, 1e-12), glam::DMat2::ZERO);
+        // The free-surface form: tension along, nothing across.
+        let f = free_surface_stress(2.0, g, 1e-12);
+        assert!((DVec2::mat_get(f, 1, 1) - 6.0).abs() < 1e-12 && DVec2::mat_get(f, 0, 0).abs() < 1e-12);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! neighbours `f`:
 //! `p_w = (Σ p_f W_wf + (g - a_w) · Σ ρ_f r_wf W_wf) / Σ W_wf`, `ρ_w` from `p_w` by the inverse EOS
 //! of the neighbouring fluid, and the no-slip velocity `ṽ_w = 2 v_w - Σ v_f W_wf / Σ W_wf`, used in
-//! place of `v_w` in the viscous term. A wall particle with no fluid neighbour is inactive.
+//! place of `v_w` in the viscous term. A wall particle with no fluid neighbour is inactive. The
+//! wall pressure is floored at zero: without a wetting model a wall pushes but never pulls.
 
 use crate::math::Vector;
 
@@ -36,7 +37,10 @@ impl<V: Vector> WallSums<V> {
         if self.w <= 0.0 {
             return None;
         }
-        let p = (self.pw + (g - a_wall).dot(self.rho_r_w)) / self.w;
+        // A wall has no adhesion: it pushes but never pulls, so its pressure does not go below
+        // zero. (A fluid in tension next to a free surface, p < 0 with Tait's p_b = 0, would
+        // otherwise draw particles into the wall.)
+        let p = ((self.pw + (g - a_wall).dot(self.rho_r_w)) / self.w).max(0.0);
         let v = v_wall * 2.0 - self.vw / self.w;
         Some((p, v))
     }
