@@ -318,8 +318,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         let pts: Vec<(f64, f64)> = tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
         let wall: Vec<(f64, f64)> =
             tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.wall_s, v))).filter(|p| p.0 > 0.0).collect();
-        plot::error_vs_time(&path, &l.name, "relative L2 error", &pts, &wall)
-            .map_err(|e| output_error(&path, e, l.run.origin))?;
+        let label = if laplace.is_some() { "|Δp / (α/R) - 1|" } else { "relative L2 error" };
+        plot::error_vs_time(&path, &l.name, label, &pts, &wall).map_err(|e| output_error(&path, e, l.run.origin))?;
         tally.outputs.push("error.svg".into());
     }
     if !tally.energy.is_empty() {

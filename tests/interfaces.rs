@@ -130,3 +130,102 @@ fn a_flat_interface_with_surface_tension_keeps_the_two_layer_answer() {
     assert!(errors[0] < 0.02 && errors[1] < 0.02, "{errors:?}");
     assert!((errors[1] - errors[0]).abs() < 0.1 * errors[0] + 1e-4, "{errors:?}");
 }
+
+/// A circular drop of radius 8 spacings in empty space (the one-phase drop, continuity density,
+/// free-surface tension in force form).
+const FREE_DROP: &str = r#"scenario "free_drop" {
+  let dx = 10 um
+  let W = 32 * dx
+  let R = 8 * dx
+  space 2d { box (0, 0) to (W, W) }
+  particles { spacing dx   kernel quintic }
+  phase water { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 0 Pa } }
+  fill water { circle (0.5 * W, 0.5 * W) radius R }
+  surface_tension water empty 0.01 N/m
+  run { until 1 ms   density continuity }
+}"#;
+
+#[test]
+fn a_free_drop_holds_its_pressure_and_shape() {
+    let l = lowered("free_drop.sdpd", FREE_DROP, |l| match l {
+        AnyLowered::D2(l) => Some(l),
+        _ => None,
+    });
+    assert!(l.schedule.has("curvature") && !l.schedule.has("density_summation"));
+    let n0 = l.particles.len();
+    let sim: Simulation<DVec2> = run(&l, 1e-3);
+    let shape = measure::drop_shape(&sim, &l.surface_tension, Some(80e-6)).unwrap();
+    eprintln!("free: {shape:?}");
+    // At 8 spacings; 7% at 16 spacings (docs/validation.md): a coarse bound, not the spec's.
+    assert!((shape.laplace_ratio - 1.0).abs() < 0.2, "Δp/(α/R) = {}", shape.laplace_ratio);
+    assert!(shape.radius_spread < 0.03, "radius spread {}", shape.radius_spread);
+    assert!(shape.spurious_speed < 0.02, "spurious u η/α = {}", shape.spurious_speed);
+    // No particle left the drop: all within 1.5 R of the centroid.
+    let c = DVec2::new(shape.centroid[0], shape.centroid[1]);
+    assert_eq!(sim.state.len(), n0);
+    assert!(sim.state.particles.pos.iter().all(|p| (*p - c).length() < 1.5 * 80e-6));
+}
+
+#[test]
+fn a_drop_impact_keeps_mass_walls_and_its_energy_budget() {
+    let mut s = Scenario::load(std::path::Path::new("scenarios/drop_impact.sdpd")).unwrap();
+    s = s.set("spacing", "50 um").unwrap();
+    let AnyLowered::D2(l) = s.check().unwrap().lower().unwrap() else { panic!("2d") };
+    let mut sim = Simulation::new(&l).unwrap();
+    sim.track_energy();
+    let e0 = sim.energy_point().unwrap();
+    let mass0: f64 = sim.state.particles.mass.iter().sum();
+    let mut worst: f64 = 0.0;
+    let mut last = e0.clone();
+    for k in 1..=30 {
+        let t = k as f64 * 1e-3;
+        while sim.time < t * (1.0 - 1e-12) {
+            // Wall penetration, density or NaN would stop the run here.
+            sim.step_until(t).unwrap_or_else(|d| panic!("{}", d.message));
+        }
+        last = sim.energy_point().unwrap();
+        worst = worst.max((last.total - e0.total).abs());
+    }
+    assert_eq!(sim.state.particles.mass.iter().sum::<f64>(), mass0);
+    let released = (e0.kinetic + e0.potential) - (last.kinetic + last.potential);
+    eprintln!("impact: released {released:e} J/m, budget drift {:.3}%", 100.0 * worst / released);
+    assert!(released > 0.0 && last.dissipated > 0.0);
+    assert!(worst < 0.02 * released, "budget drift {} of {released}", worst);
+}
+
+/// The time between the first and third zero crossings of `M_xx - M_yy` (one period of mode 2).
+fn oscillation_period(alpha: &str, until: f64) -> f64 {
+    let mut s = Scenario::load(std::path::Path::new("scenarios/capillary_oscillation.sdpd")).unwrap();
+    s = s.set("spacing", "W / 80").unwrap().set("alpha", alpha).unwrap();
+    let AnyLowered::D2(l) = s.check().unwrap().lower().unwrap() else { panic!("2d") };
+    let mut sim = Simulation::new(&l).unwrap();
+    let (mut crossings, mut prev) = (Vec::new(), None::<(f64, f64)>);
+    while sim.time < until && crossings.len() < 3 {
+        for _ in 0..5 {
+            sim.step().unwrap_or_else(|d| panic!("{}", d.message));
+        }
+        let m = measure::drop_shape(&sim, &l.surface_tension, None).unwrap().moment_difference;
+        if let Some((t0, m0)) = prev {
+            if m0 * m < 0.0 {
+                crossings.push(t0 - m0 * (sim.time - t0) / (m - m0));
+            }
+        }
+        prev = Some((sim.time, m));
+    }
+    assert_eq!(crossings.len(), 3, "the drop oscillates: crossings {crossings:?}");
+    crossings[2] - crossings[0]
+}
+
+/// Capillary oscillation of an elliptical drop (mode 2) at 10 spacings per radius: the period is
+/// the inviscid Rayleigh one within 15% (measured +12% here, -0.8% at 15 spacings: docs/validation.md),
+/// and it scales as α^(-1/2): four times the surface tension halves it, within 5%.
+#[test]
+fn a_capillary_oscillation_follows_rayleigh_and_its_scaling() {
+    let t1 = oscillation_period("0.05 N/m", 2e-3);
+    let t4 = oscillation_period("0.2 N/m", 1e-3);
+    let (rho, r) = (1000.0f64, 150e-6f64);
+    let rayleigh = 2.0 * std::f64::consts::PI / (6.0 * 0.05 / (2.0 * rho * r.powi(3))).sqrt();
+    eprintln!("oscillation: T(α) = {t1:e} s, T(4α) = {t4:e} s, Rayleigh {rayleigh:e} s");
+    assert!((t1 / rayleigh - 1.0).abs() < 0.15, "{t1} vs {rayleigh}");
+    assert!((t1 / t4 / 2.0 - 1.0).abs() < 0.05, "ratio {}", t1 / t4);
+}

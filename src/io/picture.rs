@@ -31,7 +31,11 @@ const PHASE_COLOURS: [RGBColor; 6] = [
     RGBColor(120, 90, 70),
 ];
 const WALL: RGBColor = RGBColor(110, 110, 110);
-const SIZE: (u32, u32) = (800, 720);
+/// Picture width, pixels; the height follows the box's aspect ratio.
+const WIDTH: u32 = 800;
+/// Pixels around the plot area: the y-label area and margins across, caption, x labels and margins
+/// down.
+const AROUND: (u32, u32) = (55 + 24, 40 + 30 + 24);
 
 /// A colour map from blue through white to red, for `t` in [0, 1].
 fn colour_map(t: f64) -> RGBColor {
@@ -71,6 +75,7 @@ pub struct Pictures {
     hi: [f64; 2],
     spacing: f64,
     frames: usize,
+    size: (u32, u32),
     gif: Option<DrawingArea<BitMapBackend<'static>, plotters::coord::Shift>>,
 }
 
@@ -87,8 +92,12 @@ impl Pictures {
         spacing: f64,
     ) -> Result<Self, String> {
         register_font();
+        // Equal scales on both axes, so a circle is drawn round.
+        let aspect = ((hi[1] - lo[1]) / (hi[0] - lo[0])).clamp(0.1, 10.0);
+        let plot_w = f64::from(WIDTH - AROUND.0);
+        let size = (WIDTH, (plot_w * aspect).round() as u32 + AROUND.1);
         let gif_path: &'static Path = Box::leak(dir.join("particles.gif").into_boxed_path());
-        let gif = BitMapBackend::gif(gif_path, SIZE, 150).map_err(|e| e.to_string())?.into_drawing_area();
+        let gif = BitMapBackend::gif(gif_path, size, 150).map_err(|e| e.to_string())?.into_drawing_area();
         Ok(Pictures {
             dir: dir.to_path_buf(),
             name: name.to_string(),
@@ -98,6 +107,7 @@ impl Pictures {
             hi,
             spacing,
             frames: 0,
+            size,
             gif: Some(gif),
         })
     }
@@ -107,7 +117,7 @@ impl Pictures {
         let name = format!("particles_{:04}.png", self.frames);
         let path = self.dir.join(&name);
         {
-            let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
+            let root = BitMapBackend::new(&path, self.size).into_drawing_area();
             self.draw(&root, s)?;
             root.present().map_err(|e| e.to_string())?;
         }
@@ -167,7 +177,7 @@ impl Pictures {
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(err)?;
-        let px = (SIZE.0 as f64 - 80.0) / (x1 - x0).max(y1 - y0) * self.spacing * scale;
+        let px = f64::from(self.size.0 - AROUND.0) / (x1 - x0) * self.spacing * scale;
         let radius = (0.5 * px).clamp(1.0, 12.0) as i32;
         let colour = |i: usize| -> RGBColor {
             if s.kind[i] != 0 {

@@ -108,6 +108,30 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     Ok(())
 }
 
+/// What to change when a density left its tolerance: the surface tension where its interface
+/// stress α/h is a sizeable share of the bulk modulus ρ0 c², else the sound speed.
+fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
+    let ph = &sim.phases[phase];
+    let bulk = ph.rho0 * ph.eos.sound_speed * ph.eos.sound_speed;
+    let alpha = sim.partners.get(phase).map(|p| p.iter().map(|x| x.1).fold(0.0, f64::max)).unwrap_or(0.0);
+    let stress = alpha / sim.kernel.h;
+    if stress > bulk {
+        let c = (10.0 * alpha / (ph.rho0 * sim.kernel.h)).sqrt();
+        format!(
+            "the surface tension's interface stress α/h = {stress:.3e} Pa is {:.0}% of ρ0 c² = {bulk:.3e} Pa, so the \
+             interface compresses the fluid beyond the tolerance: raise `sound_speed` to at least {c:.3e} m/s \
+             (c² >= 10 α / (ρ0 h)), or lower the surface tension",
+            100.0 * stress / bulk
+        )
+    } else {
+        format!(
+            "the sound speed {:.3e} m/s is too low for the flow (weak compressibility needs c >= 10 × the fastest \
+             speed), or the time step too large; raise `sound_speed`, or widen `density_tolerance` in `run`",
+            ph.eos.sound_speed
+        )
+    }
+}
+
 fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
     let s = &sim.state;
     let ph = &sim.phases[s.particles.group[i] as usize];
@@ -144,11 +168,7 @@ fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
             ),
             "this phase's equation of state",
         )
-        .with_help(format!(
-            "the sound speed {:.3e} m/s is too low for the flow (weak compressibility needs c >= 10 × the fastest \
-             speed), or the time step too large; raise `sound_speed`, or widen `density_tolerance` in `run`",
-            ph.eos.sound_speed
-        )),
+        .with_help(density_help(sim, s.particles.group[i] as usize)),
         Fault::InWall(w) => {
             let wall = &sim.walls[w];
             Diagnostic::error(

@@ -73,6 +73,9 @@ pub struct DropShape {
     pub moment_difference: f64,
     /// Peak fluid speed times the largest viscosity over α: the spurious-current measure.
     pub spurious_speed: f64,
+    /// Connected regions of the drop's particles (neighbours closer than 1.5 spacings): 1 while
+    /// the drop holds together.
+    pub components: usize,
 }
 
 /// Measures the drop of a scene with surface tension: the phase on the inside of the first
@@ -191,6 +194,7 @@ pub fn drop_shape<V: Vector>(
         .filter(|&i| s.particles.kind[i] == Kind::Fluid)
         .map(|i| s.particles.vel[i].length())
         .fold(0.0, f64::max);
+    let components = connected_components(sim, drop, 1.5 * dx);
     Some(DropShape {
         t: sim.time,
         phase: sim.phases[drop].name.clone(),
@@ -203,7 +207,35 @@ pub fn drop_shape<V: Vector>(
         angle_deg: 0.5 * (2.0 * mxy).atan2(mxx - myy).to_degrees(),
         moment_difference: mxx - myy,
         spurious_speed: if alpha > 0.0 { umax * eta / alpha } else { f64::NAN },
+        components,
     })
+}
+
+/// The number of connected regions of a phase's particles, linking neighbours closer than `link`
+/// (union-find over the pair lists, which reach beyond `link`).
+fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64) -> usize {
+    let s = &sim.state;
+    let n = s.len();
+    let member = |i: usize| s.particles.kind[i] == Kind::Fluid && s.particles.group[i] as usize == phase;
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let pos = &s.particles.pos;
+    for &[a, b] in &sim.list.pairs {
+        let (a, b) = (a as usize, b as usize);
+        if member(a) && member(b) && sim_delta(sim, pos[a], pos[b]).length() < link {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb {
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    (0..n).filter(|&i| member(i) && find(&mut parent, i) == i).count()
 }
 
 /// `a - b` with the minimum image on the simulation's periodic axes.

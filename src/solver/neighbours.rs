@@ -279,6 +279,14 @@ impl<V: Vector> VerletList<V> {
         &self.lower[self.lower_off[i] as usize..self.lower_off[i + 1] as usize]
     }
 
+    /// Particle `i`'s partners with their pair slots, `(j, u)`, in the fixed gather order: the
+    /// lower partners by ascending `j`, then the upper ones.
+    #[inline(always)]
+    pub fn partners(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let lower = self.lower_of(i).iter().map(move |&u| (self.pairs[u as usize][0] as usize, u as usize));
+        lower.chain(self.upper_of(i).map(move |u| (self.pairs[u][1] as usize, u)))
+    }
+
     /// The slot range of particle `i`'s upper pairs (partner `pairs[u][1] > i`).
     #[inline(always)]
     pub fn upper_of(&self, i: usize) -> std::ops::Range<usize> {

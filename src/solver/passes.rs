@@ -129,11 +129,8 @@ impl<V: Vector> Simulation<V> {
         let (kind, group, mass, pos, rho, vd) =
             (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.particles.pos, &st.rho, &st.vdis);
         let neighbours = |i: usize, f: &mut dyn FnMut(usize, usize)| {
-            for &u in list.lower_of(i) {
-                f(list.pairs[u as usize][0] as usize, u as usize);
-            }
-            for u in list.upper_of(i) {
-                f(list.pairs[u][1] as usize, u);
+            for (j, u) in list.partners(i) {
+                f(j, u);
             }
         };
         // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
@@ -253,11 +250,8 @@ impl<V: Vector> Simulation<V> {
                     let d = cells.delta(pw, pos[f]);
                     sums.add(wd[u], p_in[f], rho_in[f], d, vd_in[f]);
                 };
-                for &u in list.lower_of(w) {
-                    add(list.pairs[u as usize][0] as usize, u as usize);
-                }
-                for u in list.upper_of(w) {
-                    add(list.pairs[u][1] as usize, u);
+                for (j, u) in list.partners(w) {
+                    add(j, u);
                 }
                 let ph = &phases[eos_phase[w] as usize];
                 let vwall = walls[group[w] as usize].velocity;
@@ -309,11 +303,8 @@ impl<V: Vector> Simulation<V> {
                     }
                     None => g -= colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j])),
                 };
-                for &u in list.lower_of(i) {
-                    add(list.pairs[u as usize][0] as usize, u as usize);
-                }
-                for u in list.upper_of(i) {
-                    add(list.pairs[u][1] as usize, u);
+                for (j, u) in list.partners(i) {
+                    add(j, u);
                 }
                 match side {
                     Some(_) => {
@@ -381,11 +372,8 @@ impl<V: Vector> Simulation<V> {
                     pairs.push((nj - ni, d * (vol * dwr[u])));
                 }
             };
-            for &u in list.lower_of(i) {
-                add(list.pairs[u as usize][0] as usize, u as usize);
-            }
-            for u in list.upper_of(i) {
-                add(list.pairs[u][1] as usize, u);
+            for (j, u) in list.partners(i) {
+                add(j, u);
             }
             // A particle alone in its band (or in a line) has no curvature to speak of.
             let scale = V::mat_get(m, 0, 0) + V::mat_get(m, 1, 1);

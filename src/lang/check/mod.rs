@@ -514,7 +514,8 @@ impl Cx {
         };
 
         let (space, particles, run, output) = (space?, particles?, run?, output?);
-        let phases: Vec<Phase> = phases.into_iter().collect::<Option<_>>()?;
+        let mut phases: Vec<Phase> = phases.into_iter().collect::<Option<_>>()?;
+        common_background_pressure(&mut phases);
         let scene = Scene {
             name: ast.name.clone(),
             space,
@@ -829,7 +830,7 @@ impl Cx {
         (names, out)
     }
 
-    fn eos(&mut self, kind: &Ident, settings: &[Setting], span: Span, density: Option<f64>) -> Option<Eos> {
+    fn eos(&mut self, kind: &Ident, settings: &[Setting], span: Span, _density: Option<f64>) -> Option<Eos> {
         let k = self.word(
             "eos",
             &Expr { kind: ExprKind::Name(kind.clone()), span: kind.span },
@@ -863,8 +864,9 @@ impl Cx {
             Eos {
                 kind: EosKind::Linear,
                 sound_speed: c,
-                // Default p_b = c² ρ0 keeps the pressure positive (seed Eq. 2).
-                background_pressure: pb.unwrap_or(c * c * density.unwrap_or(0.0)),
+                // The default, one background pressure for the whole scene, is set once every phase
+                // is known (`common_background_pressure`); NaN marks it until then.
+                background_pressure: pb.unwrap_or(f64::NAN),
             }
         } else {
             Eos { kind: EosKind::Tait { gamma }, sound_speed: c, background_pressure: pb.unwrap_or(0.0) }
@@ -1458,6 +1460,37 @@ impl Cx {
                 }
             }
         }
+        // The interface stress α/h against the bulk modulus ρ0 c²: beyond it the interface
+        // compresses the fluid out of the weakly compressible range (the strong-surface-tension
+        // scene at 250% stops within ten steps; the seed's oil drops at 67% stay within 0.2%).
+        for st in &scene.surface_tension {
+            for k in std::iter::once(st.a).chain(st.b) {
+                let p = &scene.phases[k];
+                let bulk = p.density * p.eos.sound_speed * p.eos.sound_speed;
+                let stress = st.alpha / h;
+                if stress > bulk {
+                    let c = (10.0 * st.alpha / (p.density * h)).sqrt();
+                    self.err(
+                        Diagnostic::warning(
+                            Code::LowSoundSpeed,
+                            p.eos_origin,
+                            format!(
+                                "phase `{}`: the interface stress α/h = {} of its surface tension is {:.0}% of ρ0 c² = {}",
+                                p.name,
+                                fmt_si(stress, Dim::PRESSURE),
+                                100.0 * stress / bulk,
+                                fmt_si(bulk, Dim::PRESSURE)
+                            ),
+                            "this equation of state",
+                        )
+                        .with_help(format!(
+                            "the interface will compress the fluid beyond weak compressibility; raise `sound_speed` to at least {} (c² >= 10 α / (ρ0 h)), or lower the surface tension",
+                            fmt_si(c, Dim::VELOCITY)
+                        )),
+                    );
+                }
+            }
+        }
         let height = scene.space.max.y - scene.space.min.y;
         let single = scene.phases.len() == 1;
         for r in &scene.references {
@@ -1524,6 +1557,24 @@ fn choice_help(word: &str, choices: &[&str]) -> String {
 
 fn list(items: &[&str]) -> String {
     items.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", ")
+}
+
+/// The default background pressure of the linear EOS: the largest `c² ρ0` among the scene's linear
+/// phases, the same for all of them. It keeps every pressure positive (seed Eq. 2, `p = c² ρ`), and
+/// being one constant it leaves phases of different rest densities at rest at their own `ρ0`: with
+/// `c² ρ0` per phase, oil (950 kg/m³) next to water (1000) would be compressed by 5% to match the
+/// water's background pressure.
+fn common_background_pressure(phases: &mut [Phase]) {
+    let common = phases
+        .iter()
+        .filter(|p| p.eos.kind == EosKind::Linear)
+        .map(|p| p.eos.sound_speed * p.eos.sound_speed * p.density)
+        .fold(0.0, f64::max);
+    for p in phases.iter_mut() {
+        if p.eos.background_pressure.is_nan() {
+            p.eos.background_pressure = common;
+        }
+    }
 }
 
 /// `2.500e-5 m/s`: a value in SI with the dimension's unit.
