@@ -119,8 +119,13 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         _ => None,
     });
     let phase_names: Vec<String> = l.phases.iter().map(|p| p.name.clone()).collect();
+    #[cfg_attr(not(feature = "hdf5"), allow(unused_mut))]
     let mut outputs: Vec<String> = Vec::new();
 
+    #[cfg(not(feature = "hdf5"))]
+    if l.output.snapshot && opts.snapshots {
+        eprintln!("warning: this sdpd was built without the `hdf5` feature: `snapshot hdf5` writes nothing");
+    }
     #[cfg(feature = "hdf5")]
     let mut h5 = if l.output.snapshot && opts.snapshots {
         let path = out.join("snapshots.h5");
@@ -130,6 +135,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     } else {
         None
     };
+    #[cfg_attr(not(feature = "hdf5"), allow(unused_mut, unused_variables))]
     let mut xmf_steps: Vec<xdmf::XdmfStep> = Vec::new();
     let mut series: Vec<Vec<Binned>> = vec![Vec::new(); l.output.profiles.len()];
     let mut probes: Vec<String> = vec!["t,value,count\n".to_string(); l.output.probes.len()];

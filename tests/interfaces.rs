@@ -229,3 +229,35 @@ fn a_capillary_oscillation_follows_rayleigh_and_its_scaling() {
     assert!((t1 / rayleigh - 1.0).abs() < 0.15, "{t1} vs {rayleigh}");
     assert!((t1 / t4 / 2.0 - 1.0).abs() < 0.05, "ratio {}", t1 / t4);
 }
+
+/// Interfaces and free surfaces are as reproducible as the rest: bit-identical positions and
+/// velocities with one and two threads, for a two-phase drop (colour gradient, stress) and a free
+/// drop (continuity, curvature).
+#[test]
+fn interface_runs_are_bit_identical_for_one_and_two_threads() {
+    for (name, text) in [("drop.sdpd", DROP_2D), ("free_drop.sdpd", FREE_DROP)] {
+        let l = lowered(name, text, |l| match l {
+            AnyLowered::D2(l) => Some(l),
+            _ => None,
+        });
+        let state = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut sim = Simulation::new(&l).unwrap();
+                sim.track_energy();
+                for _ in 0..300 {
+                    sim.step().unwrap();
+                }
+                let mut out: Vec<(u32, [u64; 4])> = (0..sim.state.len())
+                    .map(|i| {
+                        let (p, v) = (sim.state.particles.pos[i], sim.state.particles.vel[i]);
+                        (sim.state.particles.id[i], [p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()])
+                    })
+                    .collect();
+                out.sort_unstable();
+                (out, sim.energy_point().unwrap().total.to_bits())
+            })
+        };
+        assert_eq!(state(1), state(2), "{name}");
+    }
+}

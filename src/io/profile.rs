@@ -38,6 +38,7 @@ pub fn quantity(s: &Snapshot, q: Quantity, i: usize) -> f64 {
         Quantity::Phase => f64::from(s.phase[i]),
         // A 2D mass is per unit depth: the thickness makes it a real one.
         Quantity::TKin => s.mass[i] * s.depth * v2() / (s.dim as f64 * K_B),
+        Quantity::Height => s.pos[s.dim - 1][i],
     }
 }
 
@@ -64,9 +65,18 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
         if b < 0.0 || b >= nb as f64 {
             continue;
         }
-        sum[b as usize] += quantity(s, spec.quantity, i);
-        count[b as usize] += 1;
+        let v = quantity(s, spec.quantity, i);
+        let k = b as usize;
+        if spec.quantity == Quantity::Height {
+            // The top of the column: the highest particle's upper edge.
+            let top = v + 0.5 * spacing;
+            sum[k] = if count[k] == 0 { top } else { sum[k].max(top) };
+        } else {
+            sum[k] += v;
+        }
+        count[k] += 1;
     }
+
     let centre: Vec<f64> = (0..nb).map(|b| lo + (b as f64 + 0.5) * width).collect();
     let exact = match (reference, spec.quantity, spec.along) {
         (Some(r), Quantity::Ux, 1) => {
@@ -76,7 +86,16 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
     };
     Binned {
         time: s.time,
-        mean: sum.iter().zip(&count).map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN }).collect(),
+        mean: sum
+            .iter()
+            .zip(&count)
+            .map(|(s, &c)| match (c, spec.quantity) {
+                (0, _) => f64::NAN,
+                // The height is the bin's maximum, not a mean.
+                (_, Quantity::Height) => *s,
+                _ => s / c as f64,
+            })
+            .collect(),
         centre,
         count,
         exact,

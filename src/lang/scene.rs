@@ -193,11 +193,14 @@ pub enum Quantity {
     Phase,
     /// Kinetic temperature of the particle, `m |v|² / (d k_B)` (2D: `m` times the thickness), K.
     TKin,
+    /// Height of the fluid's top surface, m: in a profile, the highest fluid particle of each bin
+    /// plus half a spacing, along the vertical axis (y in 2D, z in 3D); a film-height profile.
+    Height,
 }
 
 impl Quantity {
     /// Every quantity, in the order of [`Quantity::NAMES`].
-    pub const ALL: [Quantity; 9] = [
+    pub const ALL: [Quantity; 10] = [
         Quantity::Ux,
         Quantity::Uy,
         Quantity::Uz,
@@ -207,9 +210,11 @@ impl Quantity {
         Quantity::Mass,
         Quantity::Phase,
         Quantity::TKin,
+        Quantity::Height,
     ];
     /// The language names.
-    pub const NAMES: &'static [&'static str] = &["u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin"];
+    pub const NAMES: &'static [&'static str] =
+        &["u.x", "u.y", "u.z", "speed", "rho", "p", "mass", "phase", "t_kin", "height"];
 
     /// The quantity a language name stands for.
     pub fn from_name(name: &str) -> Option<Quantity> {
@@ -236,6 +241,7 @@ impl Quantity {
             }
             Quantity::Phase => "",
             Quantity::TKin => "K",
+            Quantity::Height => "m",
         };
         let sym = match self {
             Quantity::Ux => "u_x",
@@ -247,6 +253,7 @@ impl Quantity {
             Quantity::Mass => "m",
             Quantity::Phase => "phase",
             Quantity::TKin => "T_kin",
+            Quantity::Height => "height",
         };
         if unit.is_empty() {
             sym.to_string()

@@ -68,7 +68,9 @@ impl<V: Vector> Simulation<V> {
         let (list, dwr, cells, pos) = (&self.list, &self.dwr, &self.cells, &s.particles.pos);
         let walls = &self.walls;
         let group = &s.particles.group;
-        list.pairs
+        // Per pair in parallel, then summed in pair order: the same total for any thread count.
+        let per_pair: Vec<(f64, f64)> = list
+            .pairs
             .par_iter()
             .zip(dwr.par_iter())
             .map(|(&[i, j], &g)| {
@@ -88,7 +90,8 @@ impl<V: Vector> Simulation<V> {
                     _ => (0.0, 0.0),
                 }
             })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+            .collect();
+        per_pair.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
     /// Adds the last step's dissipation and wall work (trapezoidal in time).
