@@ -156,8 +156,8 @@ fn a_free_drop_holds_its_pressure_and_shape() {
     let sim: Simulation<DVec2> = run(&l, 1e-3);
     let shape = measure::drop_shape(&sim, &l.surface_tension, Some(80e-6)).unwrap();
     eprintln!("free: {shape:?}");
-    // At 8 spacings; 7% at 16 spacings (docs/validation.md): a coarse bound, not the spec's.
-    assert!((shape.laplace_ratio - 1.0).abs() < 0.2, "Δp/(α/R) = {}", shape.laplace_ratio);
+    // At 8 spacings (measured 3.2%; 0.2% at 16 spacings, docs/validation.md).
+    assert!((shape.laplace_ratio - 1.0).abs() < 0.05, "Δp/(α/R) = {}", shape.laplace_ratio);
     assert!(shape.radius_spread < 0.03, "radius spread {}", shape.radius_spread);
     assert!(shape.spurious_speed < 0.02, "spurious u η/α = {}", shape.spurious_speed);
     // No particle left the drop: all within 1.5 R of the centroid.

@@ -349,9 +349,15 @@ impl<V: Vector> Simulation<V> {
             .iter()
             .map(|ps| ps.iter().filter(|(side, _)| side.is_none()).map(|(_, a)| *a).sum())
             .collect();
+        let wd = &self.wd;
+        let w0 = self.kernel.w(0.0);
         let st = &mut self.state;
         let (kind, group, pos, sigma, rho, normal) =
             (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.rho, &st.surface_normal);
+        let shepard: Vec<f64> = (0..st.particles.len())
+            .into_par_iter()
+            .map(|i| w0 / sigma[i] + list.partners(i).map(|(j, u)| wd[u] / sigma[j]).sum::<f64>())
+            .collect();
         let unit = |i: usize| {
             let m = normal[i].length();
             (kind[i] == Kind::Fluid && m > eps).then(|| normal[i] / m)
@@ -381,7 +387,11 @@ impl<V: Vector> Simulation<V> {
                 return;
             }
             let l = V::mat_inverse(m);
-            let kappa: f64 = pairs.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
+            let kappa_i: f64 = pairs.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
+            // κ at the particle is that of the parallel surface through it; the interface lies
+            // `d = (c̃ - 1/2) / |∇c̃|` further out (c̃ the Shepard sum of the colour, |∇c̃| = |n|/2).
+            let d = ((shepard[i] - 0.5) / (0.5 * normal[i].length())).max(0.0);
+            let kappa = kappa_i / (1.0 + kappa_i * d);
             *a = normal[i] * (-alpha * kappa / rho[i]);
         });
     }
