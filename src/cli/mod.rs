@@ -304,7 +304,28 @@ fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
         r.threads,
         err
     );
-    outln!("outputs in {}: {}", out.display(), r.outputs.join(", "));
+    outln!("outputs in {}: {}", out.display(), summarise_outputs(&r.outputs).join(", "));
+}
+
+/// The output list with the numbered picture frames folded into one entry
+/// (`particles_0000.png .. particles_0050.png (51 frames)`).
+fn summarise_outputs(outputs: &[String]) -> Vec<String> {
+    let is_frame = |o: &String| o.starts_with("particles_") && o.ends_with(".png");
+    let frames: Vec<&String> = outputs.iter().filter(|o| is_frame(o)).collect();
+    let mut out = Vec::new();
+    let mut folded = false;
+    for o in outputs {
+        if !is_frame(o) {
+            out.push(o.clone());
+        } else if !folded {
+            folded = true;
+            out.push(match frames.len() {
+                1 => o.clone(),
+                n => format!("{} .. {} ({n} frames)", frames[0], frames[n - 1]),
+            });
+        }
+    }
+    out
 }
 
 /// parse → set → check → lower for one file.
