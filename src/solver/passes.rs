@@ -368,7 +368,7 @@ impl<V: Vector> Simulation<V> {
             let Some(ni) = (alpha > 0.0).then(|| unit(i)).flatten() else { return };
             // ∇·n̂ with the kernel gradient renormalised by `L = (Σ_j V_j ∇W_ij ⊗ (r_j - r_i))⁻¹`
             // (Bonet & Lok 1999) over the neighbours that have a normal: the surface band is
-            // thin across and wide along, and a scalar renormalisation would double κ there.
+            // thin across and wide along, and a scalar renormalisation overestimates κ by half.
             let (mut m, mut pairs) = (V::MAT_ZERO, Vec::with_capacity(64));
             let mut add = |j: usize, u: usize| {
                 if let Some(nj) = unit(j) {
