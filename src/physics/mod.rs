@@ -3,4 +3,5 @@
 pub mod eos;
 pub mod kernels;
 pub mod reference;
+pub mod rng;
 pub mod terms;
