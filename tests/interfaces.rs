@@ -261,3 +261,40 @@ fn interface_runs_are_bit_identical_for_one_and_two_threads() {
         assert_eq!(state(1), state(2), "{name}");
     }
 }
+
+/// Three phases: two drops of different phases in water, each with its own coefficient, each
+/// holding its own Laplace jump (the partner lists of N phases).
+const TWO_DROPS: &str = r#"scenario "two_drops" {
+  let dx = 10 um
+  let W = 48 * dx
+  let R = 8 * dx
+  space 2d { box (0, 0) to (W, W / 2)   periodic x y }
+  particles { spacing dx   kernel quintic }
+  phase water { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 2000 Pa } }
+  phase oil   { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 2000 Pa } }
+  phase resin { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 2000 Pa } }
+  fill water { everywhere }
+  fill oil   { circle (0.25 * W, 0.25 * W) radius R }
+  fill resin { circle (0.75 * W, 0.25 * W) radius R }
+  surface_tension oil water 0.01 N/m
+  surface_tension resin water 0.02 N/m
+  run { until 0.6 ms }
+}"#;
+
+#[test]
+fn each_of_two_drops_holds_its_own_laplace_jump() {
+    let l = lowered("two_drops.sdpd", TWO_DROPS, |l| match l {
+        AnyLowered::D2(l) => Some(l),
+        _ => None,
+    });
+    let sim: Simulation<DVec2> = run(&l, 0.6e-3);
+    let (water, oil, resin) = (0usize, 1usize, 2usize);
+    // The measure centres on the drop phase; the other drop is far outside its ring.
+    let a = measure::drop_shape(&sim, &[(oil, Some(water), 0.01)], Some(80e-6)).unwrap();
+    let b = measure::drop_shape(&sim, &[(resin, Some(water), 0.02)], Some(80e-6)).unwrap();
+    eprintln!("two drops: oil {:.4}, resin {:.4}", a.laplace_ratio, b.laplace_ratio);
+    assert!((a.laplace_ratio - 1.0).abs() < 0.05, "oil {}", a.laplace_ratio);
+    assert!((b.laplace_ratio - 1.0).abs() < 0.05, "resin {}", b.laplace_ratio);
+    // Twice the coefficient, twice the jump.
+    assert!((b.pressure_jump / a.pressure_jump / 2.0 - 1.0).abs() < 0.05);
+}

@@ -59,7 +59,8 @@ pub struct DropShape {
     pub radius: f64,
     /// Standard deviation over mean of the sector radii.
     pub radius_spread: f64,
-    /// Mean pressure well inside minus well outside (empty space: the EOS background pressure), Pa.
+    /// Mean pressure well inside minus that of the pair's other phase well outside (empty space: the
+    /// EOS background pressure), over particles off every interface, Pa.
     pub pressure_jump: f64,
     /// `Δp / (α/R)` in 2D, `Δp / (2α/R)` in 3D, with the reference's R (or the measured one).
     pub laplace_ratio: f64,
@@ -101,6 +102,8 @@ pub fn drop_shape<V: Vector>(
             }
         }
     };
+    // The phase on the other side of the pair (none for empty space).
+    let outside = b.map(|b| if drop == b { a } else { b });
     let members: Vec<usize> =
         (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid && s.particles.group[i] as usize == drop).collect();
     if members.is_empty() {
@@ -164,10 +167,14 @@ pub fn drop_shape<V: Vector>(
         }
         let r = rel(i).length();
         let g = s.particles.group[i] as usize;
+        // Away from every interface (other drops' layers too), where the pressure is the bulk's.
+        if s.colour.get(i).is_some_and(|c| c.length() * sim.kernel.h > 1e-3) {
+            continue;
+        }
         if g == drop && r < radius - support {
             pin += s.p[i];
             nin += 1;
-        } else if g != drop && r > radius + support {
+        } else if Some(g) == outside && r > radius + support {
             pout += s.p[i];
             nout += 1;
         }
