@@ -70,6 +70,14 @@ pub trait Vector:
     fn mat_inverse(m: Self::Mat) -> Self::Mat;
 }
 
+/// The inverse of a renormalisation matrix `Σ_j V_j ∇W_ij ⊗ r_ji`, or `None` where its neighbours
+/// are too few or too nearly in a line to trust it (determinant below 1e-6 of its trace to the
+/// power `DIM`).
+pub fn conditioned_inverse<V: Vector>(m: V::Mat) -> Option<V::Mat> {
+    let trace: f64 = (0..V::DIM).map(|a| V::mat_get(m, a, a)).sum();
+    (V::mat_det(m).abs() > 1e-6 * trace.powi(V::DIM as i32)).then(|| V::mat_inverse(m))
+}
+
 impl Vector for DVec2 {
     const DIM: usize = 2;
     const ZERO: Self = DVec2::ZERO;

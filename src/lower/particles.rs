@@ -9,6 +9,10 @@ use crate::math::Vector;
 
 /// Reorders one array: slot `k` receives the value that was in slot `perm[k]`.
 pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+    // A field the schedule does not need stays empty, and stays so.
+    if v.is_empty() {
+        return;
+    }
     let out: Vec<T> = perm.iter().map(|&o| v[o as usize]).collect();
     *v = out;
 }

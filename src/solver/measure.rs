@@ -128,10 +128,9 @@ pub fn drop_shape<V: Vector>(
         };
         c.set(ax, v);
     }
-    let rel = |i: usize| sim_delta(sim, s.particles.pos[i], c);
+    let rel = |i: usize| sim.cells.delta(s.particles.pos[i], c);
     // Sector radii: the farthest drop particle per sector, plus half a spacing to its surface.
-    let dx = s.particles.mass[members[0]] / sim.phases[drop].rho0;
-    let dx = if d == 2 { dx.sqrt() } else { dx.cbrt() };
+    let dx = sim.spacing;
     // About two spacings of interface per sector, so that every sector holds a surface particle.
     let r_est = if d == 2 {
         (members.len() as f64 / std::f64::consts::PI).sqrt() * dx
@@ -235,7 +234,7 @@ fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64)
     let pos = &s.particles.pos;
     for &[a, b] in &sim.list.pairs {
         let (a, b) = (a as usize, b as usize);
-        if member(a) && member(b) && sim_delta(sim, pos[a], pos[b]).length() < link {
+        if member(a) && member(b) && sim.cells.delta(pos[a], pos[b]).length() < link {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {
                 parent[ra.max(rb)] = ra.min(rb);
@@ -243,17 +242,4 @@ fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64)
         }
     }
     (0..n).filter(|&i| member(i) && find(&mut parent, i) == i).count()
-}
-
-/// `a - b` with the minimum image on the simulation's periodic axes.
-fn sim_delta<V: Vector>(sim: &Simulation<V>, a: V, b: V) -> V {
-    let mut d = a - b;
-    for ax in 0..V::DIM {
-        if sim.periodic[ax] {
-            let len = sim.domain_max.get(ax) - sim.domain_min.get(ax);
-            let x = d.get(ax);
-            d.set(ax, x - len * (x / len).round());
-        }
-    }
-    d
 }

@@ -100,20 +100,12 @@ impl<V: Vector> State<V> {
         for v in
             [&mut self.sigma, &mut self.rho, &mut self.p, &mut self.v2, &mut self.pv2, &mut self.eta, &mut self.drho]
         {
-            if !v.is_empty() {
-                permute(v, perm);
-            }
+            permute(v, perm);
         }
-        permute(&mut self.acc, perm);
-        permute(&mut self.vdis, perm);
-        if !self.stress_v2.is_empty() {
-            permute(&mut self.stress_v2, perm);
+        for v in [&mut self.acc, &mut self.vdis, &mut self.colour, &mut self.surface_normal, &mut self.surface_acc] {
+            permute(v, perm);
         }
-        for v in [&mut self.colour, &mut self.surface_normal, &mut self.surface_acc] {
-            if !v.is_empty() {
-                permute(v, perm);
-            }
-        }
+        permute(&mut self.stress_v2, perm);
     }
 
     /// Number of particles.
@@ -124,27 +116,6 @@ impl<V: Vector> State<V> {
     /// True when empty.
     pub fn is_empty(&self) -> bool {
         self.particles.is_empty()
-    }
-}
-
-/// The passes the solver executes, one per scheduled stage, in schedule order.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-enum Pass {
-    KickDrift,
-    NeighbourSearch,
-    DensitySummation,
-    Continuity,
-    EquationOfState,
-    WallExtrapolation,
-    ColourGradient,
-    Curvature,
-    Forces,
-    Kick,
-}
-
-impl Pass {
-    fn evaluates(self) -> bool {
-        !matches!(self, Pass::KickDrift | Pass::Kick)
     }
 }
 
@@ -190,7 +161,8 @@ pub struct Simulation<V: Vector> {
     fixed_dt: Option<f64>,
     static_limits: Vec<(Limit, f64)>,
     c_max: f64,
-    passes: Vec<Pass>,
+    /// The schedule's stages: what `execute` runs, in order.
+    stages: Vec<Stage>,
     body_force: bool,
     partners: Partners,
     forces: Forces<V>,
@@ -207,10 +179,8 @@ pub struct Simulation<V: Vector> {
     fpair: Vec<V>,
     /// True when the last drift made the pair lists stale.
     stale: bool,
-    /// Scratch, one value per particle.
-    scratch: Vec<f64>,
-    /// Scratch, two values per particle.
-    scratch2: Vec<(f64, f64)>,
+    /// Scratch: the advective and diffusive density rates of the continuity pass.
+    rates: Vec<(f64, f64)>,
     /// The energy bookkeeping, where a run asked for it.
     energy: Option<energy::EnergyTally>,
 }
@@ -239,13 +209,10 @@ impl<V: Vector> Simulation<V> {
     /// does not run yet), copies the particles, allocates the fields the schedule needs and
     /// evaluates the forces at t = 0.
     pub fn new(l: &Lowered<V>) -> Result<Self, Diagnostic> {
-        let mut passes = Vec::new();
         let mut body_force = false;
         let mut terms: &[ForceTerm] = &[];
         for st in &l.schedule.stages {
-            passes.push(match st {
-                Stage::KickDrift(Integrator::Verlet) => Pass::KickDrift,
-                Stage::Kick(Integrator::Verlet) => Pass::Kick,
+            match st {
                 Stage::KickDrift(Integrator::Splitting) | Stage::Kick(Integrator::Splitting) => {
                     return Err(unsupported(
                         "the splitting integrator",
@@ -253,13 +220,6 @@ impl<V: Vector> Simulation<V> {
                         "use `integrator verlet` with `time_step auto`",
                     ))
                 }
-                Stage::NeighbourSearch => Pass::NeighbourSearch,
-                Stage::DensitySummation => Pass::DensitySummation,
-                Stage::Continuity => Pass::Continuity,
-                Stage::EquationOfState => Pass::EquationOfState,
-                Stage::WallExtrapolation => Pass::WallExtrapolation,
-                Stage::ColourGradient => Pass::ColourGradient,
-                Stage::Curvature => Pass::Curvature,
                 Stage::Forces(ts) => {
                     for t in ts {
                         match t {
@@ -278,9 +238,9 @@ impl<V: Vector> Simulation<V> {
                         }
                     }
                     terms = ts;
-                    Pass::Forces
                 }
-            });
+                _ => {}
+            }
         }
         let p = &l.particles;
         let n = p.len();
@@ -306,8 +266,9 @@ impl<V: Vector> Simulation<V> {
                 origin: w.origin,
             })
             .collect();
-        let capillary = passes.contains(&Pass::ColourGradient);
-        let free_surface = passes.contains(&Pass::Curvature);
+        let scheduled = |want: &Stage| l.schedule.stages.contains(want);
+        let capillary = scheduled(&Stage::ColourGradient);
+        let free_surface = scheduled(&Stage::Curvature);
         let stress = terms.contains(&ForceTerm::SurfaceTension);
         let mut partners: Partners = vec![Vec::new(); l.phases.len()];
         for &(a, b, alpha) in &l.surface_tension {
@@ -327,7 +288,7 @@ impl<V: Vector> Simulation<V> {
             v2: vec![0.0; n],
             pv2: vec![0.0; n],
             eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
-            drho: if passes.contains(&Pass::Continuity) { vec![0.0; n] } else { Vec::new() },
+            drho: if scheduled(&Stage::Continuity) { vec![0.0; n] } else { Vec::new() },
             stress_v2: if stress { vec![V::MAT_ZERO; n] } else { Vec::new() },
             colour: if capillary { vec![V::ZERO; n] } else { Vec::new() },
             surface_normal: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
@@ -366,7 +327,7 @@ impl<V: Vector> Simulation<V> {
             fixed_dt,
             static_limits,
             c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
-            passes,
+            stages: l.schedule.stages.clone(),
             body_force,
             partners,
             forces: Forces::for_terms(terms),
@@ -377,8 +338,7 @@ impl<V: Vector> Simulation<V> {
             vmax,
             fpair: Vec::new(),
             stale: true,
-            scratch: Vec::new(),
-            scratch2: Vec::new(),
+            rates: Vec::new(),
             energy: None,
         };
         sim.execute(0.0, true);
@@ -430,24 +390,24 @@ impl<V: Vector> Simulation<V> {
     /// Executes the schedule's passes in order; `initial` runs only the evaluation passes, at the
     /// current positions (t = 0).
     fn execute(&mut self, dt: f64, initial: bool) {
-        for k in 0..self.passes.len() {
-            let pass = self.passes[k];
-            if initial && !pass.evaluates() {
-                continue;
-            }
-            match pass {
-                Pass::KickDrift => self.kick_drift(dt),
-                Pass::NeighbourSearch => self.neighbour_search(),
-                Pass::DensitySummation => self.density_summation(),
-                Pass::Continuity => self.continuity(dt),
-                Pass::EquationOfState => self.equation_of_state(),
-                Pass::WallExtrapolation => self.wall_extrapolation(),
-                Pass::ColourGradient => self.colour_gradient(),
-                Pass::Curvature => self.curvature(),
-                Pass::Forces => self.forces(),
-                Pass::Kick => self.kick(0.5 * dt),
+        // Taken out for the loop, so that each pass may borrow the simulation mutably.
+        let stages = std::mem::take(&mut self.stages);
+        for stage in stages.iter().filter(|s| !initial || s.evaluates()) {
+            match stage {
+                // `new` refused the integrators the solver does not run.
+                Stage::KickDrift(_) => self.kick_drift(dt),
+                Stage::NeighbourSearch => self.neighbour_search(),
+                Stage::DensitySummation => self.density_summation(),
+                Stage::Continuity => self.continuity(dt),
+                Stage::EquationOfState => self.equation_of_state(),
+                Stage::WallExtrapolation => self.wall_extrapolation(),
+                Stage::ColourGradient => self.colour_gradient(),
+                Stage::Curvature => self.curvature(),
+                Stage::Forces(_) => self.forces(),
+                Stage::Kick(_) => self.kick(0.5 * dt),
             }
         }
+        self.stages = stages;
     }
 
     /// Total fluid momentum (fixed-order sum).

@@ -3,7 +3,7 @@
 
 use super::{box_arrays, Simulation};
 use crate::lower::particles::Kind;
-use crate::math::Vector;
+use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::wall_adami2012::WallSums;
@@ -128,11 +128,6 @@ impl<V: Vector> Simulation<V> {
         let st = &self.state;
         let (kind, group, mass, pos, rho, vd) =
             (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.particles.pos, &st.rho, &st.vdis);
-        let neighbours = |i: usize, f: &mut dyn FnMut(usize, usize)| {
-            for (j, u) in list.partners(i) {
-                f(j, u);
-            }
-        };
         // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
         let grad: Vec<V> = (0..st.len())
             .into_par_iter()
@@ -141,20 +136,13 @@ impl<V: Vector> Simulation<V> {
                     return V::ZERO;
                 }
                 let (mut m, mut g) = (V::MAT_ZERO, V::ZERO);
-                neighbours(i, &mut |j, u| {
-                    if kind[j] == Kind::Fluid {
-                        let d = cells.delta(pos[i], pos[j]);
-                        let vol = mass[j] / rho[j];
-                        m = m + d.outer(d) * (-vol * dwr[u]);
-                        g += d * (vol * dwr[u] * (rho[j] - rho[i]));
-                    }
-                });
-                let scale = V::mat_get(m, 0, 0) + V::mat_get(m, 1, 1);
-                if V::mat_det(m).abs() <= 1e-6 * scale.powi(V::DIM as i32) {
-                    V::ZERO
-                } else {
-                    V::mat_mul(V::mat_inverse(m), g)
+                for (j, u) in list.partners(i).filter(|&(j, _)| kind[j] == Kind::Fluid) {
+                    let d = cells.delta(pos[i], pos[j]);
+                    let vol = mass[j] / rho[j];
+                    m = m + d.outer(d) * (-vol * dwr[u]);
+                    g += d * (vol * dwr[u] * (rho[j] - rho[i]));
                 }
+                conditioned_inverse::<V>(m).map_or(V::ZERO, |l| V::mat_mul(l, g))
             })
             .collect();
         let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { walls[group[j] as usize].velocity };
@@ -166,41 +154,38 @@ impl<V: Vector> Simulation<V> {
                     return (0.0, 0.0);
                 }
                 let (mut sum, mut diffusion) = (0.0, 0.0);
-                neighbours(i, &mut |j, u| {
+                for (j, u) in list.partners(i) {
                     let vol = mass[j] / rho[j];
                     let d = cells.delta(pos[i], pos[j]);
                     sum += continuity::term(vol, dwr[u], d, vd[i] - vel(j));
                     if kind[j] == Kind::Fluid {
                         diffusion += continuity::diffusion(rho[i], rho[j], vol, dwr[u], d, grad[i], grad[j]);
                     }
-                });
+                }
                 let c = phases[eos_phase[i] as usize].eos.sound_speed;
                 (rho[i] * sum, continuity::DELTA * h * c * diffusion)
             })
-            .collect_into_vec(&mut self.scratch2);
+            .collect_into_vec(&mut self.rates);
         // The diffusion's share of the compression energy's rate, Σ m p/ρ² D: numerical
         // dissipation that the energy budget reports on its own.
-        if self.energy.is_some() {
+        if let Some(e) = self.energy.as_mut() {
             let p = &st.p;
             let rate: f64 = (0..st.len())
                 .filter(|&i| kind[i] == Kind::Fluid)
-                .map(|i| mass[i] * p[i] / (rho[i] * rho[i]) * self.scratch2[i].1)
+                .map(|i| mass[i] * p[i] / (rho[i] * rho[i]) * self.rates[i].1)
                 .sum();
-            if let Some(e) = self.energy.as_mut() {
-                e.add_diffusion(-rate * dt);
-            }
+            e.add_diffusion(-rate * dt);
         }
-        self.scratch.clear();
-        self.scratch.extend(self.scratch2.iter().map(|(a, b)| a + b));
         let st = &mut self.state;
-        let (kind, mass, new) = (&st.particles.kind, &st.particles.mass, &self.scratch);
+        let (kind, mass, rates) = (&st.particles.kind, &st.particles.mass, &self.rates);
         st.rho.par_iter_mut().zip(st.drho.par_iter_mut()).zip(st.sigma.par_iter_mut()).enumerate().for_each(
             |(i, ((rho, drho), sigma))| {
                 if kind[i] != Kind::Fluid {
                     return;
                 }
-                *rho += 0.5 * dt * (*drho + new[i]);
-                *drho = new[i];
+                let new = rates[i].0 + rates[i].1;
+                *rho += 0.5 * dt * (*drho + new);
+                *drho = new;
                 *sigma = *rho / mass[i];
             },
         );
@@ -246,12 +231,8 @@ impl<V: Vector> Simulation<V> {
             .map(|w| {
                 let pw = pos[w];
                 let mut sums = WallSums::<V>::default();
-                let mut add = |f: usize, u: usize| {
-                    let d = cells.delta(pw, pos[f]);
-                    sums.add(wd[u], p_in[f], rho_in[f], d, vd_in[f]);
-                };
-                for (j, u) in list.partners(w) {
-                    add(j, u);
+                for (f, u) in list.partners(w) {
+                    sums.add(wd[u], p_in[f], rho_in[f], cells.delta(pw, pos[f]), vd_in[f]);
                 }
                 let ph = &phases[eos_phase[w] as usize];
                 let vwall = walls[group[w] as usize].velocity;
@@ -281,13 +262,7 @@ impl<V: Vector> Simulation<V> {
         let st = &mut self.state;
         let (kind, group, pos, sigma, v2) =
             (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.v2);
-        let (stress_on, surface_on) = (!st.stress_v2.is_empty(), !st.surface_normal.is_empty());
         let n = st.len();
-        let mut stress_v2 = std::mem::take(&mut st.stress_v2);
-        let mut surface = std::mem::take(&mut st.surface_normal);
-        if !stress_on {
-            stress_v2 = vec![V::MAT_ZERO; 0];
-        }
         let one = |i: usize| {
             let (mut pi, mut normal, mut free) = (V::MAT_ZERO, V::ZERO, V::ZERO);
             if kind[i] != Kind::Fluid {
@@ -295,16 +270,13 @@ impl<V: Vector> Simulation<V> {
             }
             for &(side, alpha) in &partners[group[i] as usize] {
                 let mut g = V::ZERO;
-                let mut add = |j: usize, u: usize| match side {
-                    Some(l) => {
-                        if kind[j] == Kind::Fluid && group[j] == l {
-                            g += colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j]));
-                        }
-                    }
-                    None => g -= colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j])),
-                };
                 for (j, u) in list.partners(i) {
-                    add(j, u);
+                    let term = || colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j]));
+                    match side {
+                        Some(l) if kind[j] == Kind::Fluid && group[j] == l => g += term(),
+                        Some(_) => {}
+                        None => g -= term(),
+                    }
                 }
                 match side {
                     Some(_) => {
@@ -324,15 +296,10 @@ impl<V: Vector> Simulation<V> {
             (pi * v2[i], normal, free)
         };
         let out: Vec<(V::Mat, V, V)> = (0..n).into_par_iter().map(one).collect();
-        if stress_on {
-            stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
-        }
+        // Each field only where the schedule allocated it (zipping an empty one writes nothing).
+        st.stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
         st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
-        if surface_on {
-            surface.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
-        }
-        st.stress_v2 = stress_v2;
-        st.surface_normal = surface;
+        st.surface_normal.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
     }
 
     /// Free surfaces (CSF in force form; Brackbill, Kothe & Zemach 1992, Morris 2000): unit normals
@@ -370,23 +337,16 @@ impl<V: Vector> Simulation<V> {
             // (Bonet & Lok 1999) over the neighbours that have a normal: the surface band is
             // thin across and wide along, and a scalar renormalisation overestimates κ by half.
             let (mut m, mut pairs) = (V::MAT_ZERO, Vec::with_capacity(64));
-            let mut add = |j: usize, u: usize| {
+            for (j, u) in list.partners(i) {
                 if let Some(nj) = unit(j) {
                     let d = cells.delta(pos[i], pos[j]);
                     let vol = 1.0 / sigma[j];
                     m = m + d.outer(d) * (-vol * dwr[u]);
                     pairs.push((nj - ni, d * (vol * dwr[u])));
                 }
-            };
-            for (j, u) in list.partners(i) {
-                add(j, u);
             }
             // A particle alone in its band (or in a line) has no curvature to speak of.
-            let scale = V::mat_get(m, 0, 0) + V::mat_get(m, 1, 1);
-            if V::mat_det(m).abs() <= 1e-6 * scale.powi(V::DIM as i32) {
-                return;
-            }
-            let l = V::mat_inverse(m);
+            let Some(l) = conditioned_inverse::<V>(m) else { return };
             let kappa_i: f64 = pairs.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
             // κ at the particle is that of the parallel surface through it; the interface lies
             // `d = (c̃ - 1/2) / |∇c̃|` further out (c̃ the Shepard sum of the colour, |∇c̃| = |n|/2).
