@@ -196,17 +196,14 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     // `profile_<quantity>_<axis>`, with `_2`, `_3`, ... for further profiles of the same kind (at
     // other slabs).
     let profile_names: Vec<String> = {
-        let mut names: Vec<String> = Vec::new();
-        for p in &l.output.profiles {
-            let base = format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along]);
-            let k = names.iter().filter(|n| **n == base || n.starts_with(&format!("{base}_"))).count();
-            names.push(if k == 0 { base } else { format!("{base}_{}", k + 1) });
-        }
-        names
-    };
-    let profile_name = |p: &crate::lower::Profile| {
-        let k = l.output.profiles.iter().position(|q| std::ptr::eq(q, p)).unwrap_or(0);
-        profile_names[k].clone()
+        let bases: Vec<String> =
+            l.output.profiles.iter().map(|p| format!("profile_{}_{}", p.quantity, ["x", "y", "z"][p.along])).collect();
+        (0..bases.len())
+            .map(|k| match bases[..k].iter().filter(|b| **b == bases[k]).count() {
+                0 => bases[k].clone(),
+                earlier => format!("{}_{}", bases[k], earlier + 1),
+            })
+            .collect()
     };
 
     loop {
@@ -250,13 +247,12 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             }
             tally.interface.push(shape);
         }
-        for (p, s) in l.output.profiles.iter().zip(series.iter_mut()) {
+        for ((p, s), name) in l.output.profiles.iter().zip(series.iter_mut()).zip(&profile_names) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
-            s.push(profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind)));
-            if let Some(b) = s.last() {
-                tally.integrals.push(ProfileIntegral { profile: profile_name(p), t: b.time, integral: b.integral() });
-            }
-            let path = out.join(format!("{}.csv", profile_name(p)));
+            let b = profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind));
+            tally.integrals.push(ProfileIntegral { profile: name.clone(), t: b.time, integral: b.integral() });
+            s.push(b);
+            let path = out.join(format!("{name}.csv"));
             write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
         }
         for (k, (p, text)) in l.output.probes.iter().zip(probes.iter_mut()).enumerate() {
@@ -298,8 +294,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     }
     progress.finish();
 
-    for (p, s) in l.output.profiles.iter().zip(&series) {
-        let name = profile_name(p);
+    for ((p, s), name) in l.output.profiles.iter().zip(&series).zip(&profile_names) {
         tally.outputs.push(format!("{name}.csv"));
         if l.output.plots.contains(&Plot::Profile) {
             let path = out.join(format!("{name}.svg"));

@@ -1,35 +1,15 @@
 //! Pictures of the particles (`plot particles [by QUANTITY]`): a PNG frame at every output time and
 //! an animated GIF of the run, coloured by phase or by a quantity, with axes in the scene's units.
-//! Drawn with plotters' bitmap backend and the DejaVu Sans font bundled in `assets/fonts/`, so no
-//! system font library is needed.
+//! Drawn with plotters' bitmap backend and the font `plot::register_font` bundles, so no system
+//! font library is needed.
 
+use super::plot::{register_font, tick, COLOURS, COLOUR_NAMES};
 use super::profile::quantity;
 use super::Snapshot;
 use crate::lower::Quantity;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-
-/// Registers the bundled font as plotters' `sans-serif` once.
-pub fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The bytes are a valid TrueType font shipped with the crate; a failure would only lose text.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
-const PHASE_COLOURS: [RGBColor; 6] = [
-    RGBColor(70, 130, 200),
-    RGBColor(230, 140, 30),
-    RGBColor(60, 170, 90),
-    RGBColor(200, 60, 60),
-    RGBColor(150, 100, 200),
-    RGBColor(120, 90, 70),
-];
 const WALL: RGBColor = RGBColor(110, 110, 110);
 /// Picture width, pixels; the height follows the box's aspect ratio.
 const WIDTH: u32 = 800;
@@ -155,8 +135,8 @@ impl Pictures {
                 self.name,
                 time_label(s.time),
                 q.label(s.dim),
-                super::plot::tick(lo, hi - lo),
-                super::plot::tick(hi, hi - lo)
+                tick(lo, hi - lo),
+                tick(hi, hi - lo)
             ),
             _ => format!("{}  t = {}  ({})", self.name, time_label(s.time), self.legend()),
         };
@@ -172,8 +152,8 @@ impl Pictures {
             .disable_mesh()
             .x_desc(format!("x ({unit})"))
             .y_desc(format!("y ({unit})"))
-            .x_label_formatter(&|v| super::plot::tick(*v, x1 - x0))
-            .y_label_formatter(&|v| super::plot::tick(*v, y1 - y0))
+            .x_label_formatter(&|v| tick(*v, x1 - x0))
+            .y_label_formatter(&|v| tick(*v, y1 - y0))
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(err)?;
@@ -185,7 +165,7 @@ impl Pictures {
             }
             match (self.by, range) {
                 (Some(q), Some((lo, hi))) => colour_map((quantity(s, q, i) - lo) / (hi - lo)),
-                _ => PHASE_COLOURS[s.phase[i].max(0) as usize % PHASE_COLOURS.len()],
+                _ => COLOURS[s.phase[i].max(0) as usize % COLOURS.len()],
             }
         };
         chart
@@ -202,7 +182,7 @@ impl Pictures {
             .phase_names
             .iter()
             .enumerate()
-            .map(|(k, n)| format!("{n}: {}", ["blue", "orange", "green", "red", "purple", "brown"][k % 6]))
+            .map(|(k, n)| format!("{n}: {}", COLOUR_NAMES[k % COLOUR_NAMES.len()]))
             .collect();
         parts.push("walls: grey".into());
         parts.join(", ")

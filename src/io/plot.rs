@@ -6,7 +6,23 @@ use super::profile::Binned;
 use plotters::prelude::*;
 use std::path::Path;
 
-const COLOURS: [RGBColor; 6] = [
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the DejaVu Sans bundled in `assets/fonts/` as plotters' `sans-serif`, once: every
+/// plot and picture lays out its text with it, so no system font is needed.
+pub fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped with the crate; a failure would only lose text.
+        let _ = plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT);
+    });
+}
+
+/// The series (and phase) colours, and their names for legends written as text.
+pub(super) const COLOUR_NAMES: [&str; 6] = ["blue", "orange", "green", "red", "purple", "brown"];
+
+/// See [`COLOUR_NAMES`].
+pub(super) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -65,7 +81,7 @@ pub fn profiles(
     y_scale: f64,
     series: &[Binned],
 ) -> Result<(), String> {
-    super::picture::register_font();
+    register_font();
     let pick: Vec<&Binned> = if series.len() <= 6 {
         series.iter().collect()
     } else {
@@ -134,7 +150,7 @@ pub fn loglog(
     legend: SeriesLabelPosition,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    super::picture::register_font();
+    register_font();
     let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     loglog_on(&root, title, xlabel, ylabel, log_x, legend, series)?;
@@ -149,7 +165,7 @@ pub fn lines(
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    super::picture::register_font();
+    register_font();
     let all = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (xlo, xhi) = finite_range(all().map(|p| p.0));
     let (ylo, yhi) = finite_range(all().map(|p| p.1));
@@ -196,7 +212,7 @@ pub fn error_vs_time(
     simulated: &[(f64, f64)],
     wall: &[(f64, f64)],
 ) -> Result<(), String> {
-    super::picture::register_font();
+    register_font();
     let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (a, b) = root.split_horizontally(600);
