@@ -8,9 +8,18 @@ use sdpd::math::Vector;
 use sdpd::solver::{measure, Simulation};
 use sdpd::{AnyLowered, Scenario};
 
-fn lowered<V: Vector>(name: &str, text: &str, pick: impl Fn(AnyLowered) -> Option<Lowered<V>>) -> Lowered<V> {
-    let l = Scenario::parse(name, text).unwrap().check().unwrap().lower().unwrap();
-    pick(l).expect("dimension")
+fn lowered_any(name: &str, text: &str) -> AnyLowered {
+    Scenario::parse(name, text).unwrap().check().unwrap().lower().unwrap()
+}
+
+fn lowered_2d(name: &str, text: &str) -> Lowered<DVec2> {
+    let AnyLowered::D2(l) = lowered_any(name, text) else { panic!("{name}: 2d expected") };
+    l
+}
+
+fn lowered_3d(name: &str, text: &str) -> Lowered<DVec3> {
+    let AnyLowered::D3(l) = lowered_any(name, text) else { panic!("{name}: 3d expected") };
+    l
 }
 
 fn run<V: Vector>(l: &Lowered<V>, until: f64) -> Simulation<V> {
@@ -39,10 +48,7 @@ const DROP_2D: &str = r#"scenario "drop" {
 
 #[test]
 fn a_2d_drop_holds_the_laplace_pressure_jump() {
-    let l = lowered("drop.sdpd", DROP_2D, |l| match l {
-        AnyLowered::D2(l) => Some(l),
-        _ => None,
-    });
+    let l = lowered_2d("drop.sdpd", DROP_2D);
     let sim: Simulation<DVec2> = run(&l, 0.6e-3);
     let shape = measure::drop_shape(&sim, &l.surface_tension, Some(80e-6)).unwrap();
     eprintln!("2d: {shape:?}");
@@ -57,10 +63,7 @@ fn a_2d_drop_holds_the_laplace_pressure_jump() {
 #[test]
 fn without_surface_tension_there_is_no_jump() {
     let text = DROP_2D.replace("surface_tension oil water 0.01 N/m", "surface_tension oil water 0 N/m");
-    let l = lowered("drop.sdpd", &text, |l| match l {
-        AnyLowered::D2(l) => Some(l),
-        _ => None,
-    });
+    let l = lowered_2d("drop.sdpd", &text);
     assert!(!l.schedule.has("colour_gradient"));
     let sim: Simulation<DVec2> = run(&l, 0.1e-3);
     let shape = measure::drop_shape(&sim, &[(1, Some(0), 0.01)], Some(80e-6)).unwrap();
@@ -83,10 +86,7 @@ const DROP_3D: &str = r#"scenario "drop3d" {
 
 #[test]
 fn a_3d_drop_holds_twice_the_2d_jump() {
-    let l = lowered("drop3d.sdpd", DROP_3D, |l| match l {
-        AnyLowered::D3(l) => Some(l),
-        _ => None,
-    });
+    let l = lowered_3d("drop3d.sdpd", DROP_3D);
     let sim: Simulation<DVec3> = run(&l, 0.3e-3);
     let shape = measure::drop_shape(&sim, &l.surface_tension, Some(50e-6)).unwrap();
     eprintln!("3d: {shape:?}");
@@ -105,10 +105,7 @@ fn a_flat_interface_with_surface_tension_keeps_the_two_layer_answer() {
     let tension = base.replace("  run    {", "  surface_tension lower upper 3e-11 N/m\n  run    {");
     let mut errors = Vec::new();
     for text in [&base, &tension] {
-        let l = lowered("two_layer.sdpd", text, |l| match l {
-            AnyLowered::D2(l) => Some(l),
-            _ => None,
-        });
+        let l = lowered_2d("two_layer.sdpd", text);
         let sim: Simulation<DVec2> = run(&l, 0.5);
         errors.push(measure::profile_error(&sim, &l.references[0].kind).unwrap().l2_rel.unwrap());
         if text.contains("surface_tension") {
@@ -147,10 +144,7 @@ const FREE_DROP: &str = r#"scenario "free_drop" {
 
 #[test]
 fn a_free_drop_holds_its_pressure_and_shape() {
-    let l = lowered("free_drop.sdpd", FREE_DROP, |l| match l {
-        AnyLowered::D2(l) => Some(l),
-        _ => None,
-    });
+    let l = lowered_2d("free_drop.sdpd", FREE_DROP);
     assert!(l.schedule.has("curvature") && !l.schedule.has("density_summation"));
     let n0 = l.particles.len();
     let sim: Simulation<DVec2> = run(&l, 1e-3);
@@ -236,10 +230,7 @@ fn a_capillary_oscillation_follows_rayleigh_and_its_scaling() {
 #[test]
 fn interface_runs_are_bit_identical_for_one_and_two_threads() {
     for (name, text) in [("drop.sdpd", DROP_2D), ("free_drop.sdpd", FREE_DROP)] {
-        let l = lowered(name, text, |l| match l {
-            AnyLowered::D2(l) => Some(l),
-            _ => None,
-        });
+        let l = lowered_2d(name, text);
         let state = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
@@ -283,10 +274,7 @@ const TWO_DROPS: &str = r#"scenario "two_drops" {
 
 #[test]
 fn each_of_two_drops_holds_its_own_laplace_jump() {
-    let l = lowered("two_drops.sdpd", TWO_DROPS, |l| match l {
-        AnyLowered::D2(l) => Some(l),
-        _ => None,
-    });
+    let l = lowered_2d("two_drops.sdpd", TWO_DROPS);
     let sim: Simulation<DVec2> = run(&l, 0.6e-3);
     let (water, oil, resin) = (0usize, 1usize, 2usize);
     // The measure centres on the drop phase; the other drop is far outside its ring.

@@ -311,7 +311,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     // 10% skin.
     let k = 1.1 * pp.support() / dx;
     let neighbours = if dim == 2 { std::f64::consts::PI * k * k } else { 4.0 / 3.0 * std::f64::consts::PI * k * k * k };
-    let field_bytes: usize = schedule.fields().iter().map(|f| f.bytes(dim, nphases, neighbours.ceil() as usize)).sum();
+    let field_bytes: usize = schedule.fields().iter().map(|f| f.bytes(dim, neighbours.ceil() as usize)).sum();
     let bpp = core_bytes + field_bytes;
     let memory = MemoryEstimate { bytes_per_particle: bpp, total: (total as u64) * bpp as u64, cap: opts.max_memory };
     if total > opts.max_particles || memory.total > opts.max_memory {

@@ -36,9 +36,8 @@ pub enum Field {
 }
 
 impl Field {
-    /// Bytes per particle in dimension `dim` with `phases` phases and about `neighbours` list
-    /// entries per particle.
-    pub fn bytes(self, dim: usize, _phases: usize, neighbours: usize) -> usize {
+    /// Bytes per particle in dimension `dim` with about `neighbours` list entries per particle.
+    pub fn bytes(self, dim: usize, neighbours: usize) -> usize {
         match self {
             // Per unordered pair: the pair (2 u32), its lower-slot index (u32), (W, W'/r) and the
             // pair force; each particle holds half of its `neighbours` entries' pairs.
