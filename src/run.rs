@@ -150,6 +150,14 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     if l.output.plots.contains(&Plot::Energy) {
         sim.track_energy();
     }
+    let equipartition = l.references.iter().find_map(|r| match r.kind {
+        crate::physics::reference::ReferenceKind::Equipartition { temperature } => Some(temperature),
+        _ => None,
+    });
+    let mut thermometer = l
+        .thermal
+        .as_ref()
+        .map(|t| crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(t.temperature), until));
     let mut pictures = match l.output.plots.iter().find_map(|p| match p {
         Plot::Particles(by) => Some(*by),
         _ => None,
@@ -185,6 +193,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         dt_first: None,
         dt_min: f64::INFINITY,
         dt_max: 0.0,
+        thermal: None,
     };
     tally.mass0 = (0..sim.state.len())
         .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
@@ -229,6 +238,16 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             write_atomic(&path, &energy_csv(&tally.energy)).map_err(|e| output_error(&path, e, l.run.origin))?;
         }
         let mut err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
+        if let Some(th) = thermometer.as_mut() {
+            let point = th.output(sim.time);
+            // The running average's deviation from T, once there is one.
+            if equipartition.is_some() && point.average.is_finite() {
+                let e = (th.ratio() - 1.0).abs();
+                tally.errors.push(ErrorPoint { t: sim.time, wall_s: tally.stepping, l2_rel: Some(e), max_rel: e });
+                err = Some(measure::ProfileError { t: sim.time, l2_rel: Some(e), max_rel: e });
+            }
+            tally.thermal = Some(th.report(&sim));
+        }
         if let Some(e) = &err {
             tally.errors.push(ErrorPoint { t: e.t, wall_s: tally.stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
         }
@@ -281,6 +300,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             if let Err(d) = sim.step_until(next) {
                 failure = Some(d);
                 break;
+            }
+            if let Some(th) = thermometer.as_mut() {
+                th.sample(&sim);
             }
             tally.dt_first.get_or_insert(sim.dt);
             tally.dt_min = tally.dt_min.min(sim.dt);
@@ -350,6 +372,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         .map_err(|e| output_error(&path, e, l.run.origin))?;
         tally.outputs.push("energy.svg".into());
     }
+    if let Some(th) = thermometer.as_ref() {
+        thermal_outputs(l, out, th, &sim, &mut tally)?;
+    }
     if pictures.is_some() {
         tally.outputs.push("particles.gif".into());
     }
@@ -359,6 +384,66 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     let report = tally.report(l, opts, &sim, status, failure.as_ref());
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
+}
+
+/// `temperature.csv` and, where asked, the temperature and velocity-distribution plots.
+fn thermal_outputs<V: Vector>(
+    l: &Lowered<V>,
+    out: &std::path::Path,
+    th: &crate::solver::fluctuations::Thermometer,
+    sim: &Simulation<V>,
+    tally: &mut Tally,
+) -> Result<(), Diagnostic> {
+    let report = th.report(sim);
+    let mut csv = String::from("t,t_kin,average\n");
+    for p in &report.series {
+        csv.push_str(&format!("{:.10e},{:.10e},{:.10e}\n", p.t, p.t_kin, p.average));
+    }
+    let path = out.join("temperature.csv");
+    write_atomic(&path, &csv).map_err(|e| output_error(&path, e, l.run.origin))?;
+    tally.outputs.push("temperature.csv".into());
+    let hist = th.histogram();
+    let mut csv = String::from("u_over_thermal_speed,measured,maxwell_boltzmann\n");
+    for (x, m, mb) in &hist {
+        csv.push_str(&format!("{x:.6e},{m:.10e},{mb:.10e}\n"));
+    }
+    let path = out.join("velocities.csv");
+    write_atomic(&path, &csv).map_err(|e| output_error(&path, e, l.run.origin))?;
+    tally.outputs.push("velocities.csv".into());
+    if l.output.plots.contains(&Plot::Temperature) {
+        let path = out.join("temperature.svg");
+        let t = report.temperature;
+        let span = (report.series.first().map_or(0.0, |p| p.t), report.series.last().map_or(0.0, |p| p.t));
+        plot::lines(
+            &path,
+            &format!("{}: kinetic temperature (average from t = {:.3e} s)", l.name, report.averaged_from),
+            "t (s)",
+            "T (K)",
+            &[
+                ("T_kin".into(), report.series.iter().map(|p| (p.t, p.t_kin)).collect()),
+                ("running average".into(), report.series.iter().map(|p| (p.t, p.average)).collect()),
+                ("T".into(), vec![(span.0, t), (span.1, t)]),
+            ],
+        )
+        .map_err(|e| output_error(&path, e, l.run.origin))?;
+        tally.outputs.push("temperature.svg".into());
+    }
+    if l.output.plots.contains(&Plot::Velocities) {
+        let path = out.join("velocities.svg");
+        plot::lines(
+            &path,
+            &format!("{}: velocity components (excess kurtosis {:.3})", l.name, report.excess_kurtosis[0]),
+            "u / sqrt(k_B T / m)",
+            "probability density",
+            &[
+                ("sdpd".into(), hist.iter().map(|h| (h.0, h.1)).collect()),
+                ("Maxwell-Boltzmann".into(), hist.iter().map(|h| (h.0, h.2)).collect()),
+            ],
+        )
+        .map_err(|e| output_error(&path, e, l.run.origin))?;
+        tally.outputs.push("velocities.svg".into());
+    }
+    Ok(())
 }
 
 fn energy_csv(points: &[crate::solver::energy::EnergyPoint]) -> String {
@@ -438,6 +523,7 @@ struct Tally {
     dt_first: Option<f64>,
     dt_min: f64,
     dt_max: f64,
+    thermal: Option<crate::solver::fluctuations::ThermalReport>,
 }
 
 impl Tally {
@@ -484,6 +570,7 @@ impl Tally {
             energy_drift: energy_drift(&self.energy),
             profile_integrals: self.integrals.clone(),
             energy: self.energy.clone(),
+            thermal: self.thermal.clone(),
             invariants: Invariants {
                 mass_change: if self.mass0 > 0.0 { (mass - self.mass0) / self.mass0 } else { 0.0 },
                 momentum: (0..V::DIM).map(|a| m.get(a)).collect(),

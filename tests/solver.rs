@@ -150,12 +150,9 @@ fn a_broken_invariant_stops_the_run_with_a_diagnosis() {
 
 #[test]
 fn unsupported_stages_are_refused_up_front() {
-    let l = lowered("scenarios/thermal_box.sdpd", &[]);
-    let err = Simulation::new(&l).err().expect("thermal noise is not run yet");
-    assert_eq!(err.code.as_str(), "sdpd::run::unsupported");
-    assert!(err.message.contains("thermal noise"), "{}", err.message);
     let l = lowered("scenarios/stress/low_reynolds.sdpd", &[]);
     let err = Simulation::new(&l).err().expect("the splitting integrator is not run yet");
+    assert_eq!(err.code.as_str(), "sdpd::run::unsupported");
     assert!(err.message.contains("splitting"), "{}", err.message);
 }
 

@@ -150,7 +150,67 @@ pub(super) fn sweep(
         return ExitCode::from(1);
     }
     outln!("wrote {}/sweep.csv and {}/work_precision.svg", out.display(), out.display());
+    if rows.iter().any(|r| r.2.thermal.is_some()) && thermal_table(&name, &rows, out).is_err() {
+        eprintln!("error: cannot write the thermal sweep outputs in {}", out.display());
+        return ExitCode::from(1);
+    }
     ExitCode::SUCCESS
+}
+
+/// With `thermal`: the kinetic temperature, the velocity distribution's moments and the mean
+/// squared speed per run (`thermal.csv`), and `T_kin/T` against the step (`thermal.svg`).
+fn thermal_table(name: &str, rows: &[(String, f64, crate::io::report::Report)], out: &Path) -> Result<(), String> {
+    let mut table = String::new();
+    let mut csv = String::from("value,spacing,mass,dt,t_kin_ratio,t_kin_ratio_error,variance_ratio,excess_kurtosis,mean_square_speed,density_mode_ratio\n");
+    let _ = writeln!(
+        table,
+        "{:<12} {:>10} {:>10} {:>10} {:>16} {:>9} {:>11} {:>12}",
+        name, "mass kg", "dt s", "T_kin/T", "<u_x^2> m/kT", "kurtosis", "<|u|^2>", "density mode"
+    );
+    let mut points = Vec::new();
+    for (v, dx, r) in rows {
+        let Some(t) = &r.thermal else { continue };
+        let mass = t.particle_mass;
+        let density = t.modes.iter().find(|m| m.kind == "density" && m.n == 1).map_or(f64::NAN, |m| m.variance_ratio);
+        let _ = writeln!(
+            table,
+            "{:<12} {:>10.3e} {:>10.3e} {:>8.4} ± {:.4} {:>9.4} {:>11.4} {:>11.3e} {:>12.3}",
+            v,
+            mass,
+            r.time_step.max,
+            t.t_kin_ratio,
+            t.t_kin_ratio_error,
+            t.variance_ratio[0],
+            t.excess_kurtosis[0],
+            t.mean_square_speed,
+            density
+        );
+        let _ = writeln!(
+            csv,
+            "{v},{dx:e},{mass:e},{:e},{},{},{},{},{:e},{}",
+            r.time_step.max,
+            t.t_kin_ratio,
+            t.t_kin_ratio_error,
+            t.variance_ratio[0],
+            t.excess_kurtosis[0],
+            t.mean_square_speed,
+            density
+        );
+        points.push((r.time_step.max, t.t_kin_ratio));
+    }
+    out!("{table}");
+    std::fs::write(out.join("thermal.csv"), csv).map_err(|e| e.to_string())?;
+    let span =
+        (points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min), points.iter().map(|p| p.0).fold(0.0, f64::max));
+    crate::io::plot::lines(
+        &out.join("thermal.svg"),
+        "time-averaged kinetic temperature against the time step",
+        "dt (s)",
+        "T_kin / T",
+        &[("sdpd".into(), points), ("T".into(), vec![(span.0, 1.0), (span.1, 1.0)])],
+    )?;
+    outln!("wrote {}/thermal.csv and {}/thermal.svg", out.display(), out.display());
+    Ok(())
 }
 
 #[cfg(test)]

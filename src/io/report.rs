@@ -113,6 +113,9 @@ pub struct Report {
     /// Largest change of the budget's total, relative to the mechanical energy released.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub energy_drift: Option<f64>,
+    /// Kinetic temperature, velocity distribution and fluctuation statistics, with `thermal`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal: Option<crate::solver::fluctuations::ThermalReport>,
     /// The last error point.
     pub final_error: Option<ErrorPoint>,
     /// Invariants at the end.

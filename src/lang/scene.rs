@@ -281,11 +281,17 @@ pub enum Plot {
     Particles(Option<Quantity>),
     /// The energy budget against time (`energy.csv`, SVG).
     Energy,
+    /// The kinetic temperature and its running average against time, with `thermal` (SVG).
+    Temperature,
+    /// The velocity distribution against Maxwell-Boltzmann, with `thermal` (`velocities.csv`,
+    /// SVG).
+    Velocities,
 }
 
 impl Plot {
     /// The language names.
-    pub const NAMES: &'static [&'static str] = &["profile", "error", "particles", "energy"];
+    pub const NAMES: &'static [&'static str] =
+        &["profile", "error", "particles", "energy", "temperature", "velocities"];
 }
 
 impl std::fmt::Display for Plot {
@@ -296,6 +302,8 @@ impl std::fmt::Display for Plot {
             Plot::Particles(None) => f.write_str("particles"),
             Plot::Particles(Some(q)) => write!(f, "particles by {q}"),
             Plot::Energy => f.write_str("energy"),
+            Plot::Temperature => f.write_str("temperature"),
+            Plot::Velocities => f.write_str("velocities"),
         }
     }
 }

@@ -33,6 +33,10 @@ pub enum Field {
     CellIndex,
     /// Verlet pair list with its per-pair buffers, and the positions at the last build.
     NeighbourList,
+    /// Pair friction γ of the implicit dissipative step (f64 per pair).
+    PairFriction,
+    /// The conjugate-gradient vectors of the implicit dissipative step (4 × d f64).
+    SolverVectors,
 }
 
 impl Field {
@@ -50,6 +54,8 @@ impl Field {
             Field::InterfaceStress => 16 * dim * dim,
             Field::SurfaceForce => 8 * dim,
             Field::CellIndex => 8,
+            Field::PairFriction => 8 * neighbours / 2,
+            Field::SolverVectors => 32 * dim,
         }
     }
 
@@ -68,6 +74,8 @@ impl Field {
             Field::SurfaceForce => "surface_force",
             Field::CellIndex => "cell_index",
             Field::NeighbourList => "neighbour_list",
+            Field::PairFriction => "pair_friction",
+            Field::SolverVectors => "solver_vectors",
         }
     }
 }
@@ -129,6 +137,10 @@ pub enum Stage {
     Forces(Vec<ForceTerm>),
     /// Second half kick of the fluid.
     Kick(Integrator),
+    /// The dissipative pair terms listed (viscous friction, and the random pair forces with
+    /// `thermal`) over the whole step, implicit: Crank-Nicolson in the velocities, solved by
+    /// conjugate gradients. It keeps the Maxwell-Boltzmann distribution exactly for any step.
+    Dissipation(Vec<ForceTerm>),
 }
 
 impl Stage {
@@ -145,6 +157,7 @@ impl Stage {
             Stage::Curvature => "curvature",
             Stage::Forces(_) => "forces",
             Stage::Kick(_) => "kick",
+            Stage::Dissipation(_) => "dissipation",
         }
     }
 
@@ -166,13 +179,15 @@ impl Stage {
                 f
             }
             Stage::KickDrift(_) | Stage::Kick(_) => vec![Field::HalfVelocity],
+            Stage::Dissipation(_) => vec![Field::PairFriction, Field::SolverVectors],
         }
     }
 
-    /// True for the stages that evaluate the state at fixed positions (everything but the kicks
-    /// and the drift): the initial evaluation at t = 0 runs these.
+    /// True for the stages that evaluate the state at fixed positions (everything but the kicks,
+    /// the drift and the dissipative step, which change velocities): the initial evaluation at
+    /// t = 0 runs these.
     pub fn evaluates(&self) -> bool {
-        !matches!(self, Stage::KickDrift(_) | Stage::Kick(_))
+        !matches!(self, Stage::KickDrift(_) | Stage::Kick(_) | Stage::Dissipation(_))
     }
 }
 
@@ -203,7 +218,11 @@ impl Schedule {
         if free_surface {
             stages.push(Stage::Curvature);
         }
-        let mut terms = vec![ForceTerm::PressureGradient, ForceTerm::Viscous];
+        let implicit = rule_implicit_dissipation(scene);
+        let mut terms = vec![ForceTerm::PressureGradient];
+        if !implicit {
+            terms.push(ForceTerm::Viscous);
+        }
         if surface_tension {
             terms.push(ForceTerm::SurfaceTension);
         }
@@ -213,17 +232,26 @@ impl Schedule {
         if rule_body_force(scene) {
             terms.push(ForceTerm::BodyForce);
         }
-        if rule_thermal_noise(scene) {
-            terms.push(ForceTerm::ThermalNoise);
-        }
         stages.push(Stage::Forces(terms));
         stages.push(Stage::Kick(scene.run.integrator));
+        if implicit {
+            let mut dissipative = vec![ForceTerm::Viscous];
+            if rule_thermal_noise(scene) {
+                dissipative.push(ForceTerm::ThermalNoise);
+            }
+            stages.push(Stage::Dissipation(dissipative));
+        }
         Schedule { stages }
     }
 
-    /// True if a force term is scheduled.
+    /// True if a force term is scheduled (explicit or in the dissipative step).
     pub fn has_term(&self, t: ForceTerm) -> bool {
-        self.stages.iter().any(|s| matches!(s, Stage::Forces(ts) if ts.contains(&t)))
+        self.stages.iter().any(|s| matches!(s, Stage::Forces(ts) | Stage::Dissipation(ts) if ts.contains(&t)))
+    }
+
+    /// True when the viscous term is integrated implicitly (its stability limit does not apply).
+    pub fn implicit_dissipation(&self) -> bool {
+        self.stages.iter().any(|s| matches!(s, Stage::Dissipation(_)))
     }
 
     /// True if a stage of this kind is scheduled.
@@ -260,6 +288,13 @@ fn rule_free_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
 /// A body force term only where some phase feels a non-zero force.
 fn rule_body_force(scene: &Scene) -> bool {
     (0..scene.phases.len()).any(|p| scene.body_force_on(p) != glam::DVec3::ZERO)
+}
+
+/// The dissipative terms move to the implicit step with noise: an explicit friction beside the
+/// noise heats or cools the fluid by a fraction of order `γ dt / m` (LAMMPS's SDPD style is 18%
+/// cold at the viscous limit), the Crank-Nicolson step keeps `T` exact at any step.
+pub fn rule_implicit_dissipation(scene: &Scene) -> bool {
+    scene.thermal.is_some()
 }
 
 /// Noise only with `thermal`.

@@ -3,6 +3,7 @@
 
 use super::particles::Kind;
 use super::schedule::{ForceTerm, Stage};
+use super::timestep::Limit;
 use super::Lowered;
 use crate::lang::scene::{EosKind, ReferenceKind};
 use crate::math::Vector;
@@ -14,6 +15,14 @@ fn e(v: f64) -> String {
         "0".to_string()
     } else {
         format!("{v:.4e}")
+    }
+}
+
+/// A force term as the summary lists it (the noise with its temperature and seed).
+fn term_name<V: Vector>(l: &Lowered<V>, t: ForceTerm) -> String {
+    match (t, &l.thermal) {
+        (ForceTerm::ThermalNoise, Some(th)) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
+        _ => t.name().to_string(),
     }
 }
 
@@ -157,16 +166,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 "fluid <- fluid, walls  (free surface: n̂, κ = ∇·n̂, force -α κ n / ρ; Morris 2000)".to_string()
             }
             Stage::Forces(terms) => {
-                let t: Vec<String> = terms
-                    .iter()
-                    .map(|t| match t {
-                        ForceTerm::ThermalNoise => match &l.thermal {
-                            Some(th) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
-                            None => t.name().to_string(),
-                        },
-                        _ => t.name().to_string(),
-                    })
-                    .collect();
+                let t: Vec<String> = terms.iter().map(|t| term_name(l, *t)).collect();
                 format!("fluid <- {sources}: {}", t.join(", "))
             }
             Stage::KickDrift(i) => {
@@ -180,6 +180,10 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 format!("{}: fluid v += a dt/2, x += v dt{walls}", i.name())
             }
             Stage::Kick(i) => format!("{}: fluid v += a dt/2", i.name()),
+            Stage::Dissipation(terms) => {
+                let t: Vec<String> = terms.iter().map(|t| term_name(l, *t)).collect();
+                format!("fluid <- {sources}: {}  (Crank-Nicolson, conjugate gradients)", t.join(", "))
+            }
         };
         let _ = writeln!(o, "  {} {:<20} {}", n + 1, st.name(), detail);
     }
@@ -197,7 +201,16 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         e(ts.v_max)
     );
     for (lim, v) in &ts.limits {
-        let mark = if *lim == ts.binding { "  <- binds" } else { "" };
+        let mark = if *lim == ts.binding {
+            "  <- binds"
+        } else if *lim == Limit::Viscous && *v < ts.stable {
+            match l.run.integrator {
+                crate::lang::scene::Integrator::Splitting => "  (does not apply: splitting integrator)",
+                crate::lang::scene::Integrator::Verlet => "  (does not apply: implicit dissipation)",
+            }
+        } else {
+            ""
+        };
         let _ = writeln!(o, "  {:<11} {} s{}", lim.name(), e(*v), mark);
     }
     let steps = (l.run.until / ts.dt).ceil();

@@ -46,6 +46,17 @@ pub struct TimeStepPlan {
     pub fixed: bool,
     /// The speed used in the acoustic limit, m/s.
     pub v_max: f64,
+    /// False where the viscous limit does not apply (see [`viscous_limit_binds`]).
+    pub viscous_binds: bool,
+}
+
+/// Whether the explicit viscous limit applies. The splitting integrator treats the dissipative pair
+/// terms exactly, and the implicit dissipative step of thermal scenes is unconditionally stable
+/// between fluid particles; walls still bind it there, because their no-slip velocity (Adami 2012)
+/// is extrapolated from the fluid explicitly.
+pub fn viscous_limit_binds(scene: &Scene) -> bool {
+    let implicit = crate::lower::schedule::rule_implicit_dissipation(scene) && scene.walls.is_empty();
+    !(scene.run.integrator == Integrator::Splitting || implicit)
 }
 
 /// Evaluates the limits. `min_mass` is the smallest real particle mass (kg, depth included in 2D),
@@ -78,15 +89,14 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
             limits.push((Limit::Capillary, 0.25 * (rho_min * h * h * h / (2.0 * PI * alpha)).sqrt()));
         }
     }
-    // The splitting integrator treats the dissipative pair terms exactly: the viscous limit does not
-    // bind it.
+    let viscous_binds = viscous_limit_binds(scene);
     let (binding, stable) = limits
         .iter()
-        .filter(|(l, _)| !(scene.run.integrator == Integrator::Splitting && *l == Limit::Viscous))
+        .filter(|(l, _)| viscous_binds || *l != Limit::Viscous)
         .fold((Limit::Acoustic, f64::INFINITY), |acc, &(l, v)| if v < acc.1 { (l, v) } else { acc });
     let (dt, fixed) = match scene.run.time_step {
         TimeStep::Auto => (stable, false),
         TimeStep::Fixed(v, _) => (v, true),
     };
-    TimeStepPlan { limits, binding, stable, dt, fixed, v_max }
+    TimeStepPlan { limits, binding, stable, dt, fixed, v_max, viscous_binds }
 }

@@ -60,6 +60,24 @@ impl Kernel {
         Kernel { kind, h, dim, norm, inv_h: 1.0 / h }
     }
 
+    /// `V ∫W² dV` on the lattice of spacing `dx` (`V = dx^d`): the factor by which smoothing with the
+    /// kernel shrinks the variance of an uncorrelated field sampled at one particle, so the
+    /// thermal variance of the summation density is `k_B T / (ρ c² V)` times it.
+    pub fn smoothing_factor(&self, dx: f64) -> f64 {
+        let reach = (self.support() / dx).ceil() as i64;
+        let r = -reach..=reach;
+        let mut sum = 0.0;
+        for i in r.clone() {
+            for j in r.clone() {
+                for k in if self.dim == 3 { r.clone() } else { 0..=0 } {
+                    sum += self.w(((i * i + j * j + k * k) as f64).sqrt() * dx).powi(2);
+                }
+            }
+        }
+        let volume = dx.powi(self.dim as i32);
+        sum * volume * volume
+    }
+
     /// Support radius.
     pub fn support(&self) -> f64 {
         self.kind.support_factor() * self.h

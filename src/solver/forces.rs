@@ -47,16 +47,21 @@ pub enum Forces<V: Vector> {
     Fluid(ForcePass<V, (PressureGradient, Viscous)>),
     /// Pressure, viscous and interface (CSF) forces.
     Capillary(ForcePass<V, ((PressureGradient, Viscous), CsfSurfaceTension)>),
+    /// Pressure forces only (the viscous term is in the implicit dissipative step).
+    Pressure(ForcePass<V, PressureGradient>),
+    /// Pressure and interface forces (the viscous term is in the implicit dissipative step).
+    PressureCapillary(ForcePass<V, (PressureGradient, CsfSurfaceTension)>),
 }
 
 impl<V: Vector> Forces<V> {
     /// The combination for the scheduled terms. Terms that are not pair terms (the body force) are
     /// applied per particle by the caller; those the solver does not run yet are refused before.
     pub fn for_terms(terms: &[ForceTerm]) -> Self {
-        if terms.contains(&ForceTerm::SurfaceTension) {
-            Forces::Capillary(ForcePass::new(((PressureGradient, Viscous), CsfSurfaceTension)))
-        } else {
-            Forces::Fluid(ForcePass::new((PressureGradient, Viscous)))
+        match (terms.contains(&ForceTerm::Viscous), terms.contains(&ForceTerm::SurfaceTension)) {
+            (true, true) => Forces::Capillary(ForcePass::new(((PressureGradient, Viscous), CsfSurfaceTension))),
+            (true, false) => Forces::Fluid(ForcePass::new((PressureGradient, Viscous))),
+            (false, true) => Forces::PressureCapillary(ForcePass::new((PressureGradient, CsfSurfaceTension))),
+            (false, false) => Forces::Pressure(ForcePass::new(PressureGradient)),
         }
     }
 
@@ -73,6 +78,8 @@ impl<V: Vector> Forces<V> {
         match self {
             Forces::Fluid(p) => p.run(x, pos, list, dwr, cells, fpair),
             Forces::Capillary(p) => p.run(x, pos, list, dwr, cells, fpair),
+            Forces::Pressure(p) => p.run(x, pos, list, dwr, cells, fpair),
+            Forces::PressureCapillary(p) => p.run(x, pos, list, dwr, cells, fpair),
         }
     }
 
@@ -81,6 +88,8 @@ impl<V: Vector> Forces<V> {
         match self {
             Forces::Fluid(p) => p.packed_bytes(),
             Forces::Capillary(p) => p.packed_bytes(),
+            Forces::Pressure(p) => p.packed_bytes(),
+            Forces::PressureCapillary(p) => p.packed_bytes(),
         }
     }
 }

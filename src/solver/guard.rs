@@ -115,6 +115,16 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
     let bulk = ph.rho0 * ph.eos.sound_speed * ph.eos.sound_speed;
     let alpha = sim.partners.get(phase).map(|p| p.iter().map(|x| x.1).fold(0.0, f64::max)).unwrap_or(0.0);
     let stress = alpha / sim.kernel.h;
+    if let Some(noise) = sim.dissipation.noise {
+        let volume = sim.spacing.powi(V::DIM as i32);
+        let sigma = (noise.kt / (bulk * volume) * sim.kernel.smoothing_factor(sim.spacing)).sqrt();
+        return format!(
+            "thermal density fluctuations are {:.2}% per particle (k_B T / (ρ0 c² V) smoothed by the kernel): \
+             raise `sound_speed` (they fall as 1/c) or set `density_tolerance` in `run` to at least {:.1} %",
+            100.0 * sigma,
+            700.0 * sigma
+        );
+    }
     if stress > bulk {
         let c = (10.0 * alpha / (ph.rho0 * sim.kernel.h)).sqrt();
         format!(

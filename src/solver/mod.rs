@@ -7,7 +7,9 @@
 //! neighbours in a fixed order (no atomics, no order dependence), so a run is bit-identical for any
 //! thread count.
 
+mod dissipation;
 pub mod energy;
+pub mod fluctuations;
 pub mod forces;
 pub mod guard;
 pub mod measure;
@@ -20,7 +22,7 @@ use crate::lang::source::Span;
 use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
 use crate::lower::schedule::{ForceTerm, Stage};
-use crate::lower::timestep::Limit;
+use crate::lower::timestep::{Limit, K_B};
 use crate::lower::{Integrator, Lowered, TimeStep};
 use crate::math::Vector;
 use crate::physics::eos::Eos;
@@ -183,6 +185,8 @@ pub struct Simulation<V: Vector> {
     rates: Vec<(f64, f64)>,
     /// The energy bookkeeping, where a run asked for it.
     energy: Option<energy::EnergyTally>,
+    /// The implicit dissipative step's solver, where scheduled.
+    dissipation: dissipation::Dissipation<V>,
 }
 
 /// The space's box as arrays.
@@ -228,13 +232,7 @@ impl<V: Vector> Simulation<V> {
                             | ForceTerm::SurfaceTension
                             | ForceTerm::FreeSurfaceTension => {}
                             ForceTerm::BodyForce => body_force = true,
-                            ForceTerm::ThermalNoise => {
-                                return Err(unsupported(
-                                    "thermal noise",
-                                    l.thermal.as_ref().map(|t| t.origin).unwrap_or(l.run.origin),
-                                    "remove the `thermal` block to run the deterministic SPH limit",
-                                ))
-                            }
+                            ForceTerm::ThermalNoise => {}
                         }
                     }
                     terms = ts;
@@ -242,6 +240,10 @@ impl<V: Vector> Simulation<V> {
                 _ => {}
             }
         }
+        let noise = l.thermal.as_ref().map(|t| dissipation::Noise {
+            kt: K_B * t.temperature / if V::DIM == 2 { l.thickness } else { 1.0 },
+            seed: t.seed,
+        });
         let p = &l.particles;
         let n = p.len();
         let phases: Vec<PhaseConst<V>> = l
@@ -294,8 +296,13 @@ impl<V: Vector> Simulation<V> {
             surface_normal: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
             surface_acc: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
         };
-        let static_limits: Vec<(Limit, f64)> =
-            l.time_step.limits.iter().copied().filter(|(k, _)| *k != Limit::Acoustic).collect();
+        let static_limits: Vec<(Limit, f64)> = l
+            .time_step
+            .limits
+            .iter()
+            .copied()
+            .filter(|(k, _)| *k != Limit::Acoustic && (*k != Limit::Viscous || l.time_step.viscous_binds))
+            .collect();
         let (fixed_dt, run_origin) = match l.run.time_step {
             TimeStep::Fixed(v, span) => (Some(v), span),
             TimeStep::Auto => (None, l.run.origin),
@@ -340,6 +347,7 @@ impl<V: Vector> Simulation<V> {
             stale: true,
             rates: Vec::new(),
             energy: None,
+            dissipation: dissipation::Dissipation::new(noise),
         };
         sim.execute(0.0, true);
         Ok(sim)
@@ -405,6 +413,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::Curvature => self.curvature(),
                 Stage::Forces(_) => self.forces(),
                 Stage::Kick(_) => self.kick(0.5 * dt),
+                Stage::Dissipation(_) => self.dissipation(dt),
             }
         }
         self.stages = stages;
@@ -440,8 +449,16 @@ impl<V: Vector> Simulation<V> {
             + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4
             + optional
             + self.state.len() * (8 * d + self.forces.packed_bytes()))
-            / n;
+            / n
+            + self.dissipation.bytes(n);
         state + lists
+    }
+
+    /// Conjugate-gradient iterations of the implicit dissipative step: total, most in one step,
+    /// and steps that did not reach the tolerance.
+    pub fn solver_iterations(&self) -> (u64, u32, u64) {
+        let d = &self.dissipation;
+        (d.iterations, d.max_iterations, d.unconverged)
     }
 
     /// Number of fluid particles.

@@ -1278,7 +1278,9 @@ impl Cx {
                             (0, None) => Some(Plot::Profile),
                             (1, None) => Some(Plot::Error),
                             (2, None) => Some(Plot::Particles(None)),
-                            (_, None) => Some(Plot::Energy),
+                            (3, None) => Some(Plot::Energy),
+                            (4, None) => Some(Plot::Temperature),
+                            (_, None) => Some(Plot::Velocities),
                             (2, Some((_, q))) => q.map(|q| Plot::Particles(Some(q))),
                             (_, Some((span, _))) => {
                                 self.err(
@@ -1400,6 +1402,46 @@ impl Cx {
         Some(Reference { kind, origin: span })
     }
 
+    /// Thermal density fluctuations per particle: `var(δρ/ρ) = k_B T / (ρ0 c² V) · V ∫W² dV` (the
+    /// summation density is the thermodynamic one smoothed by the kernel; measured within 25% in
+    /// the thermal box). A run of many steps samples excursions of several standard deviations, so
+    /// the tolerance must exceed seven (the thermal box at 6.1 of them stopped after 10⁷ particle-steps).
+    fn thermal_density_rule(&mut self, scene: &Scene, t: &crate::lang::scene::Thermal) {
+        let dx = scene.particles.spacing;
+        let dim = scene.dim();
+        let kernel = crate::physics::kernels::Kernel::new(scene.particles.kernel, scene.particles.h(), dim);
+        let volume = dx.powi(dim as i32);
+        let depth = if dim == 2 { scene.particles.thickness } else { 1.0 };
+        let smoothing = kernel.smoothing_factor(dx);
+        for p in &scene.phases {
+            let c2 = p.eos.sound_speed * p.eos.sound_speed;
+            let sigma =
+                (crate::lower::timestep::K_B * t.temperature / (p.density * c2 * volume * depth) * smoothing).sqrt();
+            let tolerance = scene.run.density_tolerance;
+            if 7.0 * sigma > tolerance {
+                let c = p.eos.sound_speed * 7.0 * sigma / tolerance;
+                self.err(
+                    Diagnostic::warning(
+                        Code::ThermalDensityFluctuations,
+                        p.eos_origin,
+                        format!(
+                            "phase `{}`: thermal density fluctuations of {:.2}% per particle reach the density tolerance {}% within seven standard deviations",
+                            p.name,
+                            100.0 * sigma,
+                            100.0 * tolerance
+                        ),
+                        "this equation of state",
+                    )
+                    .with_help(format!(
+                        "a long run will stop on a healthy fluctuation; raise `sound_speed` to at least {} (the fluctuations fall as 1/c), or set `density_tolerance` to at least {:.1} % in `run`",
+                        fmt_si(c, Dim::VELOCITY),
+                        700.0 * sigma
+                    )),
+                );
+            }
+        }
+    }
+
     /// Warnings that need the whole scene: weak compressibility, and references that disagree with
     /// the scene they are meant to measure.
     fn physics_rules(&mut self, scene: &Scene) {
@@ -1490,6 +1532,9 @@ impl Cx {
                     );
                 }
             }
+        }
+        if let Some(t) = &scene.thermal {
+            self.thermal_density_rule(scene, t);
         }
         let height = scene.space.max.y - scene.space.min.y;
         let single = scene.phases.len() == 1;

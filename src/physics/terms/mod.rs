@@ -12,6 +12,7 @@ pub mod continuity;
 pub mod density_summation;
 pub mod pressure_gradient;
 pub mod surface_tension_csf;
+pub mod thermal_noise;
 pub mod viscous;
 pub mod wall_adami2012;
 

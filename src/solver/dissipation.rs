@@ -1,0 +1,222 @@
+//! The implicit dissipative step: viscous friction and, with `thermal`, the SDPD random pair
+//! forces over a whole step, after the conservative velocity-Verlet step.
+//!
+//! The friction is linear in the velocities, `M dv/dt = -L v` with `L` the pair-friction Laplacian
+//! (weights `γ_ij`, see `thermal_noise::friction`), and the noise has covariance `2 k_B T L dt`.
+//! Crank-Nicolson,
+//! `(M + dt/2 L) v⁺ = (M - dt/2 L) v + ξ`,
+//! keeps the Maxwell-Boltzmann distribution `N(0, k_B T M⁻¹)` exactly for any `dt` (with
+//! `Γ = M^{-1/2} L M^{-1/2}`: `(1 - Γdt/2)² + 2Γdt = (1 + Γdt/2)²`), where explicit friction is off by
+//! a fraction of order `γ dt / m`. The conservative step, then this one, is the splitting
+//! "BAB O", second order as a Strang splitting up to where outputs fall.
+//!
+//! The system is symmetric positive definite; conjugate gradients with the mass as preconditioner
+//! keep every residual's sum at zero, so momentum is conserved to round-off whatever the number of
+//! iterations. Dot products sum fixed chunks in a fixed order, so the iteration count and the
+//! result do not depend on the thread count. Wall neighbours enter with their no-slip velocity
+//! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath.
+
+use super::Simulation;
+use crate::lower::particles::Kind;
+use crate::math::Vector;
+use crate::physics::terms::thermal_noise;
+use rayon::prelude::*;
+
+/// Relative reduction of the residual's `M⁻¹` norm at which the iteration stops.
+const TOLERANCE: f64 = 1e-10;
+/// The most iterations per step (the system's condition number is `1 + dt λ_max / 2`).
+const MAX_ITERATIONS: u32 = 200;
+/// Particles per partial sum of a dot product.
+const CHUNK: usize = 2048;
+
+/// The noise of a thermal scene.
+#[derive(Copy, Clone, Debug)]
+pub struct Noise {
+    /// `k_B T`, divided by the out-of-plane thickness in 2D (masses are per unit depth), J (J/m).
+    pub kt: f64,
+    /// The stream's seed.
+    pub seed: u64,
+}
+
+/// Scratch vectors and statistics of the solver.
+#[derive(Clone, Debug, Default)]
+pub struct Dissipation<V: Vector> {
+    /// The noise, with `thermal`.
+    pub noise: Option<Noise>,
+    gamma: Vec<f64>,
+    r: Vec<V>,
+    z: Vec<V>,
+    p: Vec<V>,
+    q: Vec<V>,
+    /// Iterations over the run.
+    pub iterations: u64,
+    /// The most iterations of one step.
+    pub max_iterations: u32,
+    /// Steps whose iteration did not reach the tolerance.
+    pub unconverged: u64,
+}
+
+impl<V: Vector> Dissipation<V> {
+    /// A solver for `noise` (none: friction only).
+    pub fn new(noise: Option<Noise>) -> Self {
+        Dissipation { noise, ..Default::default() }
+    }
+
+    /// Bytes per particle held, with `pairs` list entries over `n` particles.
+    pub fn bytes(&self, n: usize) -> usize {
+        (self.gamma.capacity() * 8
+            + (self.r.capacity() + self.z.capacity() + self.p.capacity() + self.q.capacity()) * 8 * V::DIM)
+            / n.max(1)
+    }
+}
+
+#[inline(always)]
+fn cmul<V: Vector>(a: V, b: V) -> V {
+    let mut out = V::ZERO;
+    for k in 0..V::DIM {
+        out.set(k, a.get(k) * b.get(k));
+    }
+    out
+}
+
+/// `Σ_i f(i)` per component, over fixed chunks summed in order: the same bits for any thread count.
+fn chunked_sum<V: Vector>(n: usize, f: impl Fn(usize) -> V + Sync) -> V {
+    let partial: Vec<V> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).fold(V::ZERO, |acc, i| acc + f(i)))
+        .collect();
+    partial.into_iter().fold(V::ZERO, |acc, s| acc + s)
+}
+
+impl<V: Vector> Simulation<V> {
+    /// The implicit dissipative step over `dt` (see the module).
+    pub(super) fn dissipation(&mut self, dt: f64) {
+        let n = self.state.len();
+        let d = &mut self.dissipation;
+        d.gamma.resize(self.list.len(), 0.0);
+        for v in [&mut d.r, &mut d.z, &mut d.p, &mut d.q] {
+            v.resize(n, V::ZERO);
+        }
+        let (list, dwr, wd) = (&self.list, &self.dwr, &self.wd);
+        let st = &mut self.state;
+        let (kind, ids, mass, v2, eta) = (&st.particles.kind, &st.particles.id, &st.particles.mass, &st.v2, &st.eta);
+        d.gamma.par_iter_mut().zip(list.pairs.par_iter()).zip(dwr.par_iter()).for_each(|((g, &[i, j]), &dwr)| {
+            let (i, j) = (i as usize, j as usize);
+            *g = thermal_noise::friction(eta[i], eta[j], v2[i] + v2[j], dwr);
+        });
+        let gamma = &d.gamma;
+
+        // The velocities the friction sees: the fluid's own, the walls' no-slip ṽ_w from them.
+        let walls = &self.walls;
+        let (group, vel) = (&st.particles.group, &st.particles.vel);
+        st.vdis.par_iter_mut().enumerate().for_each(|(w, seen)| {
+            if kind[w] == Kind::Fluid {
+                *seen = vel[w];
+                return;
+            }
+            let (mut sw, mut sv) = (0.0, V::ZERO);
+            for (f, u) in list.partners(w) {
+                sw += wd[u];
+                sv += vel[f] * wd[u];
+            }
+            let vw = walls[group[w] as usize].velocity;
+            *seen = if sw > 0.0 { vw * 2.0 - sv / sw } else { vw };
+        });
+        let seen = &st.vdis;
+
+        // The random impulse of each pair on its first particle.
+        if let Some(noise) = d.noise {
+            let step = self.steps;
+            self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(gamma.par_iter()).for_each(
+                |((f, &[i, j]), &g)| {
+                    *f = if g > 0.0 {
+                        let amp = thermal_noise::amplitude(noise.kt, g, dt);
+                        thermal_noise::impulse(noise.seed, step, ids[i as usize], ids[j as usize], amp)
+                    } else {
+                        V::ZERO
+                    };
+                },
+            );
+        }
+        let noisy = d.noise.is_some();
+        let fpair = &self.fpair;
+
+        // Σ_j γ_ij (x_i - x_j) over a particle's pairs, in the fixed gather order.
+        let laplacian = |x: &[V], i: usize| {
+            let mut s = V::ZERO;
+            for (j, u) in list.partners(i) {
+                s += (x[i] - x[j]) * gamma[u];
+            }
+            s
+        };
+        // r₀ = b - A v = -dt L v (walls at ṽ) + ξ.
+        d.r.par_iter_mut().enumerate().for_each(|(i, r)| {
+            *r = V::ZERO;
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            let mut xi = V::ZERO;
+            if noisy {
+                for &u in list.lower_of(i) {
+                    xi -= fpair[u as usize];
+                }
+                for u in list.upper_of(i) {
+                    xi += fpair[u];
+                }
+            }
+            *r = xi - laplacian(seen, i) * dt;
+        });
+        let precondition = |r: &[V], z: &mut [V]| {
+            z.par_iter_mut().enumerate().for_each(|(i, z)| {
+                *z = if kind[i] == Kind::Fluid { r[i] / mass[i] } else { V::ZERO };
+            });
+        };
+        precondition(&d.r, &mut d.z);
+        d.p.copy_from_slice(&d.z);
+        let (r, z) = (&d.r, &d.z);
+        let mut rho = chunked_sum(n, |i| cmul(r[i], z[i]));
+        let rho0 = rho;
+        let mut iterations = 0;
+        let converged = |rho: V| (0..V::DIM).all(|k| rho.get(k) <= TOLERANCE * TOLERANCE * rho0.get(k));
+        while !converged(rho) && iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let p = &d.p;
+            // q = A p = M p + dt/2 L p (wall rows and entries zero).
+            d.q.par_iter_mut().enumerate().for_each(|(i, q)| {
+                *q = if kind[i] == Kind::Fluid { p[i] * mass[i] + laplacian(p, i) * (0.5 * dt) } else { V::ZERO };
+            });
+            let q = &d.q;
+            let pq = chunked_sum(n, |i| cmul(p[i], q[i]));
+            let mut alpha = V::ZERO;
+            for k in 0..V::DIM {
+                alpha.set(k, if pq.get(k) > 0.0 { rho.get(k) / pq.get(k) } else { 0.0 });
+            }
+            st.particles.vel.par_iter_mut().zip(d.r.par_iter_mut()).enumerate().for_each(|(i, (v, r))| {
+                if kind[i] == Kind::Fluid {
+                    *v += cmul(alpha, p[i]);
+                    *r -= cmul(alpha, q[i]);
+                }
+            });
+            precondition(&d.r, &mut d.z);
+            let (r, z) = (&d.r, &d.z);
+            let next = chunked_sum(n, |i| cmul(r[i], z[i]));
+            let mut beta = V::ZERO;
+            for k in 0..V::DIM {
+                beta.set(k, if rho.get(k) > 0.0 { next.get(k) / rho.get(k) } else { 0.0 });
+            }
+            d.p.par_iter_mut().zip(z.par_iter()).for_each(|(p, z)| *p = *z + cmul(beta, *p));
+            rho = next;
+        }
+        d.iterations += u64::from(iterations);
+        d.max_iterations = d.max_iterations.max(iterations);
+        if !converged(rho) {
+            d.unconverged += 1;
+        }
+        let vel = &st.particles.vel;
+        self.vmax = (0..n)
+            .into_par_iter()
+            .filter(|&i| kind[i] == Kind::Fluid)
+            .map(|i| vel[i].length())
+            .reduce(|| 0.0, f64::max);
+    }
+}
