@@ -158,6 +158,12 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         .thermal
         .as_ref()
         .map(|t| crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(t.temperature), until));
+    // A noisy flow is compared averaged over time (see `AveragedProfileError`), after the
+    // thermometer's warm-up.
+    let mut averaged = match (&thermometer, reference) {
+        (Some(th), Some(_)) => Some(measure::AveragedProfileError::new(&sim, th.warmup())),
+        _ => None,
+    };
     let mut pictures = match l.output.plots.iter().find_map(|p| match p {
         Plot::Particles(by) => Some(*by),
         _ => None,
@@ -237,7 +243,11 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             let path = out.join("energy.csv");
             write_atomic(&path, &energy_csv(&tally.energy)).map_err(|e| output_error(&path, e, l.run.origin))?;
         }
-        let mut err = reference.and_then(|r| measure::profile_error(&sim, &r.kind));
+        let mut err = match (&averaged, reference) {
+            // With noise, the rows' time average against the exact flow, once there is one.
+            (Some(a), Some(r)) => crate::physics::reference::peak_speed(&r.kind).and_then(|p| a.error(sim.time, p)),
+            _ => reference.and_then(|r| measure::profile_error(&sim, &r.kind)),
+        };
         if let Some(th) = thermometer.as_mut() {
             let point = th.output(sim.time);
             // The running average's deviation from T, once there is one.
@@ -303,6 +313,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             }
             if let Some(th) = thermometer.as_mut() {
                 th.sample(&sim);
+            }
+            if let (Some(a), Some(r)) = (averaged.as_mut(), reference) {
+                a.sample(&sim, &r.kind);
             }
             tally.dt_first.get_or_insert(sim.dt);
             tally.dt_min = tally.dt_min.min(sim.dt);

@@ -50,6 +50,8 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
     let width = (hi - lo) / nb as f64;
     let mut sum = vec![0.0; nb];
     let mut count = vec![0usize; nb];
+    // For `t_kin`: per bin Σ m, Σ m v and Σ m |v|², so the bin's mean flow is not counted as heat.
+    let mut thermal = vec![(0.0, [0.0; 3], 0.0); if spec.quantity == Quantity::TKin { nb } else { 0 }];
     let slab_axis = if spec.along == 0 { 1 } else { 0 };
     for i in 0..s.len() {
         if s.kind[i] != 0 {
@@ -67,7 +69,13 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
         }
         let v = quantity(s, spec.quantity, i);
         let k = b as usize;
-        if spec.quantity == Quantity::Height {
+        if let Some(t) = thermal.get_mut(k) {
+            t.0 += s.mass[i];
+            for a in 0..s.dim {
+                t.1[a] += s.mass[i] * s.vel[a][i];
+                t.2 += s.mass[i] * s.vel[a][i] * s.vel[a][i];
+            }
+        } else if spec.quantity == Quantity::Height {
             // The top of the column: the highest particle's upper edge.
             let top = v + 0.5 * spacing;
             sum[k] = if count[k] == 0 { top } else { sum[k].max(top) };
@@ -84,7 +92,7 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
         }
         _ => None,
     };
-    Binned {
+    let mut binned = Binned {
         time: s.time,
         mean: sum
             .iter()
@@ -93,13 +101,21 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
                 (0, _) => f64::NAN,
                 // The height is the bin's maximum, not a mean.
                 (_, Quantity::Height) => *s,
+                _ if spec.quantity == Quantity::TKin => f64::NAN,
                 _ => s / c as f64,
             })
             .collect(),
         centre,
         count,
         exact,
+    };
+    for (k, (m, mv, mv2)) in thermal.iter().enumerate() {
+        if binned.count[k] > 0 && *m > 0.0 {
+            let flow = mv.iter().map(|p| p * p).sum::<f64>() / m;
+            binned.mean[k] = s.depth * (mv2 - flow) / (s.dim as f64 * binned.count[k] as f64 * K_B);
+        }
     }
+    binned
 }
 
 impl Binned {
@@ -156,4 +172,34 @@ pub fn probe(
         }
     }
     (if den > 0.0 { num / den } else { f64::NAN }, n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bin of particles moving together at `u` with `±δ` on top: its temperature is that of the
+    /// `±δ` alone.
+    #[test]
+    fn a_t_kin_profile_does_not_count_the_mean_flow_as_heat() {
+        let (u, delta, m, depth) = (0.5, 1e-3, 2e-15, 1e-6);
+        let n = 4;
+        let s = Snapshot {
+            time: 0.0,
+            dim: 2,
+            depth,
+            pos: vec![vec![0.25; n], vec![0.25; n]],
+            vel: vec![(0..n).map(|i| u + if i % 2 == 0 { delta } else { -delta }).collect(), vec![0.0; n]],
+            rho: vec![1000.0; n],
+            p: vec![0.0; n],
+            mass: vec![m; n],
+            id: (0..n as i32).collect(),
+            kind: vec![0; n],
+            phase: vec![0; n],
+        };
+        let spec = Profile { quantity: Quantity::TKin, along: 1, at: None, bins: Some(1), origin: Default::default() };
+        let b = bin(&s, &spec, 0.0, 1.0, 1.0, None);
+        let want = m * depth * delta * delta / (2.0 * K_B);
+        assert!((b.mean[0] / want - 1.0).abs() < 1e-9, "{} vs {want}", b.mean[0]);
+    }
 }

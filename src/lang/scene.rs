@@ -191,7 +191,9 @@ pub enum Quantity {
     Mass,
     /// Phase index in file order.
     Phase,
-    /// Kinetic temperature of the particle, `m |v|² / (d k_B)` (2D: `m` times the thickness), K.
+    /// Kinetic temperature of the particle, `m |v|² / (d k_B)` (2D: `m` times the thickness), K;
+    /// in a profile, the bin's `Σ m |v - ū|² / (d N k_B)` about its mean velocity `ū`, so that a flow
+    /// is not read as heat.
     TKin,
     /// Height of the fluid's top surface, m: in a profile, the highest fluid particle of each bin
     /// plus half a spacing, along the vertical axis (y in 2D, z in 3D); a film-height profile.

@@ -82,11 +82,13 @@ pub struct ThermalReport {
     pub excess_kurtosis: Vec<f64>,
     /// Mean (real) particle mass, kg.
     pub particle_mass: f64,
-    /// `<|u|²>` over fluid particles and samples, (m/s)²: `d k_B T / m`.
+    /// `<|u|²>` per degree of freedom over fluid particles and samples, times `d`, (m/s)²:
+    /// `d k_B T / m`.
     pub mean_square_speed: f64,
     /// Velocity samples in the moments and the histogram.
     pub velocity_samples: u64,
-    /// `var(ρ/ρ0) ρ0 c² V / (k_B T)` over fluid particles (V the particle's volume).
+    /// `var(ρ/ρ0) ρ0 c² V / (k_B T)` over fluid particles (V the particle's volume, ρ0 and c its
+    /// phase's).
     pub density_variance_ratio: f64,
     /// What the kernel-smoothed thermodynamic fluctuations predict for it, `V ∫W² dV`.
     pub density_variance_smoothed: f64,
@@ -111,7 +113,6 @@ pub struct Thermometer {
     warmup: f64,
     nu: f64,
     c2: f64,
-    rho0: f64,
     dt: Vec<f64>,
     t_kin: Vec<f64>,
     s2: [f64; 3],
@@ -119,7 +120,10 @@ pub struct Thermometer {
     s4: [f64; 3],
     count: u64,
     histogram: Vec<u64>,
-    density: (f64, f64, f64),
+    density: (f64, f64),
+    /// `(axis, lower edge, width, count)` of the rows across the first wall-bounded axis.
+    rows: Option<(usize, f64, f64, usize)>,
+    dof: u64,
     max_momentum: f64,
     modes: Vec<Mode>,
     series: Vec<TemperaturePoint>,
@@ -163,7 +167,6 @@ impl Thermometer {
             warmup,
             nu,
             c2: ph.eos.sound_speed * ph.eos.sound_speed,
-            rho0: ph.rho0,
             dt: Vec::new(),
             t_kin: Vec::new(),
             s2: [0.0; 3],
@@ -171,7 +174,13 @@ impl Thermometer {
             s4: [0.0; 3],
             count: 0,
             histogram: vec![0; HISTOGRAM_BINS],
-            density: (0.0, 0.0, 0.0),
+            density: (0.0, 0.0),
+            rows: (0..V::DIM).find(|&a| !sim.periodic[a]).map(|axis| {
+                let (lo, hi) = (sim.domain_min.get(axis), sim.domain_max.get(axis));
+                let n = (((hi - lo) / sim.spacing).round() as usize).max(1);
+                (axis, lo, (hi - lo) / n as f64, n)
+            }),
+            dof: 0,
             max_momentum: 0.0,
             modes,
             series: Vec::new(),
@@ -191,9 +200,27 @@ impl Thermometer {
         let fluid: Vec<usize> = (0..s.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
         let total: f64 = fluid.iter().map(|&i| p.mass[i]).sum();
         let mean = fluid.iter().fold(V::ZERO, |a, &i| a + p.vel[i] * p.mass[i]) / total;
+        // Peculiar velocities: about the mean of the particle's row across a wall-bounded axis (a
+        // flow is not heat), about the mean of the box otherwise; each mean removes d degrees of
+        // freedom.
+        let row = |i: usize| {
+            self.rows.map_or(0, |(axis, lo, width, n)| {
+                (((p.pos[i].get(axis) - lo) / width).floor().max(0.0) as usize).min(n - 1)
+            })
+        };
+        let nrows = self.rows.map_or(1, |r| r.3);
+        let mut row_sum = vec![(0.0, V::ZERO); nrows];
+        for &i in &fluid {
+            let r = &mut row_sum[row(i)];
+            r.0 += p.mass[i];
+            r.1 += p.vel[i] * p.mass[i];
+        }
+        let occupied = row_sum.iter().filter(|r| r.0 > 0.0).count();
+        let row_mean: Vec<V> = row_sum.iter().map(|r| if r.0 > 0.0 { r.1 / r.0 } else { V::ZERO }).collect();
+        let dof = fluid.len().saturating_sub(occupied).max(1);
         let kt = self.kt;
-        let two_e: f64 = fluid.iter().map(|&i| p.mass[i] * (p.vel[i] - mean).length_squared()).sum();
-        let t_kin = two_e * depth / (V::DIM as f64 * fluid.len() as f64 * K_B);
+        let two_e: f64 = fluid.iter().map(|&i| p.mass[i] * (p.vel[i] - row_mean[row(i)]).length_squared()).sum();
+        let t_kin = two_e * depth / (V::DIM as f64 * dof as f64 * K_B);
         // Relative to the thermal momentum of the whole fluid, sqrt(N m k_B T).
         let momentum = (mean * total).length() / (total * kt).sqrt();
         self.max_momentum = self.max_momentum.max(momentum);
@@ -203,9 +230,10 @@ impl Thermometer {
         }
         self.dt.push(sim.dt);
         self.t_kin.push(t_kin);
+        self.dof += dof as u64;
         for &i in &fluid {
             let scale = (p.mass[i] / kt).sqrt();
-            let u = p.vel[i] - mean;
+            let u = p.vel[i] - row_mean[row(i)];
             self.speed2 += u.length_squared();
             for a in 0..V::DIM {
                 let x = u.get(a) * scale;
@@ -217,10 +245,12 @@ impl Thermometer {
                     self.histogram[b as usize] += 1;
                 }
             }
-            let d = s.rho[i] / self.rho0 - 1.0;
-            self.density.0 += d;
-            self.density.1 += d * d;
-            self.density.2 += p.mass[i] / s.rho[i] * depth;
+            // δρ/ρ0 in units of its thermodynamic scale sqrt(k_B T / (ρ0 c² V)), per phase.
+            let ph = &sim.phases[p.eos_phase[i] as usize];
+            let volume = p.mass[i] / ph.rho0;
+            let x = (s.rho[i] / ph.rho0 - 1.0) * (ph.rho0 * ph.eos.sound_speed.powi(2) * volume / kt).sqrt();
+            self.density.0 += x;
+            self.density.1 += x * x;
         }
         self.count += fluid.len() as u64;
         for m in &mut self.modes {
@@ -238,6 +268,11 @@ impl Thermometer {
 }
 
 impl Thermometer {
+    /// Samples from this time on enter the averages, s.
+    pub fn warmup(&self) -> f64 {
+        self.warmup
+    }
+
     /// The time average of `T_kin` since the warm-up over `T` (NaN before any sample).
     pub fn ratio(&self) -> f64 {
         self.t_kin.iter().sum::<f64>() / self.t_kin.len() as f64 / self.temperature
@@ -283,11 +318,12 @@ impl Thermometer {
             f64::NAN
         };
         let count = self.count as f64;
-        let variance_ratio: Vec<f64> = (0..dim).map(|a| self.s2[a] / count).collect();
+        // Per degree of freedom: the subtracted means took `d` of them per row (or box).
+        let variance_ratio: Vec<f64> = (0..dim).map(|a| self.s2[a] / self.dof as f64).collect();
         let excess_kurtosis: Vec<f64> =
             (0..dim).map(|a| (self.s4[a] / count) / (self.s2[a] / count).powi(2) - 3.0).collect();
-        let (d1, d2, vol) = (self.density.0 / count, self.density.1 / count, self.density.2 / count);
-        let density_variance_ratio = (d2 - d1 * d1) * self.rho0 * self.c2 * vol / (K_B * self.temperature);
+        let (d1, d2) = (self.density.0 / count, self.density.1 / count);
+        let density_variance_ratio = d2 - d1 * d1;
         let mean_dt = self.dt.iter().sum::<f64>() / self.dt.len().max(1) as f64;
         let modes = [true, false]
             .into_iter()
@@ -303,7 +339,7 @@ impl Thermometer {
             variance_ratio,
             excess_kurtosis,
             velocity_samples: self.count * dim as u64,
-            mean_square_speed: self.speed2 / count,
+            mean_square_speed: self.speed2 / self.dof as f64,
             particle_mass: self.particle_mass,
             density_variance_ratio,
             density_variance_smoothed: self.smoothing,

@@ -243,3 +243,74 @@ fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64)
     }
     (0..n).filter(|&i| member(i) && find(&mut parent, i) == i).count()
 }
+
+/// Error of a noisy flow: `u.x - exact` and `exact` averaged per particle row (one bin per spacing
+/// along y) over every step since `from`, so that thermal noise averages out of the comparison
+/// (an instantaneous per-particle error of a flow ten times slower than the thermal speed is
+/// mostly noise). The exact flow is taken at each step's own time, so start-up transients are
+/// compared correctly.
+#[derive(Clone, Debug)]
+pub struct AveragedProfileError {
+    from: f64,
+    bins: usize,
+    y0: f64,
+    width: f64,
+    error: Vec<f64>,
+    exact: Vec<f64>,
+    count: Vec<u64>,
+    /// Steps averaged.
+    pub steps: u64,
+}
+
+impl AveragedProfileError {
+    /// Rows of `spacing` over the space's y extent; samples from time `from` on.
+    pub fn new<V: Vector>(sim: &Simulation<V>, from: f64) -> Self {
+        let (y0, y1) = (sim.domain_min.get(1), sim.domain_max.get(1));
+        let bins = (((y1 - y0) / sim.spacing).round() as usize).max(1);
+        AveragedProfileError {
+            from,
+            bins,
+            y0,
+            width: (y1 - y0) / bins as f64,
+            error: vec![0.0; bins],
+            exact: vec![0.0; bins],
+            count: vec![0; bins],
+            steps: 0,
+        }
+    }
+
+    /// Adds the state after a step.
+    pub fn sample<V: Vector>(&mut self, sim: &Simulation<V>, kind: &ReferenceKind) {
+        if sim.time < self.from {
+            return;
+        }
+        let s = &sim.state;
+        for i in 0..s.len() {
+            if s.particles.kind[i] != Kind::Fluid {
+                continue;
+            }
+            let y = s.particles.pos[i].get(1) - self.y0;
+            let Some(exact) = reference::velocity(kind, y, sim.time) else { return };
+            let b = ((y / self.width).floor().max(0.0) as usize).min(self.bins - 1);
+            self.error[b] += s.particles.vel[i].get(0) - exact;
+            self.exact[b] += exact;
+            self.count[b] += 1;
+        }
+        self.steps += 1;
+    }
+
+    /// The relative L2 error of the averaged rows, and the largest row error over the peak speed.
+    pub fn error(&self, t: f64, peak: f64) -> Option<ProfileError> {
+        let (mut num, mut den, mut max) = (0.0f64, 0.0f64, 0.0f64);
+        for b in 0..self.bins {
+            if self.count[b] == 0 {
+                continue;
+            }
+            let (e, x) = (self.error[b] / self.count[b] as f64, self.exact[b] / self.count[b] as f64);
+            num += e * e;
+            den += x * x;
+            max = max.max(e.abs());
+        }
+        (den > 0.0).then(|| ProfileError { t, l2_rel: Some((num / den).sqrt()), max_rel: max / peak })
+    }
+}
