@@ -175,3 +175,63 @@ fn the_schedule_holds_noise_only_with_thermal() {
     assert!(text.contains("dissipation") && text.contains("viscous, thermal_noise"), "{text}");
     assert!(text.contains("forces               fluid <- fluid: pressure_gradient\n"), "{text}");
 }
+
+/// The seed's mesoscopic channel (§6) with noise and surface tension, coarse (L/20, 0.2 s): the
+/// run completes, mass is exact, the drop stays one connected region, and the temperature across
+/// the flow is T.
+#[test]
+fn a_noisy_two_phase_couette_channel_stays_stable_and_immiscible() {
+    let mut s = sdpd::Scenario::load(std::path::Path::new("scenarios/oil_circle_couette.sdpd")).unwrap();
+    s = s.set("spacing", "L / 20").unwrap();
+    let AnyLowered::D2(l) = s.check().unwrap().lower().unwrap() else { panic!("2d expected") };
+    let mass0: f64 = l
+        .particles
+        .mass
+        .iter()
+        .zip(&l.particles.kind)
+        .filter(|(_, k)| **k == sdpd::lower::particles::Kind::Fluid)
+        .map(|(m, _)| m)
+        .sum();
+    let (sim, r) = measure(&l, 0.2);
+    let mass: f64 = (0..sim.state.len())
+        .filter(|&i| sim.state.particles.kind[i] == sdpd::lower::particles::Kind::Fluid)
+        .map(|i| sim.state.particles.mass[i])
+        .sum();
+    // Fixed masses: equal up to the order of the sum (particles are re-sorted by cell).
+    assert!((mass / mass0 - 1.0).abs() < 1e-14, "{mass} vs {mass0}");
+    let shape = sdpd::solver::measure::drop_shape(&sim, &l.surface_tension, None).unwrap();
+    assert_eq!(shape.components, 1, "{shape:?}");
+    // Across the flow (y) the velocity is thermal only.
+    assert!((r.variance_ratio[1] - 1.0).abs() < 0.03, "{r:?}");
+    assert!((r.t_kin_ratio - 1.0).abs() < 0.03, "{}", r.t_kin_ratio);
+}
+
+/// The strong-noise channel (walls, body force, thermal speed ten times the flow's): the
+/// temperature holds next to the walls too, and the run is bit-identical for 1 and 2 threads.
+#[test]
+fn a_noisy_channel_keeps_its_temperature_and_is_bit_identical() {
+    let s = sdpd::Scenario::load(std::path::Path::new("scenarios/stress/strong_noise.sdpd")).unwrap();
+    let AnyLowered::D2(l) = s.check().unwrap().lower().unwrap() else { panic!("2d expected") };
+    let (_, r) = measure(&l, 5e-4);
+    assert!((r.t_kin_ratio - 1.0).abs() < 0.01, "T_kin/T = {} ± {}", r.t_kin_ratio, r.t_kin_ratio_error);
+    let state = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = Simulation::new(&l).unwrap();
+            for _ in 0..300 {
+                sim.step().unwrap();
+            }
+            let mut out: Vec<(u32, [u64; 2])> = (0..sim.state.len())
+                .map(|i| {
+                    (
+                        sim.state.particles.id[i],
+                        [sim.state.particles.vel[i].x.to_bits(), sim.state.particles.vel[i].y.to_bits()],
+                    )
+                })
+                .collect();
+            out.sort_unstable();
+            out
+        })
+    };
+    assert_eq!(state(1), state(2));
+}

@@ -78,6 +78,15 @@ impl Kernel {
         sum * volume * volume
     }
 
+    /// The variance of a particle's summation density at temperature `T`, in units of
+    /// `k_B T / (ρ0 c² V)`, as far as it can be told before a run: the larger of
+    /// [`Kernel::smoothing_factor`] and 0.22, the value measured in periodic boxes for the quintic
+    /// kernel at `h = dx` in 2D (0.217, where the smoothing predicts 0.16) and Wendland C2 at
+    /// `h = 1.5 dx` in 3D (0.208, prediction 0.046).
+    pub fn density_variance_factor(&self, dx: f64) -> f64 {
+        self.smoothing_factor(dx).max(0.22)
+    }
+
     /// Support radius.
     pub fn support(&self) -> f64 {
         self.kind.support_factor() * self.h

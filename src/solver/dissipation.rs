@@ -14,7 +14,8 @@
 //! keep every residual's sum at zero, so momentum is conserved to round-off whatever the number of
 //! iterations. Dot products sum fixed chunks in a fixed order, so the iteration count and the
 //! result do not depend on the thread count. Wall neighbours enter with their no-slip velocity
-//! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath.
+//! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath; with noise, each fluid
+//! particle sees `ṽ_w` extrapolated from its other neighbours only.
 
 use super::Simulation;
 use crate::lower::particles::Kind;
@@ -44,6 +45,7 @@ pub struct Dissipation<V: Vector> {
     /// The noise, with `thermal`.
     pub noise: Option<Noise>,
     gamma: Vec<f64>,
+    wall_sums: Vec<(f64, V)>,
     r: Vec<V>,
     z: Vec<V>,
     p: Vec<V>,
@@ -106,23 +108,39 @@ impl<V: Vector> Simulation<V> {
         });
         let gamma = &d.gamma;
 
-        // The velocities the friction sees: the fluid's own, the walls' no-slip ṽ_w from them.
+        // The velocities the friction sees: the fluid's own, the walls' no-slip ṽ_w from them
+        // (Adami 2012), kept as the sums `Σ W`, `Σ W v_f` of each wall particle.
         let walls = &self.walls;
         let (group, vel) = (&st.particles.group, &st.particles.vel);
-        st.vdis.par_iter_mut().enumerate().for_each(|(w, seen)| {
-            if kind[w] == Kind::Fluid {
-                *seen = vel[w];
-                return;
+        d.wall_sums.resize(n, (0.0, V::ZERO));
+        d.wall_sums.par_iter_mut().enumerate().for_each(|(w, sums)| {
+            *sums = (0.0, V::ZERO);
+            if kind[w] == Kind::Wall {
+                for (f, u) in list.partners(w) {
+                    sums.0 += wd[u];
+                    sums.1 += vel[f] * wd[u];
+                }
             }
-            let (mut sw, mut sv) = (0.0, V::ZERO);
-            for (f, u) in list.partners(w) {
-                sw += wd[u];
-                sv += vel[f] * wd[u];
+        });
+        let wall_sums = &d.wall_sums;
+        // The wall velocity that fluid particle `i` sees through pair slot `u`. With noise, `i`'s
+        // own velocity is left out of the extrapolation: it would make `ṽ_w` anti-correlated with
+        // `v_i`, a friction stronger than the one the noise is balanced against (the first fluid
+        // rows ran 10% cold, the whole channel 1.2%).
+        let noisy = d.noise.is_some();
+        let wall_seen = |w: usize, i: usize, u: usize| {
+            let (mut sw, mut sv) = wall_sums[w];
+            if noisy {
+                sw -= wd[u];
+                sv -= vel[i] * wd[u];
             }
             let vw = walls[group[w] as usize].velocity;
-            *seen = if sw > 0.0 { vw * 2.0 - sv / sw } else { vw };
-        });
-        let seen = &st.vdis;
+            if sw > 1e-12 * wall_sums[w].0 {
+                vw * 2.0 - sv / sw
+            } else {
+                vw
+            }
+        };
 
         // The random impulse of each pair on its first particle.
         if let Some(noise) = d.noise {
@@ -138,7 +156,6 @@ impl<V: Vector> Simulation<V> {
                 },
             );
         }
-        let noisy = d.noise.is_some();
         let fpair = &self.fpair;
 
         // Σ_j γ_ij (x_i - x_j) over a particle's pairs, in the fixed gather order.
@@ -164,7 +181,12 @@ impl<V: Vector> Simulation<V> {
                     xi += fpair[u];
                 }
             }
-            *r = xi - laplacian(seen, i) * dt;
+            let mut friction = V::ZERO;
+            for (j, u) in list.partners(i) {
+                let other = if kind[j] == Kind::Fluid { vel[j] } else { wall_seen(j, i, u) };
+                friction += (vel[i] - other) * gamma[u];
+            }
+            *r = xi - friction * dt;
         });
         let precondition = |r: &[V], z: &mut [V]| {
             z.par_iter_mut().enumerate().for_each(|(i, z)| {

@@ -117,9 +117,9 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
     let stress = alpha / sim.kernel.h;
     if let Some(noise) = sim.dissipation.noise {
         let volume = sim.spacing.powi(V::DIM as i32);
-        let sigma = (noise.kt / (bulk * volume) * sim.kernel.smoothing_factor(sim.spacing)).sqrt();
+        let sigma = (noise.kt / (bulk * volume) * sim.kernel.density_variance_factor(sim.spacing)).sqrt();
         return format!(
-            "thermal density fluctuations are {:.2}% per particle (k_B T / (ρ0 c² V) smoothed by the kernel): \
+            "thermal density fluctuations are {:.2}% per particle (about 0.2 k_B T / (ρ0 c² V) in variance): \
              raise `sound_speed` (they fall as 1/c) or set `density_tolerance` in `run` to at least {:.1} %",
             100.0 * sigma,
             700.0 * sigma

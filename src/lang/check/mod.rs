@@ -1402,9 +1402,8 @@ impl Cx {
         Some(Reference { kind, origin: span })
     }
 
-    /// Thermal density fluctuations per particle: `var(δρ/ρ) = k_B T / (ρ0 c² V) · V ∫W² dV` (the
-    /// summation density is the thermodynamic one smoothed by the kernel; measured within 25% in
-    /// the thermal box). A run of many steps samples excursions of several standard deviations, so
+    /// Thermal density fluctuations per particle: `var(δρ/ρ) = k_B T / (ρ0 c² V)` times the kernel's
+    /// factor (`Kernel::density_variance_factor`, about 0.2). A run of many steps samples excursions of several standard deviations, so
     /// the tolerance must exceed seven (the thermal box at 6.1 of them stopped after 10⁷ particle-steps).
     fn thermal_density_rule(&mut self, scene: &Scene, t: &crate::lang::scene::Thermal) {
         let dx = scene.particles.spacing;
@@ -1412,7 +1411,7 @@ impl Cx {
         let kernel = crate::physics::kernels::Kernel::new(scene.particles.kernel, scene.particles.h(), dim);
         let volume = dx.powi(dim as i32);
         let depth = if dim == 2 { scene.particles.thickness } else { 1.0 };
-        let smoothing = kernel.smoothing_factor(dx);
+        let smoothing = kernel.density_variance_factor(dx);
         for p in &scene.phases {
             let c2 = p.eos.sound_speed * p.eos.sound_speed;
             let sigma =
