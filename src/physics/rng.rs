@@ -62,6 +62,17 @@ pub fn pair_gaussians(seed: u64, step: u64, a: u32, b: u32) -> [f64; 4] {
     gaussians(philox4x32_10(counter, [seed as u32, (seed >> 32) as u32]))
 }
 
+/// The first two of [`pair_gaussians`] (one Box-Muller pair, half the work): what a 2D pair needs.
+#[inline]
+pub fn pair_gaussians_2(seed: u64, step: u64, a: u32, b: u32) -> [f64; 2] {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    let counter = [step as u32, (step >> 32) as u32, lo, hi];
+    let w = philox4x32_10(counter, [seed as u32, (seed >> 32) as u32]);
+    let r = (-2.0 * open_unit(w[0]).ln()).sqrt();
+    let t = std::f64::consts::TAU * open_unit(w[1]);
+    [r * t.cos(), r * t.sin()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +100,14 @@ mod tests {
         let pinned = [-0.061235984203707385, -0.428687401909161, 0.9406831536693767, -0.12067672739632491];
         for (a, b) in g.iter().zip(pinned) {
             assert!((a - b).abs() < 1e-13, "{g:?}");
+        }
+    }
+
+    #[test]
+    fn the_2d_pair_is_the_first_half_of_the_four() {
+        for k in 0..100u32 {
+            let four = pair_gaussians(9, u64::from(k) << 20, k, 3 * k + 1);
+            assert_eq!(pair_gaussians_2(9, u64::from(k) << 20, 3 * k + 1, k), [four[0], four[1]]);
         }
     }
 

@@ -24,7 +24,7 @@ use crate::physics::terms::thermal_noise;
 use rayon::prelude::*;
 
 /// Relative reduction of the residual's `M⁻¹` norm at which the iteration stops.
-const TOLERANCE: f64 = 1e-10;
+const TOLERANCE: f64 = 1e-8;
 /// The most iterations per step (the system's condition number is `1 + dt λ_max / 2`).
 const MAX_ITERATIONS: u32 = 200;
 /// Particles per partial sum of a dot product.

@@ -253,11 +253,17 @@ impl Thermometer {
             self.density.1 += x * x;
         }
         self.count += fluid.len() as u64;
+        // e^{-i k x} once per axis and wave number, shared by that wave's velocity and density modes.
+        let mut phase: Vec<(usize, f64, Vec<(f64, f64)>)> = Vec::new();
         for m in &mut self.modes {
-            let lo = sim.domain_min.get(m.axis);
+            if !phase.iter().any(|(a, k, _)| *a == m.axis && *k == m.k) {
+                let lo = sim.domain_min.get(m.axis);
+                let w = fluid.iter().map(|&i| (m.k * (p.pos[i].get(m.axis) - lo)).sin_cos()).collect();
+                phase.push((m.axis, m.k, w));
+            }
+            let (_, _, waves) = phase.iter().find(|(a, k, _)| *a == m.axis && *k == m.k).expect("computed above");
             let (mut re, mut im) = (0.0, 0.0);
-            for &i in &fluid {
-                let (sin, cos) = (m.k * (p.pos[i].get(m.axis) - lo)).sin_cos();
+            for (&i, &(sin, cos)) in fluid.iter().zip(waves) {
                 let w = p.mass[i] * m.component.map_or(1.0, |c| p.vel[i].get(c));
                 re += w * cos;
                 im -= w * sin;

@@ -11,7 +11,7 @@
 
 use super::viscous::pair_viscosity;
 use crate::math::Vector;
-use crate::physics::rng::pair_gaussians;
+use crate::physics::rng::{pair_gaussians, pair_gaussians_2};
 
 /// The pair friction `γ_ij = η̄ (V_i² + V_j²) (-W'/r)` (kg/s, per unit depth in 2D), `>= 0`; the
 /// viscous pair force is `-γ_ij v_ij`.
@@ -24,11 +24,18 @@ pub fn friction(eta_i: f64, eta_j: f64, vi2_plus_vj2: f64, dw_over_r: f64) -> f6
 /// with `amplitude = sqrt(2 k_B T γ_ij dt)`; the partner receives its negative.
 #[inline(always)]
 pub fn impulse<V: Vector>(seed: u64, step: u64, id_i: u32, id_j: u32, amplitude: f64) -> V {
-    let g = pair_gaussians(seed, step, id_i, id_j);
     let sign = if id_i < id_j { amplitude } else { -amplitude };
     let mut out = V::ZERO;
-    for (a, g) in g.iter().enumerate().take(V::DIM) {
-        out.set(a, g * sign);
+    // 2D needs one Box-Muller pair of the four (the same numbers, half the transcendental work).
+    if V::DIM == 2 {
+        let g = pair_gaussians_2(seed, step, id_i, id_j);
+        out.set(0, g[0] * sign);
+        out.set(1, g[1] * sign);
+    } else {
+        let g = pair_gaussians(seed, step, id_i, id_j);
+        for (a, g) in g.iter().enumerate().take(V::DIM) {
+            out.set(a, g * sign);
+        }
     }
     out
 }
