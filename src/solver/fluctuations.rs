@@ -13,6 +13,9 @@ use crate::lower::timestep::K_B;
 use crate::math::Vector;
 use serde::{Deserialize, Serialize};
 
+/// `(sin, cos)` of `k x` per fluid particle.
+type Waves = Vec<(f64, f64)>;
+
 /// Histogram range in units of the thermal speed.
 const HISTOGRAM_RANGE: f64 = 5.0;
 /// Histogram bins.
@@ -254,7 +257,7 @@ impl Thermometer {
         }
         self.count += fluid.len() as u64;
         // e^{-i k x} once per axis and wave number, shared by that wave's velocity and density modes.
-        let mut phase: Vec<(usize, f64, Vec<(f64, f64)>)> = Vec::new();
+        let mut phase: Vec<(usize, f64, Waves)> = Vec::new();
         for m in &mut self.modes {
             if !phase.iter().any(|(a, k, _)| *a == m.axis && *k == m.k) {
                 let lo = sim.domain_min.get(m.axis);
