@@ -45,6 +45,8 @@ pub struct Dissipation<V: Vector> {
     /// The noise, with `thermal`.
     pub noise: Option<Noise>,
     gamma: Vec<f64>,
+    adjacency: Vec<(u32, f64)>,
+    diagonal: Vec<f64>,
     wall_sums: Vec<(f64, V)>,
     r: Vec<V>,
     z: Vec<V>,
@@ -158,13 +160,36 @@ impl<V: Vector> Simulation<V> {
         }
         let fpair = &self.fpair;
 
-        // Σ_j γ_ij (x_i - x_j) over a particle's pairs, in the fixed gather order.
+        // Each particle's partners and frictions side by side, in the fixed gather order, and the
+        // sum of its frictions: the iterations stream these instead of chasing pair slots.
+        d.adjacency.resize(list.len() * 2, (0, 0.0));
+        d.diagonal.resize(n, 0.0);
+        {
+            let mut rows: Vec<&mut [(u32, f64)]> = Vec::with_capacity(n);
+            let mut rest = d.adjacency.as_mut_slice();
+            for i in 0..n {
+                let len = list.lower_of(i).len() + list.upper_of(i).len();
+                let (row, tail) = rest.split_at_mut(len);
+                rows.push(row);
+                rest = tail;
+            }
+            rows.into_par_iter().zip(d.diagonal.par_iter_mut()).enumerate().for_each(|(i, (row, diag))| {
+                *diag = 0.0;
+                for ((j, u), slot) in list.partners(i).zip(row.iter_mut()) {
+                    *slot = (j as u32, gamma[u]);
+                    *diag += gamma[u];
+                }
+            });
+        }
+        let (adjacency, diagonal) = (&d.adjacency, &d.diagonal);
+        let offsets: Vec<usize> = (0..=n).map(|i| (list.lower_off[i] + list.upper_off[i]) as usize).collect();
+        // Σ_j γ_ij (x_i - x_j) = diag_i x_i - Σ_j γ_ij x_j (wall entries of `x` are zero).
         let laplacian = |x: &[V], i: usize| {
             let mut s = V::ZERO;
-            for (j, u) in list.partners(i) {
-                s += (x[i] - x[j]) * gamma[u];
+            for &(j, g) in &adjacency[offsets[i]..offsets[i + 1]] {
+                s += x[j as usize] * g;
             }
-            s
+            x[i] * diagonal[i] - s
         };
         // r₀ = b - A v = -dt L v (walls at ṽ) + ξ.
         d.r.par_iter_mut().enumerate().for_each(|(i, r)| {
