@@ -235,3 +235,21 @@ fn a_noisy_channel_keeps_its_temperature_and_is_bit_identical() {
     };
     assert_eq!(state(1), state(2));
 }
+
+/// `plot energy` in a thermal scene warns that the budget cannot close; a thermal scene's own
+/// plots do not.
+#[test]
+fn an_energy_plot_in_a_thermal_scene_is_warned_about() {
+    let codes = |plot: &str| -> Vec<String> {
+        let text = box_2d(16, "1 um", "", 1).replace("run {", &format!("output {{ {plot} }}\n  run {{"));
+        let (_, warnings) = Scenario::parse("box.sdpd", &text)
+            .unwrap()
+            .check()
+            .unwrap()
+            .lower_with(&sdpd::LowerOptions::default())
+            .unwrap();
+        warnings.iter().map(|w| w.code.as_str().to_string()).collect()
+    };
+    assert!(codes("plot energy").contains(&"sdpd::check::plot_mismatch".to_string()));
+    assert!(codes("plot temperature   plot velocities").is_empty());
+}

@@ -66,6 +66,7 @@ catalogue! {
     SurfaceTensionNeverMeets => "sdpd::check::surface_tension_never_meets", "Surface tension for a phase pair that never meets.";
     UnknownSet => "sdpd::check::unknown_set", "`--set NAME=VALUE` names no `let` binding of the scenario.";
     LowSoundSpeed => "sdpd::check::low_sound_speed", "Warning: the sound speed is too low for weak compressibility.";
+    PlotMismatch => "sdpd::check::plot_mismatch", "Warning: a plot the scene cannot draw as asked.";
     ThermalDensityFluctuations => "sdpd::check::thermal_density_fluctuations", "Warning: thermal density fluctuations reach the density tolerance.";
     LowBackgroundPressure => "sdpd::check::low_background_pressure", "Warning: the background pressure is below the interface stress of a surface tension.";
     ReferenceMismatch => "sdpd::check::reference_mismatch", "Warning: a reference's parameter differs from the scene's own.";

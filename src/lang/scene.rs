@@ -351,6 +351,8 @@ pub struct Output {
     pub report: bool,
     /// Plots asked for.
     pub plots: Vec<Plot>,
+    /// Where each plot was asked for (parallel to `plots`).
+    pub plot_origins: Vec<Span>,
 }
 
 /// A reference with its origin.

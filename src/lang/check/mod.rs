@@ -1298,6 +1298,7 @@ impl Cx {
                         if let Some(plot) = plot {
                             if !out.plots.contains(&plot) {
                                 out.plots.push(plot);
+                                out.plot_origins.push(what.span);
                             }
                         }
                     }
@@ -1400,6 +1401,25 @@ impl Cx {
             _ => ReferenceKind::Equipartition { temperature: v[0] },
         };
         Some(Reference { kind, origin: span })
+    }
+
+    /// Plots the scene cannot draw as asked: the thermal plots need `thermal`, and the energy budget
+    /// of a thermal run does not close (the noise feeds the heat the friction takes).
+    fn plot_rules(&mut self, scene: &Scene) {
+        for (plot, &span) in scene.output.plots.iter().zip(&scene.output.plot_origins) {
+            let (message, help) = match (plot, scene.thermal.is_some()) {
+                (Plot::Temperature | Plot::Velocities, false) => (
+                    format!("`plot {plot}` needs thermal fluctuations: this scene has no `thermal` block"),
+                    "add `thermal { temperature 300 K   seed 1 }`, or drop the plot".to_string(),
+                ),
+                (Plot::Energy, true) => (
+                    "`plot energy` in a thermal scene: the budget does not close".to_string(),
+                    "the noise feeds the energy the friction dissipates, and the dissipation column is the explicit viscous power, not the implicit step's; `plot temperature` shows the thermal balance".to_string(),
+                ),
+                _ => continue,
+            };
+            self.err(Diagnostic::warning(Code::PlotMismatch, span, message, "this plot").with_help(help));
+        }
     }
 
     /// Thermal density fluctuations per particle: `var(δρ/ρ) = k_B T / (ρ0 c² V)` times the kernel's
@@ -1535,6 +1555,7 @@ impl Cx {
         if let Some(t) = &scene.thermal {
             self.thermal_density_rule(scene, t);
         }
+        self.plot_rules(scene);
         let height = scene.space.max.y - scene.space.min.y;
         let single = scene.phases.len() == 1;
         for r in &scene.references {
