@@ -33,7 +33,8 @@ pub enum Field {
     CellIndex,
     /// Verlet pair list with its per-pair buffers, and the positions at the last build.
     NeighbourList,
-    /// Pair friction γ of the implicit dissipative step (f64 per pair).
+    /// Pair friction γ of the implicit dissipative step (f64 per pair), and each particle's row of
+    /// partners and frictions.
     PairFriction,
     /// The conjugate-gradient vectors of the implicit dissipative step (4 × d f64).
     SolverVectors,
@@ -54,8 +55,10 @@ impl Field {
             Field::InterfaceStress => 16 * dim * dim,
             Field::SurfaceForce => 8 * dim,
             Field::CellIndex => 8,
-            Field::PairFriction => 8 * neighbours / 2,
-            Field::SolverVectors => 32 * dim,
+            // γ per pair, and per particle its partners with their γ (both sides of each pair).
+            Field::PairFriction => 8 * neighbours / 2 + 16 * neighbours + 8,
+            // r, z, p, q, and the walls' extrapolation sums.
+            Field::SolverVectors => 32 * dim + 8 + 8 * dim,
         }
     }
 

@@ -69,6 +69,9 @@ impl<V: Vector> Dissipation<V> {
     /// Bytes per particle held, with `pairs` list entries over `n` particles.
     pub fn bytes(&self, n: usize) -> usize {
         (self.gamma.capacity() * 8
+            + self.adjacency.capacity() * 16
+            + self.diagonal.capacity() * 8
+            + self.wall_sums.capacity() * (8 + 8 * V::DIM)
             + (self.r.capacity() + self.z.capacity() + self.p.capacity() + self.q.capacity()) * 8 * V::DIM)
             / n.max(1)
     }
