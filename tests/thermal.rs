@@ -253,3 +253,15 @@ fn an_energy_plot_in_a_thermal_scene_is_warned_about() {
     assert!(codes("plot energy").contains(&"sdpd::check::plot_mismatch".to_string()));
     assert!(codes("plot temperature   plot velocities").is_empty());
 }
+
+/// The report at t = 0 (written at the first output, before any step) has no samples and no
+/// decay fit, and returns at once: the fit's lags are bounded by the samples.
+#[test]
+fn a_report_before_any_sample_has_no_fit() {
+    let l = lowered_2d(&box_2d(16, "1 um", "", 1));
+    let sim = Simulation::new(&l).unwrap();
+    let r = Thermometer::new(&sim, 300.0, 1e-3).report(&sim);
+    assert_eq!(r.samples, 0);
+    let m = r.modes.iter().find(|m| m.kind == "transverse velocity").unwrap();
+    assert!(m.decay_ratio.is_some_and(f64::is_nan), "{m:?}");
+}

@@ -383,9 +383,11 @@ impl Thermometer {
         };
         let c0 = corr(0);
         let decay_ratio = transverse.then(|| {
-            // Fit ln C(τ)/C(0) = -r τ over one decay time.
+            // Fit ln C(τ)/C(0) = -r τ over one decay time, within the lags the series has (none
+            // before the first sample, when `dt` is still 0 and the decay time would be infinite
+            // steps: NaN then).
             let rate = self.nu * first.k * first.k;
-            let lags = ((1.0 / (rate * dt)).ceil() as usize).max(2);
+            let lags = ((1.0 / (rate * dt)).ceil() as usize).max(2).min(n.saturating_sub(1));
             let (mut num, mut den) = (0.0, 0.0);
             for lag in 1..=lags {
                 let c = corr(lag) / c0;
