@@ -385,8 +385,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         .map_err(|e| output_error(&path, e, l.run.origin))?;
         tally.outputs.push("energy.svg".into());
     }
-    if let Some(th) = thermometer.as_ref() {
-        thermal_outputs(l, out, th, &sim, &mut tally)?;
+    if let (Some(th), Some(report)) = (thermometer.as_ref(), tally.thermal.clone()) {
+        thermal_outputs(l, out, th, &report, &mut tally)?;
     }
     if pictures.is_some() {
         tally.outputs.push("particles.gif".into());
@@ -399,15 +399,15 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     Ok(Outcome { report, failure })
 }
 
-/// `temperature.csv` and, where asked, the temperature and velocity-distribution plots.
+/// `temperature.csv`, `velocities.csv` and, where asked, their plots, from the report of the last
+/// output (the thermometer is not sampled after it).
 fn thermal_outputs<V: Vector>(
     l: &Lowered<V>,
     out: &std::path::Path,
     th: &crate::solver::fluctuations::Thermometer,
-    sim: &Simulation<V>,
+    report: &crate::solver::fluctuations::ThermalReport,
     tally: &mut Tally,
 ) -> Result<(), Diagnostic> {
-    let report = th.report(sim);
     let mut csv = String::from("t,t_kin,average\n");
     for p in &report.series {
         csv.push_str(&format!("{:.10e},{:.10e},{:.10e}\n", p.t, p.t_kin, p.average));

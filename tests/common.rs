@@ -23,3 +23,17 @@ pub fn expected_codes(text: &str) -> Vec<String> {
         .map(|s| s.split(',').map(|c| c.trim().to_string()).filter(|c| !c.is_empty()).collect())
         .unwrap_or_default()
 }
+
+/// Every particle's position and velocity bits, by persistent id: equal for two runs exactly when
+/// they are bit-identical.
+pub fn fingerprint<V: sdpd::math::Vector>(sim: &sdpd::solver::Simulation<V>) -> Vec<(u32, Vec<u64>)> {
+    let p = &sim.state.particles;
+    let mut out: Vec<(u32, Vec<u64>)> = (0..p.len())
+        .map(|i| {
+            let bits = (0..V::DIM).flat_map(|a| [p.pos[i].get(a).to_bits(), p.vel[i].get(a).to_bits()]).collect();
+            (p.id[i], bits)
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}

@@ -8,6 +8,8 @@ use sdpd::math::Vector;
 use sdpd::solver::{measure, Simulation};
 use sdpd::{AnyLowered, Scenario};
 
+mod common;
+
 fn lowered_any(name: &str, text: &str) -> AnyLowered {
     Scenario::parse(name, text).unwrap().check().unwrap().lower().unwrap()
 }
@@ -239,14 +241,7 @@ fn interface_runs_are_bit_identical_for_one_and_two_threads() {
                 for _ in 0..300 {
                     sim.step().unwrap();
                 }
-                let mut out: Vec<(u32, [u64; 4])> = (0..sim.state.len())
-                    .map(|i| {
-                        let (p, v) = (sim.state.particles.pos[i], sim.state.particles.vel[i]);
-                        (sim.state.particles.id[i], [p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()])
-                    })
-                    .collect();
-                out.sort_unstable();
-                (out, sim.energy_point().unwrap().total.to_bits())
+                (common::fingerprint(&sim), sim.energy_point().unwrap().total.to_bits())
             })
         };
         assert_eq!(state(1), state(2), "{name}");

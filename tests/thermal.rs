@@ -11,6 +11,8 @@ use sdpd::solver::fluctuations::{ThermalReport, Thermometer};
 use sdpd::solver::Simulation;
 use sdpd::{AnyLowered, Scenario};
 
+mod common;
+
 fn lowered_any(name: &str, text: &str) -> AnyLowered {
     Scenario::parse(name, text).unwrap().check().unwrap().lower().unwrap()
 }
@@ -147,14 +149,7 @@ fn noisy_runs_are_bit_identical_for_one_and_two_threads_and_follow_the_seed() {
             for _ in 0..200 {
                 sim.step().unwrap();
             }
-            let mut out: Vec<(u32, [u64; 4])> = (0..sim.state.len())
-                .map(|i| {
-                    let (p, v) = (sim.state.particles.pos[i], sim.state.particles.vel[i]);
-                    (sim.state.particles.id[i], [p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()])
-                })
-                .collect();
-            out.sort_unstable();
-            out
+            common::fingerprint(&sim)
         })
     };
     let one = state(5, 1);
@@ -207,7 +202,8 @@ fn a_noisy_two_phase_couette_channel_stays_stable_and_immiscible() {
 }
 
 /// The strong-noise channel (walls, body force, thermal speed ten times the flow's): the
-/// temperature holds next to the walls too, and the run is bit-identical for 1 and 2 threads.
+/// temperature holds next to the walls too, and the run (positions and velocities) is
+/// bit-identical for 1 and 2 threads.
 #[test]
 fn a_noisy_channel_keeps_its_temperature_and_is_bit_identical() {
     let s = sdpd::Scenario::load(std::path::Path::new("scenarios/stress/strong_noise.sdpd")).unwrap();
@@ -221,16 +217,7 @@ fn a_noisy_channel_keeps_its_temperature_and_is_bit_identical() {
             for _ in 0..300 {
                 sim.step().unwrap();
             }
-            let mut out: Vec<(u32, [u64; 2])> = (0..sim.state.len())
-                .map(|i| {
-                    (
-                        sim.state.particles.id[i],
-                        [sim.state.particles.vel[i].x.to_bits(), sim.state.particles.vel[i].y.to_bits()],
-                    )
-                })
-                .collect();
-            out.sort_unstable();
-            out
+            common::fingerprint(&sim)
         })
     };
     assert_eq!(state(1), state(2));

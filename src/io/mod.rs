@@ -54,7 +54,7 @@ impl Snapshot {
         Snapshot {
             time: sim.time,
             dim: d,
-            depth: if d == 2 { sim.thickness } else { 1.0 },
+            depth: sim.depth(),
             pos: (0..d).map(|a| order.iter().map(|&i| s.particles.pos[i].get(a)).collect()).collect(),
             vel: (0..d).map(|a| order.iter().map(|&i| s.particles.vel[i].get(a)).collect()).collect(),
             rho: order.iter().map(|&i| s.rho[i]).collect(),

@@ -35,6 +35,10 @@ impl KernelKind {
     }
 }
 
+/// How many standard deviations of the thermal density fluctuation the density tolerance must
+/// leave room for: a run of 10⁷ particle-steps meets 6 of them (the thermal box stopped at 6.1).
+pub const THERMAL_DENSITY_DEVIATIONS: f64 = 7.0;
+
 /// A kernel bound to a smoothing length and a dimension.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Kernel {
@@ -85,6 +89,13 @@ impl Kernel {
     /// `h = 1.5 dx` in 3D (0.208, prediction 0.046).
     pub fn density_variance_factor(&self, dx: f64) -> f64 {
         self.smoothing_factor(dx).max(0.22)
+    }
+
+    /// The standard deviation of a particle's relative summation density, `δρ/ρ0`, at thermal
+    /// energy `kt` in a fluid of bulk modulus `bulk = ρ0 c²` on a lattice of spacing `dx`:
+    /// `sqrt(kt / (bulk dx^d) · factor)` (in 2D `kt` per unit depth, as the volume is).
+    pub fn thermal_density_deviation(&self, dx: f64, kt: f64, bulk: f64) -> f64 {
+        (kt / (bulk * dx.powi(self.dim as i32)) * self.density_variance_factor(dx)).sqrt()
     }
 
     /// Support radius.

@@ -21,6 +21,7 @@ use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::physics::terms::thermal_noise;
+use crate::physics::terms::wall_adami2012::no_slip_velocity;
 use rayon::prelude::*;
 
 /// Relative reduction of the residual's `M⁻¹` norm at which the iteration stops.
@@ -66,7 +67,7 @@ impl<V: Vector> Dissipation<V> {
         Dissipation { noise, ..Default::default() }
     }
 
-    /// Bytes per particle held, with `pairs` list entries over `n` particles.
+    /// Bytes per particle held, over `n` particles.
     pub fn bytes(&self, n: usize) -> usize {
         (self.gamma.capacity() * 8
             + self.adjacency.capacity() * 16
@@ -82,6 +83,16 @@ fn cmul<V: Vector>(a: V, b: V) -> V {
     let mut out = V::ZERO;
     for k in 0..V::DIM {
         out.set(k, a.get(k) * b.get(k));
+    }
+    out
+}
+
+/// `a / b` per component, 0 where `b` is not positive (a converged or empty component).
+#[inline(always)]
+fn cratio<V: Vector>(a: V, b: V) -> V {
+    let mut out = V::ZERO;
+    for k in 0..V::DIM {
+        out.set(k, if b.get(k) > 0.0 { a.get(k) / b.get(k) } else { 0.0 });
     }
     out
 }
@@ -141,7 +152,7 @@ impl<V: Vector> Simulation<V> {
             }
             let vw = walls[group[w] as usize].velocity;
             if sw > 1e-12 * wall_sums[w].0 {
-                vw * 2.0 - sv / sw
+                no_slip_velocity(vw, sw, sv)
             } else {
                 vw
             }
@@ -171,8 +182,7 @@ impl<V: Vector> Simulation<V> {
             let mut rows: Vec<&mut [(u32, f64)]> = Vec::with_capacity(n);
             let mut rest = d.adjacency.as_mut_slice();
             for i in 0..n {
-                let len = list.lower_of(i).len() + list.upper_of(i).len();
-                let (row, tail) = rest.split_at_mut(len);
+                let (row, tail) = rest.split_at_mut(list.count_of(i));
                 rows.push(row);
                 rest = tail;
             }
@@ -185,11 +195,12 @@ impl<V: Vector> Simulation<V> {
             });
         }
         let (adjacency, diagonal) = (&d.adjacency, &d.diagonal);
-        let offsets: Vec<usize> = (0..=n).map(|i| (list.lower_off[i] + list.upper_off[i]) as usize).collect();
+        // Row `i` starts after the pairs of all earlier particles, from both sides.
+        let start = |i: usize| (list.lower_off[i] + list.upper_off[i]) as usize;
         // Σ_j γ_ij (x_i - x_j) = diag_i x_i - Σ_j γ_ij x_j (wall entries of `x` are zero).
         let laplacian = |x: &[V], i: usize| {
             let mut s = V::ZERO;
-            for &(j, g) in &adjacency[offsets[i]..offsets[i + 1]] {
+            for &(j, g) in &adjacency[start(i)..start(i + 1)] {
                 s += x[j as usize] * g;
             }
             x[i] * diagonal[i] - s
@@ -200,15 +211,7 @@ impl<V: Vector> Simulation<V> {
             if kind[i] != Kind::Fluid {
                 return;
             }
-            let mut xi = V::ZERO;
-            if noisy {
-                for &u in list.lower_of(i) {
-                    xi -= fpair[u as usize];
-                }
-                for u in list.upper_of(i) {
-                    xi += fpair[u];
-                }
-            }
+            let xi = if noisy { list.gather_antisymmetric(i, fpair) } else { V::ZERO };
             let mut friction = V::ZERO;
             for (j, u) in list.partners(i) {
                 let other = if kind[j] == Kind::Fluid { vel[j] } else { wall_seen(j, i, u) };
@@ -237,10 +240,7 @@ impl<V: Vector> Simulation<V> {
             });
             let q = &d.q;
             let pq = chunked_sum(n, |i| cmul(p[i], q[i]));
-            let mut alpha = V::ZERO;
-            for k in 0..V::DIM {
-                alpha.set(k, if pq.get(k) > 0.0 { rho.get(k) / pq.get(k) } else { 0.0 });
-            }
+            let alpha = cratio(rho, pq);
             st.particles.vel.par_iter_mut().zip(d.r.par_iter_mut()).enumerate().for_each(|(i, (v, r))| {
                 if kind[i] == Kind::Fluid {
                     *v += cmul(alpha, p[i]);
@@ -250,10 +250,7 @@ impl<V: Vector> Simulation<V> {
             precondition(&d.r, &mut d.z);
             let (r, z) = (&d.r, &d.z);
             let next = chunked_sum(n, |i| cmul(r[i], z[i]));
-            let mut beta = V::ZERO;
-            for k in 0..V::DIM {
-                beta.set(k, if rho.get(k) > 0.0 { next.get(k) / rho.get(k) } else { 0.0 });
-            }
+            let beta = cratio(next, rho);
             d.p.par_iter_mut().zip(z.par_iter()).for_each(|(p, z)| *p = *z + cmul(beta, *p));
             rho = next;
         }

@@ -116,7 +116,9 @@ pub struct Thermometer {
     warmup: f64,
     nu: f64,
     c2: f64,
-    dt: Vec<f64>,
+    dim: usize,
+    /// Σ dt over the samples.
+    dt_sum: f64,
     t_kin: Vec<f64>,
     s2: [f64; 3],
     speed2: f64,
@@ -160,7 +162,7 @@ impl Thermometer {
                 modes.push(Mode { axis, component: None, n, k, series: Vec::new() });
             }
         }
-        let depth = if V::DIM == 2 { sim.thickness } else { 1.0 };
+        let depth = sim.depth();
         let p = &sim.state.particles;
         let fluid = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).count();
         let total_mass: f64 = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.mass[i]).sum();
@@ -170,7 +172,8 @@ impl Thermometer {
             warmup,
             nu,
             c2: ph.eos.sound_speed * ph.eos.sound_speed,
-            dt: Vec::new(),
+            dim: V::DIM,
+            dt_sum: 0.0,
             t_kin: Vec::new(),
             s2: [0.0; 3],
             speed2: 0.0,
@@ -199,30 +202,34 @@ impl Thermometer {
     pub fn sample<V: Vector>(&mut self, sim: &Simulation<V>) {
         let s = &sim.state;
         let p = &s.particles;
-        let depth = if V::DIM == 2 { sim.thickness } else { 1.0 };
+        let depth = sim.depth();
         let fluid: Vec<usize> = (0..s.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
         let total: f64 = fluid.iter().map(|&i| p.mass[i]).sum();
         let mean = fluid.iter().fold(V::ZERO, |a, &i| a + p.vel[i] * p.mass[i]) / total;
         // Peculiar velocities: about the mean of the particle's row across a wall-bounded axis (a
         // flow is not heat), about the mean of the box otherwise; each mean removes d degrees of
         // freedom.
-        let row = |i: usize| {
-            self.rows.map_or(0, |(axis, lo, width, n)| {
-                (((p.pos[i].get(axis) - lo) / width).floor().max(0.0) as usize).min(n - 1)
+        let row: Vec<usize> = fluid
+            .iter()
+            .map(|&i| {
+                self.rows.map_or(0, |(axis, lo, width, n)| {
+                    (((p.pos[i].get(axis) - lo) / width).floor().max(0.0) as usize).min(n - 1)
+                })
             })
-        };
+            .collect();
         let nrows = self.rows.map_or(1, |r| r.3);
         let mut row_sum = vec![(0.0, V::ZERO); nrows];
-        for &i in &fluid {
-            let r = &mut row_sum[row(i)];
-            r.0 += p.mass[i];
-            r.1 += p.vel[i] * p.mass[i];
+        for (&i, &r) in fluid.iter().zip(&row) {
+            row_sum[r].0 += p.mass[i];
+            row_sum[r].1 += p.vel[i] * p.mass[i];
         }
         let occupied = row_sum.iter().filter(|r| r.0 > 0.0).count();
         let row_mean: Vec<V> = row_sum.iter().map(|r| if r.0 > 0.0 { r.1 / r.0 } else { V::ZERO }).collect();
+        // Each fluid particle's velocity about its row's mean.
+        let peculiar: Vec<V> = fluid.iter().zip(&row).map(|(&i, &r)| p.vel[i] - row_mean[r]).collect();
         let dof = fluid.len().saturating_sub(occupied).max(1);
         let kt = self.kt;
-        let two_e: f64 = fluid.iter().map(|&i| p.mass[i] * (p.vel[i] - row_mean[row(i)]).length_squared()).sum();
+        let two_e: f64 = fluid.iter().zip(&peculiar).map(|(&i, u)| p.mass[i] * u.length_squared()).sum();
         let t_kin = two_e * depth / (V::DIM as f64 * dof as f64 * K_B);
         // Relative to the thermal momentum of the whole fluid, sqrt(N m k_B T).
         let momentum = (mean * total).length() / (total * kt).sqrt();
@@ -231,12 +238,11 @@ impl Thermometer {
         if sim.time < self.warmup {
             return;
         }
-        self.dt.push(sim.dt);
+        self.dt_sum += sim.dt;
         self.t_kin.push(t_kin);
         self.dof += dof as u64;
-        for &i in &fluid {
+        for (&i, &u) in fluid.iter().zip(&peculiar) {
             let scale = (p.mass[i] / kt).sqrt();
-            let u = p.vel[i] - row_mean[row(i)];
             self.speed2 += u.length_squared();
             for a in 0..V::DIM {
                 let x = u.get(a) * scale;
@@ -259,12 +265,16 @@ impl Thermometer {
         // e^{-i k x} once per axis and wave number, shared by that wave's velocity and density modes.
         let mut phase: Vec<(usize, f64, Waves)> = Vec::new();
         for m in &mut self.modes {
-            if !phase.iter().any(|(a, k, _)| *a == m.axis && *k == m.k) {
-                let lo = sim.domain_min.get(m.axis);
-                let w = fluid.iter().map(|&i| (m.k * (p.pos[i].get(m.axis) - lo)).sin_cos()).collect();
-                phase.push((m.axis, m.k, w));
-            }
-            let (_, _, waves) = phase.iter().find(|(a, k, _)| *a == m.axis && *k == m.k).expect("computed above");
+            let at = match phase.iter().position(|(a, k, _)| *a == m.axis && *k == m.k) {
+                Some(at) => at,
+                None => {
+                    let lo = sim.domain_min.get(m.axis);
+                    let w = fluid.iter().map(|&i| (m.k * (p.pos[i].get(m.axis) - lo)).sin_cos()).collect();
+                    phase.push((m.axis, m.k, w));
+                    phase.len() - 1
+                }
+            };
+            let waves = &phase[at].2;
             let (mut re, mut im) = (0.0, 0.0);
             for (&i, &(sin, cos)) in fluid.iter().zip(waves) {
                 let w = p.mass[i] * m.component.map_or(1.0, |c| p.vel[i].get(c));
@@ -298,7 +308,7 @@ impl Thermometer {
     /// density, and the Maxwell-Boltzmann (standard normal) density.
     pub fn histogram(&self) -> Vec<(f64, f64, f64)> {
         let width = 2.0 * HISTOGRAM_RANGE / HISTOGRAM_BINS as f64;
-        let total: u64 = self.count * self.s2.iter().filter(|s| **s > 0.0).count() as u64;
+        let total = self.count * self.dim as u64;
         (0..HISTOGRAM_BINS)
             .map(|b| {
                 let x = -HISTOGRAM_RANGE + (b as f64 + 0.5) * width;
@@ -333,7 +343,7 @@ impl Thermometer {
             (0..dim).map(|a| (self.s4[a] / count) / (self.s2[a] / count).powi(2) - 3.0).collect();
         let (d1, d2) = (self.density.0 / count, self.density.1 / count);
         let density_variance_ratio = d2 - d1 * d1;
-        let mean_dt = self.dt.iter().sum::<f64>() / self.dt.len().max(1) as f64;
+        let mean_dt = self.dt_sum / n.max(1) as f64;
         let modes = [true, false]
             .into_iter()
             .flat_map(|t| (1..=2).map(move |n| (t, n)))

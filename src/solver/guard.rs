@@ -116,13 +116,12 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
     let alpha = sim.partners.get(phase).map(|p| p.iter().map(|x| x.1).fold(0.0, f64::max)).unwrap_or(0.0);
     let stress = alpha / sim.kernel.h;
     if let Some(noise) = sim.dissipation.noise {
-        let volume = sim.spacing.powi(V::DIM as i32);
-        let sigma = (noise.kt / (bulk * volume) * sim.kernel.density_variance_factor(sim.spacing)).sqrt();
+        let sigma = sim.kernel.thermal_density_deviation(sim.spacing, noise.kt, bulk);
         return format!(
             "thermal density fluctuations are {:.2}% per particle (about 0.2 k_B T / (ρ0 c² V) in variance): \
              raise `sound_speed` (they fall as 1/c) or set `density_tolerance` in `run` to at least {:.1} %",
             100.0 * sigma,
-            700.0 * sigma
+            100.0 * crate::physics::kernels::THERMAL_DENSITY_DEVIATIONS * sigma
         );
     }
     if stress > bulk {

@@ -461,6 +461,16 @@ impl<V: Vector> Simulation<V> {
         (d.iterations, d.max_iterations, d.unconverged)
     }
 
+    /// What turns a mass into a real one: the out-of-plane thickness in 2D (masses are per unit
+    /// depth), 1 in 3D.
+    pub fn depth(&self) -> f64 {
+        if V::DIM == 2 {
+            self.thickness
+        } else {
+            1.0
+        }
+    }
+
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.state.particles.kind.iter().filter(|k| **k == Kind::Fluid).count()

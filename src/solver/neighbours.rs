@@ -287,6 +287,26 @@ impl<V: Vector> VerletList<V> {
         lower.chain(self.upper_of(i).map(move |u| (self.pairs[u][1] as usize, u)))
     }
 
+    /// `Σ` over particle `i`'s pairs of a per-pair quantity that acts on the pair's first particle
+    /// and, negated, on its second (a pair force or impulse), in the fixed gather order.
+    #[inline(always)]
+    pub fn gather_antisymmetric(&self, i: usize, per_pair: &[V]) -> V {
+        let mut f = V::ZERO;
+        for &u in self.lower_of(i) {
+            f -= per_pair[u as usize];
+        }
+        for u in self.upper_of(i) {
+            f += per_pair[u];
+        }
+        f
+    }
+
+    /// The number of particle `i`'s pairs.
+    #[inline(always)]
+    pub fn count_of(&self, i: usize) -> usize {
+        self.lower_of(i).len() + self.upper_of(i).len()
+    }
+
     /// The slot range of particle `i`'s upper pairs (partner `pairs[u][1] > i`).
     #[inline(always)]
     pub fn upper_of(&self, i: usize) -> std::ops::Range<usize> {

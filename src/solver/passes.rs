@@ -371,14 +371,7 @@ impl<V: Vector> Simulation<V> {
                 *a = V::ZERO;
                 return;
             }
-            let mut f = V::ZERO;
-            for &u in list.lower_of(i) {
-                f -= fpair[u as usize];
-            }
-            for u in list.upper_of(i) {
-                f += fpair[u];
-            }
-            let mut acc = f / mass[i];
+            let mut acc = list.gather_antisymmetric(i, fpair) / mass[i];
             if body {
                 acc += body_force::acceleration(phases[group[i] as usize].g);
             }

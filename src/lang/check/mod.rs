@@ -1422,23 +1422,21 @@ impl Cx {
         }
     }
 
-    /// Thermal density fluctuations per particle: `var(δρ/ρ) = k_B T / (ρ0 c² V)` times the kernel's
-    /// factor (`Kernel::density_variance_factor`, about 0.2). A run of many steps samples excursions of several standard deviations, so
-    /// the tolerance must exceed seven (the thermal box at 6.1 of them stopped after 10⁷ particle-steps).
+    /// Thermal density fluctuations per particle (`Kernel::thermal_density_deviation`): a run of
+    /// many steps samples excursions of several standard deviations, so the tolerance must leave
+    /// room for `THERMAL_DENSITY_DEVIATIONS` of them.
     fn thermal_density_rule(&mut self, scene: &Scene, t: &crate::lang::scene::Thermal) {
-        let dx = scene.particles.spacing;
+        use crate::physics::kernels::{Kernel, THERMAL_DENSITY_DEVIATIONS as N};
         let dim = scene.dim();
-        let kernel = crate::physics::kernels::Kernel::new(scene.particles.kernel, scene.particles.h(), dim);
-        let volume = dx.powi(dim as i32);
+        let kernel = Kernel::new(scene.particles.kernel, scene.particles.h(), dim);
         let depth = if dim == 2 { scene.particles.thickness } else { 1.0 };
-        let smoothing = kernel.density_variance_factor(dx);
+        let kt = crate::lower::timestep::K_B * t.temperature / depth;
         for p in &scene.phases {
-            let c2 = p.eos.sound_speed * p.eos.sound_speed;
-            let sigma =
-                (crate::lower::timestep::K_B * t.temperature / (p.density * c2 * volume * depth) * smoothing).sqrt();
+            let bulk = p.density * p.eos.sound_speed * p.eos.sound_speed;
+            let sigma = kernel.thermal_density_deviation(scene.particles.spacing, kt, bulk);
             let tolerance = scene.run.density_tolerance;
-            if 7.0 * sigma > tolerance {
-                let c = p.eos.sound_speed * 7.0 * sigma / tolerance;
+            if N * sigma > tolerance {
+                let c = p.eos.sound_speed * N * sigma / tolerance;
                 self.err(
                     Diagnostic::warning(
                         Code::ThermalDensityFluctuations,
@@ -1454,7 +1452,7 @@ impl Cx {
                     .with_help(format!(
                         "a long run will stop on a healthy fluctuation; raise `sound_speed` to at least {} (the fluctuations fall as 1/c), or set `density_tolerance` to at least {:.1} % in `run`",
                         fmt_si(c, Dim::VELOCITY),
-                        700.0 * sigma
+                        100.0 * N * sigma
                     )),
                 );
             }

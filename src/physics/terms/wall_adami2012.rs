@@ -7,6 +7,12 @@
 
 use crate::math::Vector;
 
+/// The no-slip velocity `ṽ_w = 2 v_wall - Σ v_f W / Σ W` from the sums `Σ W > 0` and `Σ v_f W`.
+#[inline(always)]
+pub fn no_slip_velocity<V: Vector>(v_wall: V, sum_w: f64, sum_vw: V) -> V {
+    v_wall * 2.0 - sum_vw / sum_w
+}
+
 /// Sums over one wall particle's fluid neighbours.
 #[derive(Copy, Clone, Debug, Default)]
 pub struct WallSums<V: Vector> {
@@ -41,7 +47,6 @@ impl<V: Vector> WallSums<V> {
         // zero. (A fluid in tension next to a free surface, p < 0 with Tait's p_b = 0, would
         // otherwise draw particles into the wall.)
         let p = ((self.pw + (g - a_wall).dot(self.rho_r_w)) / self.w).max(0.0);
-        let v = v_wall * 2.0 - self.vw / self.w;
-        Some((p, v))
+        Some((p, no_slip_velocity(v_wall, self.w, self.vw)))
     }
 }
