@@ -78,6 +78,38 @@ pub fn conditioned_inverse<V: Vector>(m: V::Mat) -> Option<V::Mat> {
     (V::mat_det(m).abs() > 1e-6 * trace.powi(V::DIM as i32)).then(|| V::mat_inverse(m))
 }
 
+/// Solves the `n × n` system `k x = b` (`n <= 6`) by Gaussian elimination with partial pivoting;
+/// `None` where a pivot falls below 1e-12 of the largest entry (singular).
+pub fn solve_small(k: &mut [[f64; 6]; 6], b: &mut [f64; 6], n: usize) -> Option<[f64; 6]> {
+    let scale = k.iter().take(n).flat_map(|r| r.iter().take(n)).fold(0.0_f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return None;
+    }
+    for c in 0..n {
+        let p = (c..n).max_by(|&x, &y| k[x][c].abs().total_cmp(&k[y][c].abs()))?;
+        if k[p][c].abs() < 1e-12 * scale {
+            return None;
+        }
+        k.swap(c, p);
+        b.swap(c, p);
+        let (pivot_row, rest) = k.split_at_mut(c + 1);
+        let pivot = &pivot_row[c];
+        for (r, row) in rest.iter_mut().take(n - c - 1).enumerate() {
+            let f = row[c] / pivot[c];
+            for (x, p) in row[c..n].iter_mut().zip(&pivot[c..n]) {
+                *x -= f * p;
+            }
+            b[c + 1 + r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 6];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|q| k[r][q] * x[q]).sum();
+        x[r] = (b[r] - s) / k[r][r];
+    }
+    Some(x)
+}
+
 impl Vector for DVec2 {
     const DIM: usize = 2;
     const ZERO: Self = DVec2::ZERO;

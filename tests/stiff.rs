@@ -158,3 +158,27 @@ fn the_energy_budget_closes_with_the_splitting_integrator() {
     assert!(dissipated > 0.0, "the implicit step dissipates: {dissipated}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The seed Poiseuille (L/40, Mach 0.1) to 12 s, every half second from 1 s: its rows slide past
+/// each other and past the walls' rows, and the standard viscous operator's shear viscosity
+/// between two rows depends on their offset, so the error drifts (with the transport velocity,
+/// measured 0.101% → 0.182% → 0.145%). The renormalised operator holds it flat (measured
+/// 0.145-0.160%), at a steady error the wall's no-slip extrapolation sets.
+#[test]
+fn the_renormalised_viscous_operator_holds_the_seed_poiseuille_flat_to_twelve_seconds() {
+    let band = |extra: &str| {
+        let l = splitting("scenarios/poiseuille.sdpd", extra, &[]);
+        let times: Vec<f64> = (2..=24).map(|k| 0.5 * k as f64).collect();
+        let (e, _, _) = run_to(&l, &times);
+        let e: Vec<f64> = e.iter().map(|e| e.l2_rel.unwrap()).collect();
+        (e.iter().copied().fold(f64::INFINITY, f64::min), e.iter().copied().fold(0.0, f64::max))
+    };
+    let renormalised = splitting("scenarios/poiseuille.sdpd", "viscous_operator renormalised", &[]);
+    assert!(sdpd::lower::summary::summary(&renormalised).contains("viscous_tensor"));
+    let ratio = viscous_limit(&splitting("scenarios/poiseuille.sdpd", "", &[])) / viscous_limit(&renormalised);
+    assert!((ratio - 1.1).abs() < 1e-12, "the viscous limit shrinks by the largest factor: {ratio}");
+    let (lo, hi) = band("transport_velocity on viscous_operator renormalised");
+    assert!(hi - lo <= 2.5e-4 && hi <= 1.7e-3, "renormalised: L2 error from {lo} to {hi}");
+    let (lo, hi) = band("transport_velocity on");
+    assert!(hi - lo >= 5e-4, "standard: L2 error from {lo} to {hi}, no drift to remove");
+}

@@ -169,6 +169,9 @@ pub struct Run {
     /// Transport-velocity formulation (Adami, Hu & Adams 2013): the background pressure moves
     /// the particles instead of entering the momentum equation.
     pub transport_velocity: bool,
+    /// Renormalised viscous operator (`viscous_operator renormalised`): exact for quadratic
+    /// velocity fields on any particle arrangement with a full support (physics.md).
+    pub renormalised_viscosity: bool,
     /// Stop conditions.
     pub stop_if: Vec<StopIf>,
     /// The statement.

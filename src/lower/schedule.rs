@@ -42,6 +42,8 @@ pub enum Field {
     TransportShift,
     /// BiCGSTAB's further vectors, with the walls inside the implicit system (4 × d f64).
     BicgstabVectors,
+    /// Each particle's viscous renormalisation tensor (d×d f64), also packed for the pair loop.
+    ViscousRenormalisation,
 }
 
 impl Field {
@@ -65,6 +67,7 @@ impl Field {
             Field::SolverVectors => 32 * dim + 8 + 8 * dim,
             Field::TransportShift => 8 * dim,
             Field::BicgstabVectors => 32 * dim,
+            Field::ViscousRenormalisation => 16 * dim * dim,
         }
     }
 
@@ -87,6 +90,7 @@ impl Field {
             Field::SolverVectors => "solver_vectors",
             Field::TransportShift => "transport_shift",
             Field::BicgstabVectors => "bicgstab_vectors",
+            Field::ViscousRenormalisation => "viscous_renormalisation",
         }
     }
 }
@@ -144,6 +148,9 @@ pub enum Stage {
     ColourGradient,
     /// Free surfaces: unit normals, curvature `κ = ∇·n̂` and the CSF force `-α κ n / ρ`.
     Curvature,
+    /// Each particle's viscous renormalisation tensor `A_i` from the fourth moment of its
+    /// neighbours, so that the viscous operator is exact for quadratic velocity fields.
+    ViscousRenormalisation,
     /// The fused pair loop over the force terms listed, gathered per particle.
     Forces(Vec<ForceTerm>),
     /// Transport velocity (Adami, Hu & Adams 2013): `-(p_b/m_i) Σ (V_i² + V_j²) W' e_ij`, the
@@ -172,6 +179,7 @@ impl Stage {
             Stage::Curvature => "curvature",
             Stage::Forces(_) => "forces",
             Stage::TransportVelocity => "transport_velocity",
+            Stage::ViscousRenormalisation => "viscous_tensor",
             Stage::Kick(_) => "kick",
             Stage::Dissipation(_) => "dissipation",
         }
@@ -197,6 +205,7 @@ impl Stage {
             Stage::KickDrift(_) | Stage::Kick(_) => vec![Field::HalfVelocity],
             Stage::Dissipation(_) => vec![Field::PairFriction, Field::SolverVectors],
             Stage::TransportVelocity => vec![Field::TransportShift],
+            Stage::ViscousRenormalisation => vec![Field::ViscousRenormalisation],
         }
     }
 
@@ -248,6 +257,9 @@ impl Schedule {
         }
         if rule_body_force(scene) {
             terms.push(ForceTerm::BodyForce);
+        }
+        if rule_viscous_renormalisation(scene) {
+            stages.push(Stage::ViscousRenormalisation);
         }
         stages.push(Stage::Forces(terms));
         if rule_transport_velocity(scene) {
@@ -355,6 +367,11 @@ impl ImplicitMethod {
 /// The transport velocity where the run asks for it.
 fn rule_transport_velocity(scene: &Scene) -> bool {
     scene.run.transport_velocity
+}
+
+/// The renormalised viscous operator where the run asks for it.
+fn rule_viscous_renormalisation(scene: &Scene) -> bool {
+    scene.run.renormalised_viscosity
 }
 
 /// Noise only with `thermal`.

@@ -183,6 +183,10 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             Stage::TransportVelocity => format!(
                 "fluid <- {sources}: background pressure moves the particles, x += (v + a_b dt/2) dt; the pressure term reads p - p_b  (Adami, Hu & Adams 2013)"
             ),
+            Stage::ViscousRenormalisation => format!(
+                "fluid <- {sources}: A_i with Σ_j w (W'/r) (e·A_i·e) r⊗r = -I, the viscous pair weights scaled by e·(A_i + A_j)·e/2 (faded out beyond |A - I| = {})",
+                crate::physics::terms::viscous::RENORMALISATION_FULL
+            ),
             Stage::Dissipation(terms) => {
                 let t: Vec<String> = terms.iter().map(|t| term_name(l, *t)).collect();
                 let method = crate::lower::schedule::ImplicitMethod::new(l.run.integrator, l.thermal.is_some());

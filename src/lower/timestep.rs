@@ -76,7 +76,13 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
     let mut limits = vec![(Limit::Acoustic, 0.25 * h / (c_max + v_max))];
     let nu_ratio = scene.phases.iter().map(|p| p.density / p.viscosity).fold(f64::INFINITY, f64::min);
     if nu_ratio.is_finite() {
-        limits.push((Limit::Viscous, 0.125 * h * h * nu_ratio));
+        // The renormalised operator scales pair weights by up to its largest factor.
+        let stiffer = if scene.run.renormalised_viscosity {
+            crate::physics::terms::viscous::RENORMALISATION_MAX_FACTOR
+        } else {
+            1.0
+        };
+        limits.push((Limit::Viscous, 0.125 * h * h * nu_ratio / stiffer));
     }
     let g = (0..scene.phases.len()).map(|p| scene.body_force_on(p).length()).fold(0.0, f64::max);
     if g > 0.0 {

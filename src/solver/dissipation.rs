@@ -20,8 +20,8 @@
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
-use crate::physics::terms::thermal_noise;
 use crate::physics::terms::wall_adami2012::no_slip_velocity;
+use crate::physics::terms::{thermal_noise, viscous};
 use rayon::prelude::*;
 
 /// Relative reduction of the residual's `M⁻¹` norm at which the iteration stops.
@@ -197,8 +197,14 @@ impl<V: Vector> Simulation<V> {
         let (list, dwr, wd) = (&self.list, &self.dwr, &self.wd);
         let st = &mut self.state;
         let (kind, ids, mass, v2, eta) = (&st.particles.kind, &st.particles.id, &st.particles.mass, &st.v2, &st.eta);
+        let (renorm, pos, cells) = (&st.renormalisation, &st.particles.pos, &self.cells);
         d.gamma.par_iter_mut().zip(list.pairs.par_iter()).zip(dwr.par_iter()).for_each(|((g, &[i, j]), &dwr)| {
             let (i, j) = (i as usize, j as usize);
+            let dwr = if renorm.is_empty() {
+                dwr
+            } else {
+                dwr * viscous::renormalisation(eta[i], eta[j], renorm[i], renorm[j], cells.delta(pos[i], pos[j]))
+            };
             *g = thermal_noise::friction(eta[i], eta[j], v2[i] + v2[j], dwr);
         });
         let gamma = &d.gamma;

@@ -77,6 +77,7 @@ impl<V: Vector> Simulation<V> {
         // With an implicit dissipative step the viscous pair force is not in the explicit pass:
         // its energy is counted by the step itself (`dissipation`).
         let explicit_viscous = !self.has_implicit_step();
+        let renorm = &s.renormalisation;
         // Per pair in parallel, then summed in pair order: the same total for any thread count.
         let per_pair: Vec<(f64, f64)> = list
             .pairs
@@ -85,6 +86,11 @@ impl<V: Vector> Simulation<V> {
             .map(|(&[i, j], &g)| {
                 let (i, j) = (i as usize, j as usize);
                 let visc = if explicit_viscous {
+                    let g = if renorm.is_empty() {
+                        g
+                    } else {
+                        g * viscous::renormalisation(eta[i], eta[j], renorm[i], renorm[j], cells.delta(pos[i], pos[j]))
+                    };
                     viscous::pair(viscous::pair_viscosity(eta[i], eta[j]), v2[i] + v2[j], g, vd[i] - vd[j])
                 } else {
                     V::ZERO

@@ -9,7 +9,7 @@ use crate::lower::schedule::ForceTerm;
 use crate::math::Vector;
 use crate::physics::terms::pressure_gradient::PressureGradient;
 use crate::physics::terms::surface_tension_csf::CsfSurfaceTension;
-use crate::physics::terms::viscous::Viscous;
+use crate::physics::terms::viscous::{RenormalisedViscous, Viscous};
 use crate::physics::terms::{Inputs, PairTerm};
 use rayon::prelude::*;
 
@@ -47,6 +47,10 @@ pub enum Forces<V: Vector> {
     Fluid(ForcePass<V, (PressureGradient, Viscous)>),
     /// Pressure, viscous and interface (CSF) forces.
     Capillary(ForcePass<V, ((PressureGradient, Viscous), CsfSurfaceTension)>),
+    /// Pressure and renormalised viscous forces.
+    FluidRenormalised(ForcePass<V, (PressureGradient, RenormalisedViscous)>),
+    /// Pressure, renormalised viscous and interface (CSF) forces.
+    CapillaryRenormalised(ForcePass<V, ((PressureGradient, RenormalisedViscous), CsfSurfaceTension)>),
     /// Pressure forces only (the viscous term is in the implicit dissipative step).
     Pressure(ForcePass<V, PressureGradient>),
     /// Pressure and interface forces (the viscous term is in the implicit dissipative step).
@@ -56,12 +60,19 @@ pub enum Forces<V: Vector> {
 impl<V: Vector> Forces<V> {
     /// The combination for the scheduled terms. Terms that are not pair terms (the body force) are
     /// applied per particle by the caller; those the solver does not run yet are refused before.
-    pub fn for_terms(terms: &[ForceTerm]) -> Self {
-        match (terms.contains(&ForceTerm::Viscous), terms.contains(&ForceTerm::SurfaceTension)) {
-            (true, true) => Forces::Capillary(ForcePass::new(((PressureGradient, Viscous), CsfSurfaceTension))),
-            (true, false) => Forces::Fluid(ForcePass::new((PressureGradient, Viscous))),
-            (false, true) => Forces::PressureCapillary(ForcePass::new((PressureGradient, CsfSurfaceTension))),
-            (false, false) => Forces::Pressure(ForcePass::new(PressureGradient)),
+    /// `renormalised` picks the renormalised viscous term.
+    pub fn for_terms(terms: &[ForceTerm], renormalised: bool) -> Self {
+        let viscous = terms.contains(&ForceTerm::Viscous);
+        match (viscous, terms.contains(&ForceTerm::SurfaceTension), renormalised) {
+            (true, true, false) => Forces::Capillary(ForcePass::new(((PressureGradient, Viscous), CsfSurfaceTension))),
+            (true, false, false) => Forces::Fluid(ForcePass::new((PressureGradient, Viscous))),
+            (true, true, true) => Forces::CapillaryRenormalised(ForcePass::new((
+                (PressureGradient, RenormalisedViscous),
+                CsfSurfaceTension,
+            ))),
+            (true, false, true) => Forces::FluidRenormalised(ForcePass::new((PressureGradient, RenormalisedViscous))),
+            (false, true, _) => Forces::PressureCapillary(ForcePass::new((PressureGradient, CsfSurfaceTension))),
+            (false, false, _) => Forces::Pressure(ForcePass::new(PressureGradient)),
         }
     }
 
@@ -78,6 +89,8 @@ impl<V: Vector> Forces<V> {
         match self {
             Forces::Fluid(p) => p.run(x, pos, list, dwr, cells, fpair),
             Forces::Capillary(p) => p.run(x, pos, list, dwr, cells, fpair),
+            Forces::FluidRenormalised(p) => p.run(x, pos, list, dwr, cells, fpair),
+            Forces::CapillaryRenormalised(p) => p.run(x, pos, list, dwr, cells, fpair),
             Forces::Pressure(p) => p.run(x, pos, list, dwr, cells, fpair),
             Forces::PressureCapillary(p) => p.run(x, pos, list, dwr, cells, fpair),
         }
@@ -88,6 +101,8 @@ impl<V: Vector> Forces<V> {
         match self {
             Forces::Fluid(p) => p.packed_bytes(),
             Forces::Capillary(p) => p.packed_bytes(),
+            Forces::FluidRenormalised(p) => p.packed_bytes(),
+            Forces::CapillaryRenormalised(p) => p.packed_bytes(),
             Forces::Pressure(p) => p.packed_bytes(),
             Forces::PressureCapillary(p) => p.packed_bytes(),
         }

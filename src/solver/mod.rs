@@ -97,6 +97,8 @@ pub struct State<V: Vector> {
     pub surface_acc: Vec<V>,
     /// The background pressure's acceleration of the transport velocity (transport velocity only).
     pub shift: Vec<V>,
+    /// Each particle's viscous renormalisation tensor (renormalised viscous operator only).
+    pub renormalisation: Vec<V::Mat>,
 }
 
 impl<V: Vector> State<V> {
@@ -118,6 +120,7 @@ impl<V: Vector> State<V> {
             permute(v, perm);
         }
         permute(&mut self.stress_v2, perm);
+        permute(&mut self.renormalisation, perm);
     }
 
     /// Number of particles.
@@ -267,6 +270,7 @@ impl<V: Vector> Simulation<V> {
         let capillary = scheduled(&Stage::ColourGradient);
         let free_surface = scheduled(&Stage::Curvature);
         let transport = scheduled(&Stage::TransportVelocity);
+        let renormalised = scheduled(&Stage::ViscousRenormalisation);
         let stress = terms.contains(&ForceTerm::SurfaceTension);
         let mut partners: Partners = vec![Vec::new(); l.phases.len()];
         for &(a, b, alpha) in &l.surface_tension {
@@ -292,6 +296,7 @@ impl<V: Vector> Simulation<V> {
             surface_normal: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
             surface_acc: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
             shift: if transport { vec![V::ZERO; n] } else { Vec::new() },
+            renormalisation: if renormalised { vec![V::MAT_IDENTITY; n] } else { Vec::new() },
         };
         let static_limits: Vec<(Limit, f64)> = l
             .time_step
@@ -334,7 +339,7 @@ impl<V: Vector> Simulation<V> {
             stages: l.schedule.stages.clone(),
             body_force,
             partners,
-            forces: Forces::for_terms(terms),
+            forces: Forces::for_terms(terms, renormalised),
             cells,
             list: VerletList::new(skin),
             wd: Vec::new(),
@@ -447,6 +452,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::Curvature => self.curvature(),
                 Stage::Forces(_) => self.forces(),
                 Stage::TransportVelocity => self.transport_velocity(),
+                Stage::ViscousRenormalisation => self.viscous_renormalisation(),
                 Stage::Kick(_) => self.kick(0.5 * dt),
                 Stage::Dissipation(_) => self.dissipation(dt),
             }
@@ -477,7 +483,7 @@ impl<V: Vector> Simulation<V> {
         let d = V::DIM;
         let s = &self.state;
         let optional = s.drho.capacity() * 8
-            + s.stress_v2.capacity() * std::mem::size_of::<V::Mat>()
+            + (s.stress_v2.capacity() + s.renormalisation.capacity()) * std::mem::size_of::<V::Mat>()
             + (s.colour.capacity() + s.surface_normal.capacity() + s.surface_acc.capacity()) * 8 * d;
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
         let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)

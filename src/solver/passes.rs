@@ -6,6 +6,7 @@ use crate::lower::particles::Kind;
 use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
+use crate::physics::terms::viscous::FourthMoment;
 use crate::physics::terms::wall_adami2012::WallSums;
 use crate::physics::terms::{body_force, colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
 use rayon::prelude::*;
@@ -383,11 +384,42 @@ impl<V: Vector> Simulation<V> {
         });
     }
 
+    /// Each fluid particle's viscous renormalisation tensor (`viscous::FourthMoment`) over all its
+    /// neighbours, fluid and wall, with the weights the viscous term gives them,
+    /// `w_ij = (V_i² + V_j²) / (2 V_i)`. Walls keep the identity: a wall pair takes its fluid
+    /// particle's tensor.
+    pub(super) fn viscous_renormalisation(&mut self) {
+        let (list, dwr, cells) = (&self.list, &self.dwr, &self.cells);
+        let st = &mut self.state;
+        let (kind, pos, v2) = (&st.particles.kind, &st.particles.pos, &st.v2);
+        st.renormalisation.par_iter_mut().enumerate().for_each(|(i, a)| {
+            if kind[i] != Kind::Fluid {
+                *a = V::MAT_IDENTITY;
+                return;
+            }
+            let vi = v2[i].sqrt();
+            let mut m = FourthMoment::default();
+            for (j, u) in list.partners(i) {
+                if dwr[u] != 0.0 {
+                    m.add(cells.delta(pos[i], pos[j]), (v2[i] + v2[j]) / (2.0 * vi) * dwr[u]);
+                }
+            }
+            *a = m.tensor::<V>();
+        });
+    }
+
     /// The scheduled pair terms, fused into one pass over the pairs, then each fluid particle
     /// gathers its pair forces in a fixed order and adds the body force.
     pub(super) fn forces(&mut self) {
         let st = &self.state;
-        let x = Inputs { pv2: &st.pv2, v2: &st.v2, vdis: &st.vdis, eta: &st.eta, stress_v2: &st.stress_v2 };
+        let x = Inputs {
+            pv2: &st.pv2,
+            v2: &st.v2,
+            vdis: &st.vdis,
+            eta: &st.eta,
+            stress_v2: &st.stress_v2,
+            renormalisation: &st.renormalisation,
+        };
         self.forces.run(&x, &st.particles.pos, &self.list, &self.dwr, &self.cells, &mut self.fpair);
         let (list, fpair, phases, body) = (&self.list, &self.fpair, &self.phases, self.body_force);
         let st = &mut self.state;

@@ -1132,7 +1132,15 @@ impl Cx {
         let b = self.block(
             "run",
             settings,
-            &["until", "time_step", "integrator", "density", "density_tolerance", "transport_velocity"],
+            &[
+                "until",
+                "time_step",
+                "integrator",
+                "density",
+                "density_tolerance",
+                "transport_velocity",
+                "viscous_operator",
+            ],
         );
         let until = match b.get("until") {
             Some(s) => self.positive("until", &s.value, Dim::TIME),
@@ -1236,6 +1244,12 @@ impl Cx {
             Some(s) => self.word("transport_velocity", &s.value, &["off", "on"], Code::UnknownChoice).map(|i| i == 1),
             None => Some(false),
         };
+        let renormalised_viscosity = match b.get("viscous_operator") {
+            Some(s) => self
+                .word("viscous_operator", &s.value, &["standard", "renormalised"], Code::UnknownChoice)
+                .map(|i| i == 1),
+            None => Some(false),
+        };
         Some(Run {
             until: until?,
             time_step: time_step?,
@@ -1243,6 +1257,7 @@ impl Cx {
             density: density?,
             density_tolerance: tol?,
             transport_velocity: transport_velocity?,
+            renormalised_viscosity: renormalised_viscosity?,
             stop_if,
             origin: st.span,
         })

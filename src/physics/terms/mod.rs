@@ -31,6 +31,8 @@ pub struct Inputs<'a, V: Vector> {
     pub eta: &'a [f64],
     /// `Π V²`, where the interface stress is scheduled (empty otherwise).
     pub stress_v2: &'a [V::Mat],
+    /// Each particle's viscous renormalisation tensor, where scheduled (empty otherwise).
+    pub renormalisation: &'a [V::Mat],
 }
 
 /// A pair force term: what it reads of a particle, and the force of one pair.
@@ -77,13 +79,21 @@ pub(crate) mod test_support {
         pub vdis: Vec<DVec2>,
         pub eta: Vec<f64>,
         pub stress_v2: Vec<glam::DMat2>,
+        pub renormalisation: Vec<glam::DMat2>,
     }
 
     impl Fields {
         /// Two particles with random values.
         pub fn random(seed: u64) -> Fields {
             let mut s = seed;
-            let mut f = Fields { pv2: vec![], v2: vec![], vdis: vec![], eta: vec![], stress_v2: vec![] };
+            let mut f = Fields {
+                pv2: vec![],
+                v2: vec![],
+                vdis: vec![],
+                eta: vec![],
+                stress_v2: vec![],
+                renormalisation: vec![],
+            };
             for _ in 0..2 {
                 f.pv2.push(rnd(&mut s));
                 f.v2.push(0.5 + rnd(&mut s));
@@ -91,13 +101,22 @@ pub(crate) mod test_support {
                 f.eta.push(0.1 + rnd(&mut s));
                 let (a, b, c) = (rnd(&mut s), rnd(&mut s), rnd(&mut s));
                 f.stress_v2.push(glam::DMat2::from_cols(DVec2::new(a, b), DVec2::new(b, c)));
+                let (a, b, c) = (1.0 + 0.1 * rnd(&mut s), 0.05 * rnd(&mut s), 1.0 - 0.1 * rnd(&mut s));
+                f.renormalisation.push(glam::DMat2::from_cols(DVec2::new(a, b), DVec2::new(b, c)));
             }
             f
         }
 
         /// The view.
         pub fn inputs(&self) -> Inputs<'_, DVec2> {
-            Inputs { pv2: &self.pv2, v2: &self.v2, vdis: &self.vdis, eta: &self.eta, stress_v2: &self.stress_v2 }
+            Inputs {
+                pv2: &self.pv2,
+                v2: &self.v2,
+                vdis: &self.vdis,
+                eta: &self.eta,
+                stress_v2: &self.stress_v2,
+                renormalisation: &self.renormalisation,
+            }
         }
     }
 

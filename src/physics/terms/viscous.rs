@@ -3,9 +3,130 @@
 //! `η̄ = 2 η_i η_j / (η_i + η_j)`, which keeps shear stress continuous across an interface.
 //! Since `W' <= 0` it slows `i` when it is faster than `j`. Wall particles carry `η = 0` and take
 //! their fluid partner's viscosity.
+//!
+//! Renormalised (`run { viscous_operator renormalised }`): each pair's `W'/r` is scaled by
+//! `c_ij = ½ e_ij·(A_i + A_j)·e_ij` (a wall pair takes its fluid particle's `A`), with the
+//! symmetric `A_i` that makes the particle's operator exact for every quadratic velocity field:
+//! `Σ_j w_ij (W'_ij/r_ij) (e_ij·A_i·e_ij) r_ij ⊗ r_ij = -I`, `w_ij = (V_i² + V_j²)/(2 V_i)`.
+//! The pair weight stays symmetric, so momentum is conserved and the noise (which takes the same
+//! friction) keeps fluctuation-dissipation. Why: on a lattice whose rows slide past each other
+//! (every laminar shear flow), the standard operator's shear viscosity between two rows depends
+//! on their offset, by 0.13% peak to peak for the quintic at `h = dx` (rows one spacing apart;
+//! 0.05% two apart), and a Poiseuille flow samples those offsets as its rows slide: the flux drifts
+//! by ~0.1% over the seconds a row takes to slide a spacing. The per-particle renormalisation
+//! removes that to the order of the offset's change from one row to the next.
 
 use super::{Inputs, PairTerm};
 use crate::math::Vector;
+
+/// Where the renormalisation would move a particle's operator by more than this (Frobenius norm of
+/// `A - I`) it fades out, linearly to none at twice this: a truncated support (a free surface) or a
+/// disordered neighbourhood is not what it corrects, and an uncapped `A` would raise the
+/// viscous stiffness there. The largest factor it applies is therefore `1 + RENORMALISATION_FULL`.
+pub const RENORMALISATION_FULL: f64 = 0.1;
+
+/// The largest pair factor `c_ij` the renormalisation applies: the viscous time-step limit
+/// shrinks by it.
+pub const RENORMALISATION_MAX_FACTOR: f64 = 1.0 + RENORMALISATION_FULL;
+
+/// The entries `(a, b)`, `a <= b`, of a symmetric tensor in dimension `dim`.
+fn voigt(dim: usize) -> &'static [(usize, usize)] {
+    if dim == 2 {
+        &[(0, 0), (1, 1), (0, 1)]
+    } else {
+        &[(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
+    }
+}
+
+/// The fourth moment `K_pq = Σ_j w_ij (W'/r) r_a r_b r_c r_d / r²` of one particle's neighbours
+/// (`p = (a, b)`, `q = (c, d)`, off-diagonal `q` counted twice), from which its renormalisation
+/// tensor is solved.
+#[derive(Clone, Debug, Default)]
+pub struct FourthMoment {
+    k: [[f64; 6]; 6],
+}
+
+impl FourthMoment {
+    /// Adds neighbour `j` at `d = r_i - r_j` with `weight = w_ij W'_ij / r_ij`.
+    #[inline(always)]
+    pub fn add<V: Vector>(&mut self, d: V, weight: f64) {
+        let s = weight / d.length_squared();
+        if V::DIM == 2 {
+            let (x, y) = (d.get(0), d.get(1));
+            self.accumulate::<3, 2>([x * x, y * y, x * y, 0.0, 0.0, 0.0], s);
+        } else {
+            let (x, y, z) = (d.get(0), d.get(1), d.get(2));
+            self.accumulate::<6, 3>([x * x, y * y, z * z, y * z, x * z, x * y], s);
+        }
+    }
+
+    /// `K_pq += s prod_p prod_q`, the off-diagonal `q` (from `D` on) counted twice: they stand for
+    /// two entries of `A`.
+    #[inline(always)]
+    fn accumulate<const N: usize, const D: usize>(&mut self, prod: [f64; 6], s: f64) {
+        for (row, &pp) in self.k.iter_mut().zip(&prod).take(N) {
+            let sp = s * pp;
+            for (q, (k, &pq)) in row.iter_mut().zip(&prod).take(N).enumerate() {
+                let twice = if q < D { 1.0 } else { 2.0 };
+                *k += sp * pq * twice;
+            }
+        }
+    }
+
+    /// The renormalisation tensor `A` (faded towards `I` where far from it, see
+    /// [`RENORMALISATION_FULL`]); `I` where the system is singular.
+    pub fn tensor<V: Vector>(&self) -> V::Mat {
+        let v = voigt(V::DIM);
+        let n = v.len();
+        let mut k = self.k;
+        let mut rhs = [0.0; 6];
+        for (p, &(a, b)) in v.iter().enumerate() {
+            rhs[p] = if a == b { -1.0 } else { 0.0 };
+        }
+        let Some(x) = crate::math::solve_small(&mut k, &mut rhs, n) else { return V::MAT_IDENTITY };
+        let deviation = v
+            .iter()
+            .enumerate()
+            .map(|(p, &(a, b))| {
+                let e = x[p] - if a == b { 1.0 } else { 0.0 };
+                if a == b {
+                    e * e
+                } else {
+                    2.0 * e * e
+                }
+            })
+            .sum::<f64>()
+            .sqrt();
+        let share = ((2.0 * RENORMALISATION_FULL - deviation) / RENORMALISATION_FULL).clamp(0.0, 1.0);
+        let unit = |a: usize| {
+            let mut e = V::ZERO;
+            e.set(a, 1.0);
+            e
+        };
+        let mut m = V::MAT_IDENTITY;
+        for (p, &(a, b)) in v.iter().enumerate() {
+            let e = (x[p] - if a == b { 1.0 } else { 0.0 }) * share;
+            let t = if a == b { unit(a).outer(unit(a)) } else { unit(a).outer(unit(b)) + unit(b).outer(unit(a)) };
+            m = m + t * e;
+        }
+        m
+    }
+}
+
+/// The pair factor `c_ij` from the two particles' tensors at `d = r_i - r_j`; a wall (`η = 0`)
+/// takes its fluid partner's.
+#[inline(always)]
+pub fn renormalisation<V: Vector>(eta_i: f64, eta_j: f64, a_i: V::Mat, a_j: V::Mat, d: V) -> f64 {
+    let q = |m: V::Mat| d.dot(V::mat_mul(m, d));
+    let r2 = d.length_squared();
+    if eta_j == 0.0 {
+        q(a_i) / r2
+    } else if eta_i == 0.0 {
+        q(a_j) / r2
+    } else {
+        0.5 * (q(a_i) + q(a_j)) / r2
+    }
+}
 
 /// Harmonic mean of two viscosities.
 #[inline(always)]
@@ -56,6 +177,30 @@ impl<V: Vector> PairTerm<V> for Viscous {
     }
 }
 
+/// The values of one particle the renormalised viscous term reads.
+#[derive(Copy, Clone, Debug)]
+pub struct RenormalisedValues<V: Vector> {
+    plain: ViscousValues<V>,
+    a: V::Mat,
+}
+
+/// The viscous term with the renormalised pair weights; reads also each particle's `A`.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct RenormalisedViscous;
+
+impl<V: Vector> PairTerm<V> for RenormalisedViscous {
+    type Packed = RenormalisedValues<V>;
+    #[inline(always)]
+    fn pack(&self, x: &Inputs<V>, i: usize) -> RenormalisedValues<V> {
+        RenormalisedValues { plain: Viscous.pack(x, i), a: x.renormalisation[i] }
+    }
+    #[inline(always)]
+    fn pair(&self, a: &RenormalisedValues<V>, b: &RenormalisedValues<V>, dr: V, dw_over_r: f64) -> V {
+        let c = renormalisation(a.plain.eta, b.plain.eta, a.a, b.a, dr);
+        Viscous.pair(&a.plain, &b.plain, dr, dw_over_r * c)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,5 +223,94 @@ mod tests {
     #[test]
     fn no_force_between_equal_velocities() {
         assert_eq!(pair(1.0, 1.0, -1.0, DVec2::ZERO), DVec2::ZERO);
+    }
+
+    #[test]
+    fn renormalised_antisymmetric() {
+        assert_antisymmetric(RenormalisedViscous);
+    }
+
+    /// The moment of particle `i` at the origin of a square lattice of spacing 1 whose rows `y = n`
+    /// are shifted by `n δ` (rows sliding past each other), the weights those of uniform volumes.
+    fn lattice_moment(shift: f64, keep: impl Fn(DVec2) -> bool) -> (FourthMoment, Vec<(DVec2, f64)>) {
+        use crate::physics::kernels::{Kernel, KernelKind};
+        let kernel = Kernel::new(KernelKind::Quintic, 1.0, 2);
+        let (mut m, mut pairs) = (FourthMoment::default(), Vec::new());
+        for n in -4..=4 {
+            for k in -6..=6 {
+                let rj = DVec2::new(k as f64 + shift * n as f64, n as f64);
+                let d = -rj;
+                let r = d.length();
+                if r == 0.0 || r >= kernel.support() || !keep(rj) {
+                    continue;
+                }
+                let (_, g) = kernel.w_and_dw_over_r(r);
+                m.add(d, g);
+                pairs.push((d, g));
+            }
+        }
+        (m, pairs)
+    }
+
+    #[test]
+    fn the_renormalised_operator_is_exact_for_quadratics_where_rows_slide() {
+        for shift in [0.0, 0.13, 0.31, 0.5] {
+            let (m, pairs) = lattice_moment(shift, |_| true);
+            let a: glam::DMat2 = m.tensor::<DVec2>();
+            let (mut plain, mut renorm) = (glam::DMat2::ZERO, glam::DMat2::ZERO);
+            for &(d, g) in &pairs {
+                plain += d.outer(d) * g;
+                renorm += d.outer(d) * (g * d.dot(a * d) / d.length_squared());
+            }
+            let err = |m: glam::DMat2| {
+                (m + glam::DMat2::IDENTITY).to_cols_array().iter().map(|v| v.abs()).fold(0.0, f64::max)
+            };
+            assert!(err(renorm) < 1e-12, "shift {shift}: {renorm:?}");
+            if shift > 0.0 {
+                // The standard operator's second moment depends on the rows' offset.
+                let (m0, _) = lattice_moment(0.0, |_| true);
+                let a0: glam::DMat2 = m0.tensor::<DVec2>();
+                assert!((a.col(1).y - a0.col(1).y).abs() > 1e-4, "shift {shift}: {a:?} vs {a0:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_truncated_support_is_left_alone() {
+        // Half the neighbours (a free surface): the solve would double the weights; it fades out.
+        let (m, _) = lattice_moment(0.0, |r| r.y <= 0.0);
+        let a: glam::DMat2 = m.tensor::<DVec2>();
+        assert_eq!(a, glam::DMat2::IDENTITY);
+        let d = DVec2::new(0.3, 0.7);
+        assert_eq!(renormalisation(1.0, 0.0, a, glam::DMat2::ZERO, d), 1.0);
+    }
+
+    #[test]
+    fn the_renormalisation_is_exact_in_3d_between_sliding_layers() {
+        use crate::physics::kernels::{Kernel, KernelKind};
+        use glam::{DMat3, DVec3};
+        let kernel = Kernel::new(KernelKind::Quintic, 1.0, 3);
+        let (mut m, mut pairs) = (FourthMoment::default(), Vec::new());
+        for n in -4..=4 {
+            for k in -6..=6 {
+                for l in -6..=6 {
+                    let rj = DVec3::new(k as f64 + 0.23 * n as f64, l as f64 - 0.11 * n as f64, n as f64);
+                    let r = rj.length();
+                    if r > 0.0 && r < kernel.support() {
+                        let (_, g) = kernel.w_and_dw_over_r(r);
+                        m.add(-rj, g);
+                        pairs.push((-rj, g));
+                    }
+                }
+            }
+        }
+        let a: DMat3 = m.tensor::<DVec3>();
+        let mut renorm = DMat3::ZERO;
+        for &(d, g) in &pairs {
+            renorm += d.outer(d) * (g * d.dot(a * d) / d.length_squared());
+        }
+        let err = (renorm + DMat3::IDENTITY).to_cols_array().iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(err < 1e-12, "{renorm:?}");
+        assert!(a != DMat3::IDENTITY);
     }
 }
