@@ -135,6 +135,87 @@ impl Shape {
     }
 }
 
+impl Shape {
+    /// The signed distance to the shape's boundary (negative inside) and its gradient, the unit
+    /// normal pointing out of the shape. Exact for the primitives; for unions and differences the
+    /// usual min / max combination, exact near the boundary of one member. `None` for
+    /// `everywhere`, which has no boundary.
+    pub fn signed_distance(&self, p: DVec3, dim: usize) -> Option<(f64, DVec3)> {
+        let axis = |a: usize, s: f64| {
+            let mut e = DVec3::ZERO;
+            e[a] = s;
+            e
+        };
+        let flat = |v: DVec3| if dim == 2 { DVec3::new(v.x, v.y, 0.0) } else { v };
+        match self {
+            Shape::HalfSpace { axis: a, below, at } => {
+                Some(if *below { (p[*a] - at, axis(*a, 1.0)) } else { (at - p[*a], axis(*a, -1.0)) })
+            }
+            Shape::Box { min, max } => {
+                // Per axis the signed distance to the nearer face.
+                let (mut outside, mut inside) = (DVec3::ZERO, (f64::NEG_INFINITY, DVec3::ZERO));
+                for a in 0..dim {
+                    let (lo, hi) = (min[a] - p[a], p[a] - max[a]);
+                    let (d, n) = if lo > hi { (lo, axis(a, -1.0)) } else { (hi, axis(a, 1.0)) };
+                    outside[a] = d.max(0.0) * n[a];
+                    if d > inside.0 {
+                        inside = (d, n);
+                    }
+                }
+                let o = outside.length();
+                Some(if o > 0.0 { (o, outside / o) } else { inside })
+            }
+            Shape::Ball { center, radius } => {
+                let d = flat(p - *center);
+                let r = d.length();
+                Some((r - radius, if r > 0.0 { d / r } else { axis(0, 1.0) }))
+            }
+            Shape::Polygon(v) => {
+                let q = DVec2::new(p.x, p.y);
+                let n = v.len();
+                let (mut best, mut closest) = (f64::INFINITY, q);
+                for i in 0..n {
+                    let (a, b) = (v[i], v[(i + 1) % n]);
+                    let ab = b - a;
+                    let t = if ab.length_squared() > 0.0 {
+                        ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let c = a + ab * t;
+                    let d = (q - c).length();
+                    if d < best {
+                        (best, closest) = (d, c);
+                    }
+                }
+                if !best.is_finite() || best == 0.0 {
+                    return None;
+                }
+                let out = (q - closest) / best;
+                Some(if polygon_contains(v, q) {
+                    (-best, DVec3::new(-out.x, -out.y, 0.0))
+                } else {
+                    (best, DVec3::new(out.x, out.y, 0.0))
+                })
+            }
+            Shape::Everywhere => None,
+            Shape::Union(s) => s.iter().filter_map(|s| s.signed_distance(p, dim)).min_by(|a, b| a.0.total_cmp(&b.0)),
+            Shape::Difference(s) => {
+                let (first, rest) = s.split_first()?;
+                let mut best = first.signed_distance(p, dim)?;
+                for r in rest {
+                    if let Some((d, n)) = r.signed_distance(p, dim) {
+                        if -d > best.0 {
+                            best = (-d, -n);
+                        }
+                    }
+                }
+                Some(best)
+            }
+        }
+    }
+}
+
 /// Even-odd point-in-polygon test.
 fn polygon_contains(v: &[DVec2], p: DVec2) -> bool {
     let mut inside = false;
@@ -170,5 +251,24 @@ mod tests {
         let h = Shape::HalfSpace { axis: 1, below: true, at: 0.0 };
         assert!(h.contains(DVec3::new(3.0, -0.1, 0.0), 2));
         assert!(!h.contains(DVec3::new(3.0, 0.1, 0.0), 2));
+    }
+
+    #[test]
+    fn signed_distances_and_normals() {
+        let close = |a: (f64, DVec3), d: f64, n: DVec3| (a.0 - d).abs() < 1e-12 && (a.1 - n).length() < 1e-12;
+        let below = Shape::HalfSpace { axis: 1, below: true, at: 0.0 };
+        assert!(close(below.signed_distance(DVec3::new(3.0, -0.25, 0.0), 2).unwrap(), -0.25, DVec3::Y));
+        let above = Shape::HalfSpace { axis: 1, below: false, at: 1.0 };
+        assert!(close(above.signed_distance(DVec3::new(0.0, 1.5, 0.0), 2).unwrap(), -0.5, -DVec3::Y));
+        let ball = Shape::Ball { center: DVec3::new(1.0, 1.0, 0.0), radius: 0.5 };
+        assert!(close(ball.signed_distance(DVec3::new(1.2, 1.0, 0.0), 2).unwrap(), -0.3, DVec3::X));
+        let b = Shape::Box { min: DVec3::ZERO, max: DVec3::new(1.0, 2.0, 0.0) };
+        assert!(close(b.signed_distance(DVec3::new(0.9, 1.0, 0.0), 2).unwrap(), -0.1, DVec3::X));
+        assert!(close(b.signed_distance(DVec3::new(1.3, 2.4, 0.0), 2).unwrap(), 0.5, DVec3::new(0.6, 0.8, 0.0)));
+        let tri = Shape::Polygon(vec![DVec2::ZERO, DVec2::new(2.0, 0.0), DVec2::new(0.0, 2.0)]);
+        assert!(close(tri.signed_distance(DVec3::new(0.5, 0.1, 0.0), 2).unwrap(), -0.1, -DVec3::Y));
+        let ring = Shape::Difference(vec![b, Shape::Ball { center: DVec3::new(0.5, 1.0, 0.0), radius: 0.2 }]);
+        assert!(close(ring.signed_distance(DVec3::new(0.5, 1.3, 0.0), 2).unwrap(), -0.1, -DVec3::Y));
+        assert!(Shape::Everywhere.signed_distance(DVec3::ZERO, 2).is_none());
     }
 }

@@ -182,3 +182,17 @@ fn the_renormalised_viscous_operator_holds_the_seed_poiseuille_flat_to_twelve_se
     let (lo, hi) = band("transport_velocity on");
     assert!(hi - lo >= 5e-4, "standard: L2 error from {lo} to {hi}, no drift to remove");
 }
+
+/// Couette at L/40 (splitting integrator, a moving wall inside the implicit system): Adami's
+/// reflection leaves a slip, the linear extrapolation to each wall particle's depth is exact for
+/// the linear profile (measured here 0.0129% against 0.0091%; stepping to each output, as
+/// `sdpd run` does, 0.0113% against 0.0068%). What remains is the bulk's.
+#[test]
+fn linear_no_slip_removes_most_of_the_couette_error() {
+    let error = |extra: &str| {
+        let l = splitting("scenarios/couette.sdpd", extra, &[]);
+        run_to(&l, &[1.0]).0[0].l2_rel.unwrap()
+    };
+    let (adami, linear) = (error(""), error("no_slip linear"));
+    assert!(linear <= 0.8 * adami, "linear {linear}, Adami {adami}");
+}

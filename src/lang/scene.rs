@@ -172,6 +172,9 @@ pub struct Run {
     /// Renormalised viscous operator (`viscous_operator renormalised`): exact for quadratic
     /// velocity fields on any particle arrangement with a full support (physics.md).
     pub renormalised_viscosity: bool,
+    /// Linear no-slip extrapolation (`no_slip linear`): a wall particle's velocity is the fluid's
+    /// extrapolated linearly through the wall surface to its depth (physics.md).
+    pub linear_no_slip: bool,
     /// Stop conditions.
     pub stop_if: Vec<StopIf>,
     /// The statement.

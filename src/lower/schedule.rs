@@ -44,6 +44,8 @@ pub enum Field {
     BicgstabVectors,
     /// Each particle's viscous renormalisation tensor (d×d f64), also packed for the pair loop.
     ViscousRenormalisation,
+    /// Each wall particle's linear no-slip scale `β`, and its depth and surface normal (f64, d f64).
+    NoSlipScale,
 }
 
 impl Field {
@@ -68,6 +70,7 @@ impl Field {
             Field::TransportShift => 8 * dim,
             Field::BicgstabVectors => 32 * dim,
             Field::ViscousRenormalisation => 16 * dim * dim,
+            Field::NoSlipScale => 16 + 8 * dim,
         }
     }
 
@@ -91,8 +94,19 @@ impl Field {
             Field::TransportShift => "transport_shift",
             Field::BicgstabVectors => "bicgstab_vectors",
             Field::ViscousRenormalisation => "viscous_renormalisation",
+            Field::NoSlipScale => "no_slip_scale",
         }
     }
+}
+
+/// How a wall particle's no-slip velocity follows the fluid's.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum NoSlip {
+    /// `ṽ_w = 2 v_wall - Σ W v_f / Σ W` (Adami, Hu & Adams 2012).
+    Adami,
+    /// `ṽ_w = v_wall - β (Σ W v_f / Σ W - v_wall)`, `β` the wall particle's depth over the fluid's
+    /// mean distance from the surface: the fluid's velocity extrapolated linearly.
+    Linear,
 }
 
 /// The force terms of the momentum equation (physics.md), one file each in the solver.
@@ -142,8 +156,9 @@ pub enum Stage {
     Continuity,
     /// Pressure from density, per phase.
     EquationOfState,
-    /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours.
-    WallExtrapolation,
+    /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours, the velocity
+    /// as Adami's reflection or extrapolated linearly to each wall particle's depth.
+    WallExtrapolation(NoSlip),
     /// `∇C^{kl}` per pair of phases (or against empty space), then the interface stress Π.
     ColourGradient,
     /// Free surfaces: unit normals, curvature `κ = ∇·n̂` and the CSF force `-α κ n / ρ`.
@@ -174,7 +189,7 @@ impl Stage {
             Stage::DensitySummation => "density_summation",
             Stage::Continuity => "continuity",
             Stage::EquationOfState => "equation_of_state",
-            Stage::WallExtrapolation => "wall_extrapolation",
+            Stage::WallExtrapolation(_) => "wall_extrapolation",
             Stage::ColourGradient => "colour_gradient",
             Stage::Curvature => "curvature",
             Stage::Forces(_) => "forces",
@@ -192,7 +207,8 @@ impl Stage {
             Stage::DensitySummation => vec![Field::NumberDensity, Field::Density],
             Stage::Continuity => vec![Field::Density, Field::DensityRate],
             Stage::EquationOfState => vec![Field::Pressure],
-            Stage::WallExtrapolation => vec![Field::WallVelocity],
+            Stage::WallExtrapolation(NoSlip::Adami) => vec![Field::WallVelocity],
+            Stage::WallExtrapolation(NoSlip::Linear) => vec![Field::WallVelocity, Field::NoSlipScale],
             Stage::ColourGradient => vec![Field::ColourGradient],
             Stage::Curvature => vec![Field::SurfaceForce],
             Stage::Forces(terms) => {
@@ -234,7 +250,11 @@ impl Schedule {
         });
         stages.push(Stage::EquationOfState);
         if rule_walls(scene) {
-            stages.push(Stage::WallExtrapolation);
+            stages.push(Stage::WallExtrapolation(if scene.run.linear_no_slip {
+                NoSlip::Linear
+            } else {
+                NoSlip::Adami
+            }));
         }
         let surface_tension = rule_surface_tension(scene, fluid_phases);
         let free_surface = rule_free_surface_tension(scene, fluid_phases);

@@ -148,8 +148,11 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             Stage::DensitySummation => format!("fluid <- {sources}  (number density, Hu & Adams 2006)"),
             Stage::Continuity => format!("fluid <- {sources}  (continuity equation)"),
             Stage::EquationOfState => format!("fluid: {}", phase_names.join(", ")),
-            Stage::WallExtrapolation => {
+            Stage::WallExtrapolation(crate::lower::schedule::NoSlip::Adami) => {
                 "walls <- fluid  (pressure and no-slip velocity, Adami et al. 2012)".to_string()
+            }
+            Stage::WallExtrapolation(crate::lower::schedule::NoSlip::Linear) => {
+                "walls <- fluid  (pressure, Adami et al. 2012; no-slip velocity extrapolated linearly to each wall particle's depth)".to_string()
             }
             Stage::ColourGradient => {
                 let pairs: Vec<String> = l

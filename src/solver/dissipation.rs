@@ -20,7 +20,7 @@
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
-use crate::physics::terms::wall_adami2012::no_slip_velocity;
+use crate::physics::terms::wall_adami2012::scaled_no_slip_velocity;
 use crate::physics::terms::{thermal_noise, viscous};
 use rayon::prelude::*;
 
@@ -229,6 +229,9 @@ impl<V: Vector> Simulation<V> {
         // `v_i`, a friction stronger than the one the noise is balanced against (the first fluid
         // rows ran 10% cold, the whole channel 1.2%).
         let noisy = d.noise.is_some();
+        // The linear no-slip scale of each wall particle (Adami's 1 where not scheduled).
+        let scale = &st.no_slip_scale;
+        let beta = |w: usize| if scale.is_empty() { 1.0 } else { scale[w] };
         let wall_seen = |w: usize, i: usize, u: usize| {
             let (mut sw, mut sv) = wall_sums[w];
             if noisy {
@@ -237,7 +240,7 @@ impl<V: Vector> Simulation<V> {
             }
             let vw = walls[group[w] as usize].velocity;
             if sw > 1e-12 * wall_sums[w].0 {
-                no_slip_velocity(vw, sw, sv)
+                scaled_no_slip_velocity(vw, sw, sv, beta(w))
             } else {
                 vw
             }
@@ -311,8 +314,20 @@ impl<V: Vector> Simulation<V> {
         let cap = d.cap;
         let (iterations, converged, ratio) = if d.implicit_walls {
             let exclusion = &d.exclusion;
-            let ctx =
-                System { kind, mass, list, wd, wall_sums, adjacency, exclusion, diagonal, start: &start, theta, dt };
+            let ctx = System {
+                kind,
+                mass,
+                list,
+                wd,
+                wall_sums,
+                scale,
+                adjacency,
+                exclusion,
+                diagonal,
+                start: &start,
+                theta,
+                dt,
+            };
             let bufs = Buffers {
                 r: &mut d.r,
                 rhat: &mut d.rhat,
@@ -386,6 +401,8 @@ struct System<'a, V: Vector, S: Fn(usize) -> usize> {
     list: &'a super::neighbours::VerletList<V>,
     wd: &'a [f64],
     wall_sums: &'a [(f64, V)],
+    /// Each wall particle's no-slip scale `β` (empty: Adami's 1).
+    scale: &'a [f64],
     adjacency: &'a [(u32, f64)],
     /// Per row entry, with noise: the own-velocity exclusion `γ a / (W - a)` of a wall partner.
     exclusion: &'a [f64],
@@ -416,7 +433,17 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
         });
     }
 
-    /// Writes the wall entries of `x`: the linear part of each wall particle's no-slip velocity.
+    /// The no-slip scale `β` of wall particle `w`.
+    fn beta(&self, w: usize) -> f64 {
+        if self.scale.is_empty() {
+            1.0
+        } else {
+            self.scale[w]
+        }
+    }
+
+    /// Writes the wall entries of `x`: the linear part of each wall particle's no-slip velocity,
+    /// `-β Σ_f W x_f / Σ_f W`.
     fn fill_walls(&self, x: &mut [V], fill: &mut [V]) {
         let (kind, list, wd, sums) = (self.kind, self.list, self.wd, self.wall_sums);
         fill.par_iter_mut().enumerate().for_each(|(w, f)| {
@@ -426,7 +453,7 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
                 for (j, u) in list.partners(w) {
                     s += x[j] * wd[u];
                 }
-                *f = -s / sums[w].0;
+                *f = -s / sums[w].0 * self.beta(w);
             }
         });
         x.par_iter_mut().zip(fill.par_iter()).enumerate().for_each(|(i, (x, f))| {
@@ -447,9 +474,9 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
                 let (a, b) = ((self.start)(i), (self.start)(i + 1));
                 let mut l = row_laplacian(&self.adjacency[a..b], self.diagonal[i], x, i);
                 if !self.exclusion.is_empty() {
-                    // x_j holds -S/W for a wall partner: -c (x_i - S/W) = -c (x_i + x_j).
+                    // x_j holds -β S/W for a wall partner: -c β (x_i - S/W) = -c (β x_i + x_j).
                     for (&(j, _), &c) in self.adjacency[a..b].iter().zip(&self.exclusion[a..b]) {
-                        l -= (x[i] + x[j as usize]) * c;
+                        l -= (x[i] * self.beta(j as usize) + x[j as usize]) * c;
                     }
                 }
                 *o = x[i] * self.mass[i] + l * scale;

@@ -22,7 +22,7 @@ use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::source::Span;
 use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
-use crate::lower::schedule::{ForceTerm, Stage};
+use crate::lower::schedule::{ForceTerm, NoSlip, Stage};
 use crate::lower::timestep::{Limit, K_B};
 use crate::lower::{Lowered, TimeStep};
 use crate::math::Vector;
@@ -99,6 +99,8 @@ pub struct State<V: Vector> {
     pub shift: Vec<V>,
     /// Each particle's viscous renormalisation tensor (renormalised viscous operator only).
     pub renormalisation: Vec<V::Mat>,
+    /// Each wall particle's no-slip scale `β` (linear no-slip only; 1 for fluid).
+    pub no_slip_scale: Vec<f64>,
 }
 
 impl<V: Vector> State<V> {
@@ -121,6 +123,7 @@ impl<V: Vector> State<V> {
         }
         permute(&mut self.stress_v2, perm);
         permute(&mut self.renormalisation, perm);
+        permute(&mut self.no_slip_scale, perm);
     }
 
     /// Number of particles.
@@ -202,6 +205,10 @@ pub struct Simulation<V: Vector> {
     dissipation: dissipation::Dissipation<V>,
     /// The pressure term reads `p - p_b` (transport velocity).
     gauge: bool,
+    /// Per particle id, a wall particle's depth below its wall's surface and the surface normal
+    /// into the fluid, fixed since walls move rigidly (linear no-slip only; depth 0 where the
+    /// shape has no surface: Adami's reflection there).
+    wall_frame: Vec<(f64, V)>,
 }
 
 /// The space's box as arrays.
@@ -271,6 +278,22 @@ impl<V: Vector> Simulation<V> {
         let free_surface = scheduled(&Stage::Curvature);
         let transport = scheduled(&Stage::TransportVelocity);
         let renormalised = scheduled(&Stage::ViscousRenormalisation);
+        let linear_no_slip = scheduled(&Stage::WallExtrapolation(NoSlip::Linear));
+        let wall_frame: Vec<(f64, V)> = if linear_no_slip {
+            let mut frame = vec![(0.0, V::ZERO); p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
+            for i in (0..n).filter(|&i| p.kind[i] == Kind::Wall) {
+                let dim = V::DIM;
+                if let Some((d, normal)) = l.walls[p.group[i] as usize].shape.signed_distance(p.pos[i].to_dvec3(), dim)
+                {
+                    if d < 0.0 {
+                        frame[p.id[i] as usize] = (-d, V::from_dvec3(normal));
+                    }
+                }
+            }
+            frame
+        } else {
+            Vec::new()
+        };
         let stress = terms.contains(&ForceTerm::SurfaceTension);
         let mut partners: Partners = vec![Vec::new(); l.phases.len()];
         for &(a, b, alpha) in &l.surface_tension {
@@ -297,6 +320,7 @@ impl<V: Vector> Simulation<V> {
             surface_acc: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
             shift: if transport { vec![V::ZERO; n] } else { Vec::new() },
             renormalisation: if renormalised { vec![V::MAT_IDENTITY; n] } else { Vec::new() },
+            no_slip_scale: if linear_no_slip { vec![1.0; n] } else { Vec::new() },
         };
         let static_limits: Vec<(Limit, f64)> = l
             .time_step
@@ -350,6 +374,7 @@ impl<V: Vector> Simulation<V> {
             rates: Vec::new(),
             energy: None,
             gauge: transport,
+            wall_frame,
             dissipation: dissipation::Dissipation::new(
                 noise,
                 crate::lower::schedule::ImplicitMethod::new(l.run.integrator, l.thermal.is_some()),
@@ -447,7 +472,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::DensitySummation => self.density_summation(),
                 Stage::Continuity => self.continuity(dt),
                 Stage::EquationOfState => self.equation_of_state(),
-                Stage::WallExtrapolation => self.wall_extrapolation(),
+                Stage::WallExtrapolation(no_slip) => self.wall_extrapolation(*no_slip),
                 Stage::ColourGradient => self.colour_gradient(),
                 Stage::Curvature => self.curvature(),
                 Stage::Forces(_) => self.forces(),

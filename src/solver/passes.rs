@@ -3,11 +3,12 @@
 
 use super::{box_arrays, Simulation};
 use crate::lower::particles::Kind;
+use crate::lower::schedule::NoSlip;
 use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::FourthMoment;
-use crate::physics::terms::wall_adami2012::WallSums;
+use crate::physics::terms::wall_adami2012::{no_slip_scale, WallSums};
 use crate::physics::terms::{body_force, colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
 use rayon::prelude::*;
 
@@ -218,9 +219,13 @@ impl<V: Vector> Simulation<V> {
     /// Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
     /// wall's pairs are all with fluid). Walls read only fluid values, so they are computed first
     /// and written after.
-    pub(super) fn wall_extrapolation(&mut self) {
+    pub(super) fn wall_extrapolation(&mut self, no_slip: NoSlip) {
+        if no_slip == NoSlip::Linear {
+            self.no_slip_scales();
+        }
         let (list, wd, cells, phases, walls) = (&self.list, &self.wd, &self.cells, &self.phases, &self.walls);
         let st = &mut self.state;
+        let scale = &st.no_slip_scale;
         let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) = (
             &st.particles.pos,
             &st.particles.kind,
@@ -242,7 +247,11 @@ impl<V: Vector> Simulation<V> {
                 let ph = &phases[eos_phase[w] as usize];
                 let vwall = walls[group[w] as usize].velocity;
                 match sums.finish(ph.g, V::ZERO, vwall) {
-                    Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
+                    Some((pressure, v)) => {
+                        // Adami's `2 v_wall - v̄_f`, scaled about the wall's velocity by `β`.
+                        let v = if scale.is_empty() { v } else { vwall + (v - vwall) * scale[w] };
+                        (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v)
+                    }
                     None => (w, ph.eos.background_pressure, ph.rho0, vwall),
                 }
             })
@@ -257,6 +266,34 @@ impl<V: Vector> Simulation<V> {
             st.v2[w] = vol * vol;
             st.pv2[w] = (p - pb) * vol * vol;
         }
+    }
+
+    /// Each wall particle's linear no-slip scale `β = d_w / d̄_f` (`wall_adami2012::no_slip_scale`),
+    /// from its depth and surface normal and its fluid neighbours' positions; `β = 1` (Adami) where
+    /// it has no depth or no fluid neighbour.
+    fn no_slip_scales(&mut self) {
+        let (list, wd, cells, frame) = (&self.list, &self.wd, &self.cells, &self.wall_frame);
+        let floor = 0.25 * self.spacing;
+        let st = &mut self.state;
+        let (kind, pos, ids) = (&st.particles.kind, &st.particles.pos, &st.particles.id);
+        st.no_slip_scale.par_iter_mut().enumerate().for_each(|(w, beta)| {
+            *beta = 1.0;
+            if kind[w] != Kind::Wall {
+                return;
+            }
+            let (depth, normal) = frame[ids[w] as usize];
+            if depth <= 0.0 {
+                return;
+            }
+            let (mut sw, mut sd) = (0.0, 0.0);
+            for (f, u) in list.partners(w) {
+                sw += wd[u];
+                sd += wd[u] * (-cells.delta(pos[w], pos[f]).dot(normal) - depth);
+            }
+            if sw > 0.0 {
+                *beta = no_slip_scale(depth, sd / sw, floor);
+            }
+        });
     }
 
     /// The transport velocity's background-pressure acceleration `-(p_b/m_i) Σ (V_i² + V_j²) W' e_ij`

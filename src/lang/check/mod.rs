@@ -1140,6 +1140,7 @@ impl Cx {
                 "density_tolerance",
                 "transport_velocity",
                 "viscous_operator",
+                "no_slip",
             ],
         );
         let until = match b.get("until") {
@@ -1250,6 +1251,10 @@ impl Cx {
                 .map(|i| i == 1),
             None => Some(false),
         };
+        let linear_no_slip = match b.get("no_slip") {
+            Some(s) => self.word("no_slip", &s.value, &["adami", "linear"], Code::UnknownChoice).map(|i| i == 1),
+            None => Some(false),
+        };
         Some(Run {
             until: until?,
             time_step: time_step?,
@@ -1258,6 +1263,7 @@ impl Cx {
             density_tolerance: tol?,
             transport_velocity: transport_velocity?,
             renormalised_viscosity: renormalised_viscosity?,
+            linear_no_slip: linear_no_slip?,
             stop_if,
             origin: st.span,
         })

@@ -10,7 +10,28 @@ use crate::math::Vector;
 /// The no-slip velocity `ṽ_w = 2 v_wall - Σ v_f W / Σ W` from the sums `Σ W > 0` and `Σ v_f W`.
 #[inline(always)]
 pub fn no_slip_velocity<V: Vector>(v_wall: V, sum_w: f64, sum_vw: V) -> V {
-    v_wall * 2.0 - sum_vw / sum_w
+    scaled_no_slip_velocity(v_wall, sum_w, sum_vw, 1.0)
+}
+
+/// `ṽ_w = v_wall - β (Σ v_f W / Σ W - v_wall)`: the fluid's mean velocity reflected through the
+/// wall surface and scaled by `β`, the wall particle's depth over the fluid's mean distance from
+/// the surface (`β = 1`: Adami 2012). With `β = d_w / d̄_f` it is the linear extrapolation of the
+/// fluid's velocity to the wall particle's depth, exact for a linear (Couette) profile.
+#[inline(always)]
+pub fn scaled_no_slip_velocity<V: Vector>(v_wall: V, sum_w: f64, sum_vw: V, beta: f64) -> V {
+    v_wall * (1.0 + beta) - sum_vw / sum_w * beta
+}
+
+/// The largest `β` of the linear no-slip extrapolation: a wall particle deep under fluid that has
+/// moved close to the surface would otherwise see its velocity amplified without bound.
+pub const MAX_NO_SLIP_SCALE: f64 = 4.0;
+
+/// `β = d_w / d̄_f` from the wall particle's depth `d_w > 0` and the fluid's mean distance from
+/// the surface `d̄_f = Σ W ((r_f - r_w)·n_w - d_w) / Σ W` (`n_w` the surface normal into the fluid),
+/// floored at `floor`, `β` capped at [`MAX_NO_SLIP_SCALE`].
+#[inline]
+pub fn no_slip_scale(depth: f64, mean_fluid_distance: f64, floor: f64) -> f64 {
+    (depth / mean_fluid_distance.max(floor)).min(MAX_NO_SLIP_SCALE)
 }
 
 /// Sums over one wall particle's fluid neighbours.
@@ -48,5 +69,33 @@ impl<V: Vector> WallSums<V> {
         // otherwise draw particles into the wall.)
         let p = ((self.pw + (g - a_wall).dot(self.rho_r_w)) / self.w).max(0.0);
         Some((p, no_slip_velocity(v_wall, self.w, self.vw)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+
+    /// A wall particle `d_w` below the plane `y = 0` under fluid in a linear shear `u = γ y` past a
+    /// wall moving at `v_wall`: the scaled reflection gives the profile's own value at its depth,
+    /// Adami's (β = 1) only where the fluid's mean distance equals the depth.
+    #[test]
+    fn the_linear_scale_extrapolates_a_shear_profile_exactly() {
+        let (gamma, v_wall, depth) = (3.0, DVec2::new(0.5, 0.0), 2.5);
+        let fluid = [(0.4, 0.5), (0.3, 1.5), (0.2, 2.5), (0.1, 3.5)];
+        let (mut sw, mut sv, mut sd) = (0.0, DVec2::ZERO, 0.0);
+        for &(w, y) in &fluid {
+            sw += w;
+            sv += (v_wall + DVec2::new(gamma * y, 0.0)) * w;
+            sd += w * y;
+        }
+        let beta = no_slip_scale(depth, sd / sw, 0.1);
+        let v = scaled_no_slip_velocity(v_wall, sw, sv, beta);
+        assert!((v - (v_wall - DVec2::new(gamma * depth, 0.0))).length() < 1e-12, "{v:?}");
+        let adami = no_slip_velocity(v_wall, sw, sv);
+        assert!((adami - v).length() > 0.1, "{adami:?}");
+        assert_eq!(no_slip_velocity(v_wall, sw, sv), scaled_no_slip_velocity(v_wall, sw, sv, 1.0));
+        assert_eq!(no_slip_scale(3.0, 0.01, 0.25), MAX_NO_SLIP_SCALE);
     }
 }
