@@ -130,11 +130,12 @@ fn poiseuille_lattice_matches_the_spec() {
     ids.sort_unstable();
     ids.dedup();
     assert_eq!(ids.len(), p.len());
-    // The viscous limit binds, about 300 times below the acoustic one (physics.md).
+    // The viscous limit binds, about 300 times below the acoustic one (physics.md), and 1.1 times
+    // lower again under the renormalised viscous operator, whose pair factors reach 1.1.
     let ts = &l.time_step;
     assert_eq!(ts.binding.name(), "viscous");
     let acoustic = ts.limits.iter().find(|(k, _)| k.name() == "acoustic").unwrap().1;
-    assert!((acoustic / ts.stable - 291.0).abs() < 5.0, "{}", acoustic / ts.stable);
+    assert!((acoustic / ts.stable - 291.0 * 1.1).abs() < 5.0, "{}", acoustic / ts.stable);
 }
 
 #[test]

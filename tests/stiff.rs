@@ -14,7 +14,15 @@ mod common;
 
 /// The scenario file with `integrator splitting` in its `run` block and the `let` overrides.
 fn splitting(path: &str, extra_run: &str, sets: &[(&str, &str)]) -> Lowered<DVec2> {
-    let text = std::fs::read_to_string(path).unwrap();
+    splitting_set(path, &std::fs::read_to_string(path).unwrap(), extra_run, sets)
+}
+
+/// A scenario text (named `path`) with `integrator splitting` in its `run` block.
+fn splitting_text(path: &str, text: &str) -> Lowered<DVec2> {
+    splitting_set(path, text, "", &[])
+}
+
+fn splitting_set(path: &str, text: &str, extra_run: &str, sets: &[(&str, &str)]) -> Lowered<DVec2> {
     let start = text.find("\n  run ").expect("a run block");
     let brace = start + text[start..].find('{').unwrap() + 1;
     let text = format!("{} integrator splitting {extra_run} {}", &text[..brace], &text[brace..]);
@@ -159,28 +167,31 @@ fn the_energy_budget_closes_with_the_splitting_integrator() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// The seed Poiseuille (L/40, Mach 0.1) to 12 s, every half second from 1 s: its rows slide past
-/// each other and past the walls' rows, and the standard viscous operator's shear viscosity
-/// between two rows depends on their offset, so the error drifts (with the transport velocity,
-/// measured 0.101% → 0.182% → 0.145%). The renormalised operator holds it flat (measured
-/// 0.145-0.160%), at a steady error the wall's no-slip extrapolation sets.
+/// The seed Poiseuille (L/40, Mach 0.1) as shipped, to 12 s, every half second from 1 s: its rows
+/// slide past each other and past the walls' rows. With the transport velocity, the renormalised
+/// viscous operator and the linear no-slip walls the error stays flat (measured 0.100-0.113%). With
+/// the standard operator and Adami's walls it drifted with the rows' offsets (measured 0.101% →
+/// 0.182% → 0.145% with the transport velocity).
 #[test]
-fn the_renormalised_viscous_operator_holds_the_seed_poiseuille_flat_to_twelve_seconds() {
-    let band = |extra: &str| {
-        let l = splitting("scenarios/poiseuille.sdpd", extra, &[]);
+fn the_seed_poiseuille_holds_its_error_flat_to_twelve_seconds() {
+    let band = |text: &str| {
+        let l = splitting_text("scenarios/poiseuille.sdpd", text);
         let times: Vec<f64> = (2..=24).map(|k| 0.5 * k as f64).collect();
         let (e, _, _) = run_to(&l, &times);
         let e: Vec<f64> = e.iter().map(|e| e.l2_rel.unwrap()).collect();
         (e.iter().copied().fold(f64::INFINITY, f64::min), e.iter().copied().fold(0.0, f64::max))
     };
-    let renormalised = splitting("scenarios/poiseuille.sdpd", "viscous_operator renormalised", &[]);
+    let shipped = std::fs::read_to_string("scenarios/poiseuille.sdpd").unwrap();
+    let (lo, hi) = band(&shipped);
+    assert!(hi - lo <= 2.5e-4 && hi <= 1.5e-3, "as shipped: L2 error from {lo} to {hi}");
+    let standard = shipped.replace("viscous_operator renormalised", "").replace("no_slip linear", "");
+    let (lo, hi) = band(&standard);
+    assert!(hi - lo >= 5e-4, "standard operator, Adami walls: L2 error from {lo} to {hi}, no drift to remove");
+    let renormalised = splitting_text("scenarios/poiseuille.sdpd", &shipped);
     assert!(sdpd::lower::summary::summary(&renormalised).contains("viscous_tensor"));
-    let ratio = viscous_limit(&splitting("scenarios/poiseuille.sdpd", "", &[])) / viscous_limit(&renormalised);
+    let plain = splitting_text("scenarios/poiseuille.sdpd", &standard);
+    let ratio = viscous_limit(&plain) / viscous_limit(&renormalised);
     assert!((ratio - 1.1).abs() < 1e-12, "the viscous limit shrinks by the largest factor: {ratio}");
-    let (lo, hi) = band("transport_velocity on viscous_operator renormalised");
-    assert!(hi - lo <= 2.5e-4 && hi <= 1.7e-3, "renormalised: L2 error from {lo} to {hi}");
-    let (lo, hi) = band("transport_velocity on");
-    assert!(hi - lo >= 5e-4, "standard: L2 error from {lo} to {hi}, no drift to remove");
 }
 
 /// Couette at L/40 (splitting integrator, a moving wall inside the implicit system): Adami's

@@ -205,10 +205,10 @@ pub struct Simulation<V: Vector> {
     dissipation: dissipation::Dissipation<V>,
     /// The pressure term reads `p - p_b` (transport velocity).
     gauge: bool,
-    /// Per particle id, a wall particle's depth below its wall's surface and the surface normal
-    /// into the fluid, fixed since walls move rigidly (linear no-slip only; depth 0 where the
-    /// shape has no surface: Adami's reflection there).
-    wall_frame: Vec<(f64, V)>,
+    /// Per particle id, a wall particle's depth below its wall's surface and its position at the
+    /// start, in the frame of its wall's shape, fixed since walls move rigidly (linear no-slip only;
+    /// depth 0 where the shape has no surface: Adami's reflection there).
+    wall_frame: Vec<(f64, glam::DVec3)>,
 }
 
 /// The space's box as arrays.
@@ -279,14 +279,13 @@ impl<V: Vector> Simulation<V> {
         let transport = scheduled(&Stage::TransportVelocity);
         let renormalised = scheduled(&Stage::ViscousRenormalisation);
         let linear_no_slip = scheduled(&Stage::WallExtrapolation(NoSlip::Linear));
-        let wall_frame: Vec<(f64, V)> = if linear_no_slip {
-            let mut frame = vec![(0.0, V::ZERO); p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
+        let wall_frame: Vec<(f64, glam::DVec3)> = if linear_no_slip {
+            let mut frame = vec![(0.0, glam::DVec3::ZERO); p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
             for i in (0..n).filter(|&i| p.kind[i] == Kind::Wall) {
-                let dim = V::DIM;
-                if let Some((d, normal)) = l.walls[p.group[i] as usize].shape.signed_distance(p.pos[i].to_dvec3(), dim)
-                {
+                let at = p.pos[i].to_dvec3();
+                if let Some((d, _)) = l.walls[p.group[i] as usize].shape.signed_distance(at, V::DIM) {
                     if d < 0.0 {
-                        frame[p.id[i] as usize] = (-d, V::from_dvec3(normal));
+                        frame[p.id[i] as usize] = (-d, at);
                     }
                 }
             }

@@ -269,26 +269,30 @@ impl<V: Vector> Simulation<V> {
     }
 
     /// Each wall particle's linear no-slip scale `β = d_w / d̄_f` (`wall_adami2012::no_slip_scale`),
-    /// from its depth and surface normal and its fluid neighbours' positions; `β = 1` (Adami) where
-    /// it has no depth or no fluid neighbour.
+    /// from its depth and its fluid neighbours' distances from its wall's surface (the shape's
+    /// signed distance, in the shape's frame at the start: walls move rigidly); `β = 1` (Adami)
+    /// where it has no depth or no fluid neighbour.
     fn no_slip_scales(&mut self) {
-        let (list, wd, cells, frame) = (&self.list, &self.wd, &self.cells, &self.wall_frame);
+        let (list, wd, cells, frame, walls) = (&self.list, &self.wd, &self.cells, &self.wall_frame, &self.walls);
         let floor = 0.25 * self.spacing;
         let st = &mut self.state;
-        let (kind, pos, ids) = (&st.particles.kind, &st.particles.pos, &st.particles.id);
+        let (kind, pos, ids, group) = (&st.particles.kind, &st.particles.pos, &st.particles.id, &st.particles.group);
         st.no_slip_scale.par_iter_mut().enumerate().for_each(|(w, beta)| {
             *beta = 1.0;
             if kind[w] != Kind::Wall {
                 return;
             }
-            let (depth, normal) = frame[ids[w] as usize];
+            let (depth, start) = frame[ids[w] as usize];
             if depth <= 0.0 {
                 return;
             }
+            let shape = &walls[group[w] as usize].shape;
             let (mut sw, mut sd) = (0.0, 0.0);
             for (f, u) in list.partners(w) {
+                let at = start - cells.delta(pos[w], pos[f]).to_dvec3();
+                let distance = shape.signed_distance(at, V::DIM).map_or(0.0, |(d, _)| d);
                 sw += wd[u];
-                sd += wd[u] * (-cells.delta(pos[w], pos[f]).dot(normal) - depth);
+                sd += wd[u] * distance;
             }
             if sw > 0.0 {
                 *beta = no_slip_scale(depth, sd / sw, floor);
@@ -434,11 +438,11 @@ impl<V: Vector> Simulation<V> {
                 *a = V::MAT_IDENTITY;
                 return;
             }
-            let vi = v2[i].sqrt();
+            let half_over_vi = 0.5 / v2[i].sqrt();
             let mut m = FourthMoment::default();
             for (j, u) in list.partners(i) {
                 if dwr[u] != 0.0 {
-                    m.add(cells.delta(pos[i], pos[j]), (v2[i] + v2[j]) / (2.0 * vi) * dwr[u]);
+                    m.add(cells.delta(pos[i], pos[j]), (v2[i] + v2[j]) * half_over_vi * dwr[u]);
                 }
             }
             *a = m.tensor::<V>();

@@ -41,9 +41,16 @@ fn voigt(dim: usize) -> &'static [(usize, usize)] {
 /// The fourth moment `K_pq = Σ_j w_ij (W'/r) r_a r_b r_c r_d / r²` of one particle's neighbours
 /// (`p = (a, b)`, `q = (c, d)`, off-diagonal `q` counted twice), from which its renormalisation
 /// tensor is solved.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct FourthMoment {
-    k: [[f64; 6]; 6],
+    /// The upper triangle of `Σ w (W'/r) q_p q_q / r²`, `q` the Voigt products `r_a r_b`.
+    m: [f64; 21],
+}
+
+impl Default for FourthMoment {
+    fn default() -> Self {
+        FourthMoment { m: [0.0; 21] }
+    }
 }
 
 impl FourthMoment {
@@ -53,24 +60,40 @@ impl FourthMoment {
         let s = weight / d.length_squared();
         if V::DIM == 2 {
             let (x, y) = (d.get(0), d.get(1));
-            self.accumulate::<3, 2>([x * x, y * y, x * y, 0.0, 0.0, 0.0], s);
+            self.accumulate::<3>([x * x, y * y, x * y, 0.0, 0.0, 0.0], s);
         } else {
             let (x, y, z) = (d.get(0), d.get(1), d.get(2));
-            self.accumulate::<6, 3>([x * x, y * y, z * z, y * z, x * z, x * y], s);
+            self.accumulate::<6>([x * x, y * y, z * z, y * z, x * z, x * y], s);
         }
     }
 
-    /// `K_pq += s prod_p prod_q`, the off-diagonal `q` (from `D` on) counted twice: they stand for
-    /// two entries of `A`.
     #[inline(always)]
-    fn accumulate<const N: usize, const D: usize>(&mut self, prod: [f64; 6], s: f64) {
-        for (row, &pp) in self.k.iter_mut().zip(&prod).take(N) {
-            let sp = s * pp;
-            for (q, (k, &pq)) in row.iter_mut().zip(&prod).take(N).enumerate() {
-                let twice = if q < D { 1.0 } else { 2.0 };
-                *k += sp * pq * twice;
+    fn accumulate<const N: usize>(&mut self, q: [f64; 6], s: f64) {
+        let mut k = 0;
+        for a in 0..N {
+            let sa = s * q[a];
+            for &qb in &q[a..N] {
+                self.m[k] += sa * qb;
+                k += 1;
             }
         }
+    }
+
+    /// The system matrix `K_pq = M_pq`, off-diagonal `q` counted twice (they stand for two
+    /// entries of `A`).
+    #[allow(clippy::needless_range_loop)] // (a, b) index both triangles at once
+    fn matrix(&self, n: usize, dim: usize) -> [[f64; 6]; 6] {
+        let mut k = [[0.0; 6]; 6];
+        let mut at = 0;
+        for a in 0..n {
+            for b in a..n {
+                let m = self.m[at];
+                at += 1;
+                k[a][b] = m * if b < dim { 1.0 } else { 2.0 };
+                k[b][a] = m * if a < dim { 1.0 } else { 2.0 };
+            }
+        }
+        k
     }
 
     /// The renormalisation tensor `A` (faded towards `I` where far from it, see
@@ -78,7 +101,7 @@ impl FourthMoment {
     pub fn tensor<V: Vector>(&self) -> V::Mat {
         let v = voigt(V::DIM);
         let n = v.len();
-        let mut k = self.k;
+        let mut k = self.matrix(n, V::DIM);
         let mut rhs = [0.0; 6];
         for (p, &(a, b)) in v.iter().enumerate() {
             rhs[p] = if a == b { -1.0 } else { 0.0 };
