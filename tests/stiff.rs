@@ -65,7 +65,10 @@ fn splitting_reaches_the_steady_poiseuille_at_the_acoustic_step() {
     let text = sdpd::lower::summary::summary(&l);
     assert!(text.contains("does not apply: splitting integrator"), "{text}");
     assert!(text.contains("forces               fluid <- fluid, walls: pressure_gradient, body_force\n"), "{text}");
-    assert!(text.contains("dissipation          fluid <- fluid, walls: viscous  (backward Euler, BiCGSTAB"), "{text}");
+    assert!(
+        text.contains("dissipation          fluid <- fluid, walls: viscous (renormalised)  (backward Euler, BiCGSTAB"),
+        "{text}"
+    );
     assert!(!l.time_step.viscous_binds);
     let (e, sim, dt) = run_to(&l, &[1.0]);
     assert!(dt >= 100.0 * viscous_limit(&l), "smallest step {dt} against the viscous limit {}", viscous_limit(&l));

@@ -22,6 +22,7 @@ fn e(v: f64) -> String {
 fn term_name<V: Vector>(l: &Lowered<V>, t: ForceTerm) -> String {
     match (t, &l.thermal) {
         (ForceTerm::ThermalNoise, Some(th)) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
+        (ForceTerm::Viscous, _) if l.run.renormalised_viscosity => "viscous (renormalised)".to_string(),
         _ => t.name().to_string(),
     }
 }
