@@ -20,7 +20,7 @@
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
-use crate::physics::terms::wall_adami2012::scaled_no_slip_velocity;
+use crate::physics::terms::wall_adami2012::{no_slip_velocity, scale_of};
 use crate::physics::terms::{thermal_noise, viscous};
 use rayon::prelude::*;
 
@@ -200,11 +200,7 @@ impl<V: Vector> Simulation<V> {
         let (renorm, pos, cells) = (&st.renormalisation, &st.particles.pos, &self.cells);
         d.gamma.par_iter_mut().zip(list.pairs.par_iter()).zip(dwr.par_iter()).for_each(|((g, &[i, j]), &dwr)| {
             let (i, j) = (i as usize, j as usize);
-            let dwr = if renorm.is_empty() {
-                dwr
-            } else {
-                dwr * viscous::renormalisation(eta[i], eta[j], renorm[i], renorm[j], cells.delta(pos[i], pos[j]))
-            };
+            let dwr = viscous::friction_dw_over_r(dwr, eta, renorm, i, j, || cells.delta(pos[i], pos[j]));
             *g = thermal_noise::friction(eta[i], eta[j], v2[i] + v2[j], dwr);
         });
         let gamma = &d.gamma;
@@ -231,7 +227,6 @@ impl<V: Vector> Simulation<V> {
         let noisy = d.noise.is_some();
         // The linear no-slip scale of each wall particle (Adami's 1 where not scheduled).
         let scale = &st.no_slip_scale;
-        let beta = |w: usize| if scale.is_empty() { 1.0 } else { scale[w] };
         let wall_seen = |w: usize, i: usize, u: usize| {
             let (mut sw, mut sv) = wall_sums[w];
             if noisy {
@@ -240,7 +235,7 @@ impl<V: Vector> Simulation<V> {
             }
             let vw = walls[group[w] as usize].velocity;
             if sw > 1e-12 * wall_sums[w].0 {
-                scaled_no_slip_velocity(vw, sw, sv, beta(w))
+                no_slip_velocity(vw, sw, sv, scale_of(scale, w))
             } else {
                 vw
             }
@@ -433,15 +428,6 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
         });
     }
 
-    /// The no-slip scale `β` of wall particle `w`.
-    fn beta(&self, w: usize) -> f64 {
-        if self.scale.is_empty() {
-            1.0
-        } else {
-            self.scale[w]
-        }
-    }
-
     /// Writes the wall entries of `x`: the linear part of each wall particle's no-slip velocity,
     /// `-β Σ_f W x_f / Σ_f W`.
     fn fill_walls(&self, x: &mut [V], fill: &mut [V]) {
@@ -453,7 +439,7 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
                 for (j, u) in list.partners(w) {
                     s += x[j] * wd[u];
                 }
-                *f = -s / sums[w].0 * self.beta(w);
+                *f = -s / sums[w].0 * scale_of(self.scale, w);
             }
         });
         x.par_iter_mut().zip(fill.par_iter()).enumerate().for_each(|(i, (x, f))| {
@@ -476,7 +462,7 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
                 if !self.exclusion.is_empty() {
                     // x_j holds -β S/W for a wall partner: -c β (x_i - S/W) = -c (β x_i + x_j).
                     for (&(j, _), &c) in self.adjacency[a..b].iter().zip(&self.exclusion[a..b]) {
-                        l -= (x[i] * self.beta(j as usize) + x[j as usize]) * c;
+                        l -= (x[i] * scale_of(self.scale, j as usize) + x[j as usize]) * c;
                     }
                 }
                 *o = x[i] * self.mass[i] + l * scale;

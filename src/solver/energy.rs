@@ -86,11 +86,7 @@ impl<V: Vector> Simulation<V> {
             .map(|(&[i, j], &g)| {
                 let (i, j) = (i as usize, j as usize);
                 let visc = if explicit_viscous {
-                    let g = if renorm.is_empty() {
-                        g
-                    } else {
-                        g * viscous::renormalisation(eta[i], eta[j], renorm[i], renorm[j], cells.delta(pos[i], pos[j]))
-                    };
+                    let g = viscous::friction_dw_over_r(g, eta, renorm, i, j, || cells.delta(pos[i], pos[j]));
                     viscous::pair(viscous::pair_viscosity(eta[i], eta[j]), v2[i] + v2[j], g, vd[i] - vd[j])
                 } else {
                     V::ZERO

@@ -232,8 +232,8 @@ const STRETCH: f64 = 1e-6;
 const SKIN: f64 = 0.1;
 
 impl<V: Vector> Simulation<V> {
-    /// Prepares a run: turns the schedule into the passes of a step, copies the particles, allocates the fields the schedule needs and
-    /// evaluates the forces at t = 0.
+    /// Prepares a run: turns the schedule into the passes of a step, copies the particles, allocates
+    /// the fields the schedule needs and evaluates the forces at t = 0.
     pub fn new(l: &Lowered<V>) -> Result<Self, Diagnostic> {
         let terms: &[ForceTerm] = l
             .schedule
@@ -383,14 +383,14 @@ impl<V: Vector> Simulation<V> {
         Ok(sim)
     }
 
-    /// The step size for the current state: the fixed one, or the smallest of the limits with the
-    /// acoustic one at the current peak speed.
     /// The acoustic limit at the flow's current peak speed.
     fn acoustic_limit(&self) -> f64 {
         let vwall = self.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
         0.25 * self.kernel.h / (self.c_max + self.vmax.max(vwall))
     }
 
+    /// The step size for the current state: the fixed one, or the smallest of the limits with the
+    /// acoustic one at the current peak speed.
     fn choose_dt(&mut self) -> f64 {
         if let Some(dt) = self.fixed_dt {
             return dt;

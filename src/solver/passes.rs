@@ -8,7 +8,7 @@ use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::FourthMoment;
-use crate::physics::terms::wall_adami2012::{no_slip_scale, WallSums};
+use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
 use crate::physics::terms::{body_force, colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
 use rayon::prelude::*;
 
@@ -246,12 +246,8 @@ impl<V: Vector> Simulation<V> {
                 }
                 let ph = &phases[eos_phase[w] as usize];
                 let vwall = walls[group[w] as usize].velocity;
-                match sums.finish(ph.g, V::ZERO, vwall) {
-                    Some((pressure, v)) => {
-                        // Adami's `2 v_wall - v̄_f`, scaled about the wall's velocity by `β`.
-                        let v = if scale.is_empty() { v } else { vwall + (v - vwall) * scale[w] };
-                        (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v)
-                    }
+                match sums.finish(ph.g, V::ZERO, vwall, scale_of(scale, w)) {
+                    Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
                     None => (w, ph.eos.background_pressure, ph.rho0, vwall),
                 }
             })

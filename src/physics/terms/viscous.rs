@@ -200,6 +200,24 @@ impl<V: Vector> PairTerm<V> for Viscous {
     }
 }
 
+/// Pair `(i, j)`'s `W'/r` as the viscous friction weighs it: scaled by [`renormalisation`] where
+/// the run has tensors (`a` not empty), `d()` giving `r_i - r_j`.
+#[inline(always)]
+pub fn friction_dw_over_r<V: Vector>(
+    dw_over_r: f64,
+    eta: &[f64],
+    a: &[V::Mat],
+    i: usize,
+    j: usize,
+    d: impl FnOnce() -> V,
+) -> f64 {
+    if a.is_empty() {
+        dw_over_r
+    } else {
+        dw_over_r * renormalisation(eta[i], eta[j], a[i], a[j], d())
+    }
+}
+
 /// The values of one particle the renormalised viscous term reads.
 #[derive(Copy, Clone, Debug)]
 pub struct RenormalisedValues<V: Vector> {
