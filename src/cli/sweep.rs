@@ -77,16 +77,18 @@ pub fn read_peers(text: &str) -> Result<Vec<crate::io::plot::WorkSeries>, String
             }
         };
         let label = f.get(3).map(|s| s.to_string()).unwrap_or_default();
-        match series.iter_mut().find(|s| s.name == f[0]) {
-            Some(s) => s.points.push((wall, err, label)),
-            None => series.push(crate::io::plot::WorkSeries {
-                name: f[0].to_string(),
-                points: vec![(wall, err, label)],
-                peer: true,
-            }),
-        }
+        let k = series_index(&mut series, f[0], true);
+        series[k].points.push((wall, err, label));
     }
     Ok(series)
+}
+
+/// The index of the series called `name`, appended (empty) if there is none yet.
+fn series_index(series: &mut Vec<crate::io::plot::WorkSeries>, name: &str, peer: bool) -> usize {
+    series.iter().position(|s| s.name == name).unwrap_or_else(|| {
+        series.push(crate::io::plot::WorkSeries { name: name.to_string(), points: Vec::new(), peer });
+        series.len() - 1
+    })
 }
 
 /// What `sdpd sweep` was asked.
@@ -208,13 +210,7 @@ fn tables(names: &[String], rows: &[Row], file: &Path) -> (String, String, Vec<c
     for r in rows {
         let (key, label) = r.values.split_at(r.values.len().saturating_sub(1));
         let key = if key.is_empty() { stem.clone() } else { key.join(", ") };
-        let k = match series.iter().position(|s| s.name == key) {
-            Some(k) => k,
-            None => {
-                series.push(crate::io::plot::WorkSeries { name: key.clone(), points: Vec::new(), peer: false });
-                series.len() - 1
-            }
-        };
+        let k = series_index(&mut series, &key, false);
         let rep = &r.report;
         let e = rep.final_error.as_ref().and_then(|e| e.l2_rel);
         let order = match (prev, e) {

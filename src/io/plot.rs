@@ -130,13 +130,7 @@ pub fn profiles(
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
     // The profiles bulge to the right: the legend goes where they do not.
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.8)?;
     root.present().map_err(|e| e.to_string())
 }
 
@@ -194,13 +188,7 @@ pub fn lines(
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
     root.present().map_err(|e| e.to_string())
 }
 
@@ -285,13 +273,7 @@ fn loglog_on<DB: DrawingBackend>(
                     .label(name.clone())
                     .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
             }
-            chart
-                .configure_series_labels()
-                .position(legend.clone())
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            draw_legend(&mut chart, legend.clone(), 0.8)?;
         }};
     }
     if log_x {
@@ -386,14 +368,23 @@ pub fn work_precision(path: &Path, title: &str, series: &[WorkSeries]) -> Result
             }))
             .map_err(|e| e.to_string())?;
     }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The series legend at `position`, framed, on white of the given opacity.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    opacity: f64,
+) -> Result<(), String> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
+        .position(position)
+        .background_style(WHITE.mix(opacity))
         .border_style(BLACK)
         .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
