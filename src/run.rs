@@ -35,26 +35,33 @@ pub struct RunOptions {
 }
 
 /// What a run writes at every output to continue from there (`checkpoint.bin`, replaced
-/// atomically): the simulation's restart state and everything the run has accumulated.
+/// atomically): the simulation's restart state and everything the run has accumulated (`A`:
+/// written from a borrowed [`Accumulated`], read back as an owned one).
 #[derive(serde::Serialize, serde::Deserialize)]
-struct Checkpoint {
+struct Checkpoint<A> {
     /// The lowered scene's checksum: a checkpoint continues only the scene it was taken from.
     checksum: u64,
     /// The output index reached.
     k: u64,
     restart: crate::solver::restart::Restart,
+    h5_steps: usize,
+    frames: usize,
+    acc: A,
+}
+
+/// What a run accumulates from output to output, for its outputs and report.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Accumulated {
     tally: Tally,
     series: Vec<Vec<Binned>>,
     probes: Vec<String>,
     xmf_steps: Vec<xdmf::XdmfStep>,
-    h5_steps: usize,
     thermometer: Option<crate::solver::fluctuations::Thermometer>,
     averaged: Option<measure::AveragedProfileError>,
-    frames: usize,
 }
 
 /// The checkpoint file's first bytes.
-const CHECKPOINT_MAGIC: &[u8] = b"sdpd checkpoint 1\n";
+const CHECKPOINT_MAGIC: &[u8] = b"sdpd checkpoint 2\n";
 
 fn checkpoint_error(
     path: &std::path::Path,
@@ -65,7 +72,7 @@ fn checkpoint_error(
         .with_help("resume a run in the folder it wrote, of the same scenario and `--set` values; or run it again without `--resume`")
 }
 
-fn write_checkpoint(path: &std::path::Path, c: &Checkpoint) -> std::io::Result<()> {
+fn write_checkpoint(path: &std::path::Path, c: &Checkpoint<&Accumulated>) -> std::io::Result<()> {
     let mut bytes = CHECKPOINT_MAGIC.to_vec();
     bincode::serialize_into(&mut bytes, c).map_err(std::io::Error::other)?;
     let tmp = path.with_extension("tmp");
@@ -73,7 +80,7 @@ fn write_checkpoint(path: &std::path::Path, c: &Checkpoint) -> std::io::Result<(
     std::fs::rename(&tmp, path)
 }
 
-fn read_checkpoint(path: &std::path::Path) -> Result<Checkpoint, String> {
+fn read_checkpoint(path: &std::path::Path) -> Result<Checkpoint<Accumulated>, String> {
     let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
     let body = bytes.strip_prefix(CHECKPOINT_MAGIC).ok_or("not an sdpd checkpoint")?;
     bincode::deserialize(body).map_err(|e| format!("unreadable checkpoint ({e})"))
@@ -202,10 +209,6 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     } else {
         None
     };
-    #[cfg_attr(not(feature = "hdf5"), allow(unused_mut, unused_variables))]
-    let mut xmf_steps: Vec<xdmf::XdmfStep> = Vec::new();
-    let mut series: Vec<Vec<Binned>> = vec![Vec::new(); l.output.profiles.len()];
-    let mut probes: Vec<String> = vec!["t,value,count\n".to_string(); l.output.probes.len()];
     let mut period = [0.0; 3];
     for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
         if l.periodic[a] {
@@ -221,13 +224,15 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         crate::physics::reference::ReferenceKind::Equipartition { temperature } => Some(temperature),
         _ => None,
     });
-    let mut thermometer = l
+    let thermometer = l
         .thermal
         .as_ref()
         .map(|t| crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(t.temperature), until));
+    // A noisy flow is compared acc.averaged over time (see `AveragedProfileError`), after the
+    // acc.thermometer's warm-up.
     // A noisy flow is compared averaged over time (see `AveragedProfileError`), after the
     // thermometer's warm-up.
-    let mut averaged = match (&thermometer, reference) {
+    let averaged = match (&thermometer, reference) {
         (Some(th), Some(_)) => Some(measure::AveragedProfileError::new(&sim, th.warmup())),
         _ => None,
     };
@@ -272,19 +277,22 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
         .map(|i| sim.state.particles.mass[i])
         .sum();
+    let mut acc = Accumulated {
+        tally,
+        series: vec![Vec::new(); l.output.profiles.len()],
+        probes: vec!["t,value,count\n".to_string(); l.output.probes.len()],
+        xmf_steps: Vec::new(),
+        thermometer,
+        averaged,
+    };
     let mut k = 0u64;
     // Continuing: everything as it was right after the checkpoint's output.
     let mut skip_output = false;
     if let Some(c) = resumed {
         sim.restore(&c.restart).map_err(|e| checkpoint_error(&checkpoint_path, e, l.run.origin))?;
         k = c.k;
-        tally = c.tally;
-        tally.threads = threads;
-        series = c.series;
-        probes = c.probes;
-        xmf_steps = c.xmf_steps;
-        thermometer = c.thermometer;
-        averaged = c.averaged;
+        acc = c.acc;
+        acc.tally.threads = threads;
         if let Some(p) = pictures.as_mut() {
             p.resume_at(c.frames);
         }
@@ -314,62 +322,73 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 let path = out.join("snapshots.h5");
                 let group = format!("Step#{}", w.steps());
                 w.write(&snap).map_err(|e| output_error(&path, e, l.run.origin))?;
-                xmf_steps.push(xdmf::XdmfStep { group, time: snap.time, count: snap.len() });
+                acc.xmf_steps.push(xdmf::XdmfStep { group, time: snap.time, count: snap.len() });
                 let xmf = out.join("snapshots.xmf");
-                write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &xmf_steps))
+                write_atomic(&xmf, &xdmf::render("snapshots.h5", V::DIM, &acc.xmf_steps))
                     .map_err(|e| output_error(&xmf, e, l.run.origin))?;
             }
             if let Some(p) = pictures.as_mut() {
                 let name = p.frame(&snap).map_err(|e| output_error(&out.join("particles.gif"), e, l.run.origin))?;
-                tally.outputs.push(name);
+                acc.tally.outputs.push(name);
             }
             if let Some(e) = sim.energy_point() {
-                tally.energy.push(e);
+                acc.tally.energy.push(e);
                 let path = out.join("energy.csv");
-                write_atomic(&path, &energy_csv(&tally.energy)).map_err(|e| output_error(&path, e, l.run.origin))?;
+                write_atomic(&path, &energy_csv(&acc.tally.energy))
+                    .map_err(|e| output_error(&path, e, l.run.origin))?;
             }
-            let mut err = match (&averaged, reference) {
+            let mut err = match (&acc.averaged, reference) {
                 // With noise, the rows' time average against the exact flow, once there is one.
                 (Some(a), Some(r)) => crate::physics::reference::peak_speed(&r.kind).and_then(|p| a.error(sim.time, p)),
                 _ => reference.and_then(|r| measure::profile_error(&sim, &r.kind)),
             };
-            if let Some(th) = thermometer.as_mut() {
+            if let Some(th) = acc.thermometer.as_mut() {
                 let point = th.output(sim.time);
                 // The running average's deviation from T, once there is one.
                 if equipartition.is_some() && point.average.is_finite() {
                     let e = (th.ratio() - 1.0).abs();
-                    tally.errors.push(ErrorPoint { t: sim.time, wall_s: tally.stepping, l2_rel: Some(e), max_rel: e });
+                    acc.tally.errors.push(ErrorPoint {
+                        t: sim.time,
+                        wall_s: acc.tally.stepping,
+                        l2_rel: Some(e),
+                        max_rel: e,
+                    });
                     err = Some(measure::ProfileError { t: sim.time, l2_rel: Some(e), max_rel: e });
                 }
-                tally.thermal = Some(th.report(&sim));
+                acc.tally.thermal = Some(th.report(&sim));
             }
             if let Some(e) = &err {
-                tally.errors.push(ErrorPoint { t: e.t, wall_s: tally.stepping, l2_rel: e.l2_rel, max_rel: e.max_rel });
+                acc.tally.errors.push(ErrorPoint {
+                    t: e.t,
+                    wall_s: acc.tally.stepping,
+                    l2_rel: e.l2_rel,
+                    max_rel: e.max_rel,
+                });
             }
             if let Some(shape) = measure::drop_shape(&sim, &l.surface_tension, laplace.map(|(r, _)| r)) {
                 if let Some((_, alpha)) = laplace {
                     // Against the reference's own α (the scene's first pair may differ when it warns).
                     let ratio = shape.laplace_ratio * l.surface_tension[0].2 / alpha;
                     let e = (ratio - 1.0).abs();
-                    tally.errors.push(ErrorPoint {
+                    acc.tally.errors.push(ErrorPoint {
                         t: shape.t,
-                        wall_s: tally.stepping,
+                        wall_s: acc.tally.stepping,
                         l2_rel: Some(e),
                         max_rel: shape.radius_spread,
                     });
                     err = Some(measure::ProfileError { t: shape.t, l2_rel: Some(e), max_rel: shape.radius_spread });
                 }
-                tally.interface.push(shape);
+                acc.tally.interface.push(shape);
             }
-            for ((p, s), name) in l.output.profiles.iter().zip(series.iter_mut()).zip(&profile_names) {
+            for ((p, s), name) in l.output.profiles.iter().zip(acc.series.iter_mut()).zip(&profile_names) {
                 let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
                 let b = profile::bin(&snap, p, lo, hi, l.spacing, reference.map(|r| &r.kind));
-                tally.integrals.push(ProfileIntegral { profile: name.clone(), t: b.time, integral: b.integral() });
+                acc.tally.integrals.push(ProfileIntegral { profile: name.clone(), t: b.time, integral: b.integral() });
                 s.push(b);
                 let path = out.join(format!("{name}.csv"));
                 write_atomic(&path, &profile::csv(s)).map_err(|e| output_error(&path, e, p.origin))?;
             }
-            for (k, (p, text)) in l.output.probes.iter().zip(probes.iter_mut()).enumerate() {
+            for (k, (p, text)) in l.output.probes.iter().zip(acc.probes.iter_mut()).enumerate() {
                 let (v, n) = profile::probe(&snap, p.quantity, p.at, &l.kernel, period);
                 text.push_str(&format!(
                     "{:.10e},{},{}\n",
@@ -380,9 +399,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 let path = out.join(format!("probe{k}_{}.csv", p.quantity));
                 write_atomic(&path, text).map_err(|e| output_error(&path, e, p.origin))?;
             }
-            let rate = if tally.stepping > 0.0 { sim.steps as f64 / tally.stepping } else { 0.0 };
+            let rate = if acc.tally.stepping > 0.0 { sim.steps as f64 / acc.tally.stepping } else { 0.0 };
             progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
-            let report = tally.report(l, opts, &sim, "running", None);
+            let report = acc.tally.report(l, opts, &sim, "running", None);
             write_report(out, &report, l.run.origin)?;
             // After every other output of this time, so that a run resumed from it rewrites nothing.
             if failure.is_none() {
@@ -394,18 +413,11 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                     checksum,
                     k,
                     restart: sim.restart_state(),
-                    tally,
-                    series,
-                    probes,
-                    xmf_steps,
                     h5_steps,
-                    thermometer,
-                    averaged,
                     frames: pictures.as_ref().map_or(0, |p| p.frames()),
+                    acc: &acc,
                 };
                 write_checkpoint(&checkpoint_path, &c).map_err(|e| output_error(&checkpoint_path, e, l.run.origin))?;
-                (tally, series, probes, xmf_steps, thermometer, averaged) =
-                    (c.tally, c.series, c.probes, c.xmf_steps, c.thermometer, c.averaged);
             }
         }
 
@@ -420,26 +432,26 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 failure = Some(d);
                 break;
             }
-            if let Some(th) = thermometer.as_mut() {
+            if let Some(th) = acc.thermometer.as_mut() {
                 th.sample(&sim);
             }
-            if let (Some(a), Some(r)) = (averaged.as_mut(), reference) {
+            if let (Some(a), Some(r)) = (acc.averaged.as_mut(), reference) {
                 a.sample(&sim, &r.kind);
             }
-            tally.dt_first.get_or_insert(sim.dt);
-            tally.dt_min = tally.dt_min.min(sim.dt);
-            tally.dt_max = tally.dt_max.max(sim.dt);
+            acc.tally.dt_first.get_or_insert(sim.dt);
+            acc.tally.dt_min = acc.tally.dt_min.min(sim.dt);
+            acc.tally.dt_max = acc.tally.dt_max.max(sim.dt);
             if progress.bar.is_some() && sim.steps % 256 == 0 {
-                let el = tally.stepping + t0.elapsed().as_secs_f64();
+                let el = acc.tally.stepping + t0.elapsed().as_secs_f64();
                 progress.update(opts.progress, sim.time, sim.steps, sim.steps as f64 / el.max(1e-9), None, false);
             }
         }
-        tally.stepping += t0.elapsed().as_secs_f64();
+        acc.tally.stepping += t0.elapsed().as_secs_f64();
     }
     progress.finish();
 
-    for ((p, s), name) in l.output.profiles.iter().zip(&series).zip(&profile_names) {
-        tally.outputs.push(format!("{name}.csv"));
+    for ((p, s), name) in l.output.profiles.iter().zip(&acc.series).zip(&profile_names) {
+        acc.tally.outputs.push(format!("{name}.csv"));
         if l.output.plots.contains(&Plot::Profile) {
             let path = out.join(format!("{name}.svg"));
             let axis = ["x", "y", "z"][p.along];
@@ -452,27 +464,27 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 s,
             )
             .map_err(|e| output_error(&path, e, p.origin))?;
-            tally.outputs.push(format!("{name}.svg"));
+            acc.tally.outputs.push(format!("{name}.svg"));
         }
     }
     for (k, p) in l.output.probes.iter().enumerate() {
-        tally.outputs.push(format!("probe{k}_{}.csv", p.quantity));
+        acc.tally.outputs.push(format!("probe{k}_{}.csv", p.quantity));
     }
-    if !tally.errors.is_empty() {
+    if !acc.tally.errors.is_empty() {
         let path = out.join("error.svg");
-        let pts: Vec<(f64, f64)> = tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
+        let pts: Vec<(f64, f64)> = acc.tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect();
         let wall: Vec<(f64, f64)> =
-            tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.wall_s, v))).filter(|p| p.0 > 0.0).collect();
+            acc.tally.errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.wall_s, v))).filter(|p| p.0 > 0.0).collect();
         let label = if laplace.is_some() { "|Δp / (α/R) - 1|" } else { "relative L2 error" };
         plot::error_vs_time(&path, &l.name, label, &pts, &wall).map_err(|e| output_error(&path, e, l.run.origin))?;
-        tally.outputs.push("error.svg".into());
+        acc.tally.outputs.push("error.svg".into());
     }
-    if !tally.energy.is_empty() {
-        tally.outputs.push("energy.csv".into());
+    if !acc.tally.energy.is_empty() {
+        acc.tally.outputs.push("energy.csv".into());
         let path = out.join("energy.svg");
-        let e0 = &tally.energy[0];
+        let e0 = &acc.tally.energy[0];
         let series = |name: &str, f: &dyn Fn(&crate::solver::energy::EnergyPoint) -> f64| {
-            (name.to_string(), tally.energy.iter().map(|e| (e.t, f(e))).collect::<Vec<_>>())
+            (name.to_string(), acc.tally.energy.iter().map(|e| (e.t, f(e))).collect::<Vec<_>>())
         };
         let (pot0, tot0) = (e0.potential, e0.total);
         let unit = if V::DIM == 2 { "J/m" } else { "J" };
@@ -492,19 +504,19 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             ],
         )
         .map_err(|e| output_error(&path, e, l.run.origin))?;
-        tally.outputs.push("energy.svg".into());
+        acc.tally.outputs.push("energy.svg".into());
     }
-    if let (Some(th), Some(report)) = (thermometer.as_ref(), tally.thermal.clone()) {
-        thermal_outputs(l, out, th, &report, &mut tally)?;
+    if let (Some(th), Some(report)) = (acc.thermometer.as_ref(), acc.tally.thermal.clone()) {
+        thermal_outputs(l, out, th, &report, &mut acc.tally)?;
     }
     if pictures.is_some() {
-        tally.outputs.push("particles.gif".into());
+        acc.tally.outputs.push("particles.gif".into());
     }
     drop(pictures);
-    tally.outputs.push("checkpoint.bin".into());
-    tally.outputs.push("report.json".into());
+    acc.tally.outputs.push("checkpoint.bin".into());
+    acc.tally.outputs.push("report.json".into());
     let status = if failure.is_some() { "failed" } else { "completed" };
-    let report = tally.report(l, opts, &sim, status, failure.as_ref());
+    let report = acc.tally.report(l, opts, &sim, status, failure.as_ref());
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
 }
