@@ -267,6 +267,14 @@ impl Cx {
     }
 
     /// A word chosen from a list (`quintic`, `auto`, `hdf5`).
+    /// A setting with two choices, the first the default: true where the block picks the second.
+    fn either(&mut self, b: &Block<'_>, key: &str, choices: [&str; 2]) -> Option<bool> {
+        match b.get(key) {
+            Some(s) => self.word(key, &s.value, &choices, Code::UnknownChoice).map(|i| i == 1),
+            None => Some(false),
+        }
+    }
+
     fn word(&mut self, key: &str, e: &Expr, choices: &[&str], code: Code) -> Option<usize> {
         let ExprKind::Name(id) = &e.kind else {
             self.err(
@@ -1241,20 +1249,9 @@ impl Cx {
             Some(s) => self.positive("density_tolerance", &s.value, Dim::NONE),
             None => Some(0.05),
         };
-        let transport_velocity = match b.get("transport_velocity") {
-            Some(s) => self.word("transport_velocity", &s.value, &["off", "on"], Code::UnknownChoice).map(|i| i == 1),
-            None => Some(false),
-        };
-        let renormalised_viscosity = match b.get("viscous_operator") {
-            Some(s) => self
-                .word("viscous_operator", &s.value, &["standard", "renormalised"], Code::UnknownChoice)
-                .map(|i| i == 1),
-            None => Some(false),
-        };
-        let linear_no_slip = match b.get("no_slip") {
-            Some(s) => self.word("no_slip", &s.value, &["adami", "linear"], Code::UnknownChoice).map(|i| i == 1),
-            None => Some(false),
-        };
+        let transport_velocity = self.either(&b, "transport_velocity", ["off", "on"]);
+        let renormalised_viscosity = self.either(&b, "viscous_operator", ["standard", "renormalised"]);
+        let linear_no_slip = self.either(&b, "no_slip", ["adami", "linear"]);
         Some(Run {
             until: until?,
             time_step: time_step?,
