@@ -22,7 +22,7 @@ use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::source::Span;
 use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
-use crate::lower::schedule::{ForceTerm, NoSlip, Stage};
+use crate::lower::schedule::{ForceTerm, NoSlip, Schedule, Stage};
 use crate::lower::timestep::{Limit, K_B};
 use crate::lower::{Lowered, TimeStep};
 use crate::math::Vector;
@@ -179,8 +179,8 @@ pub struct Simulation<V: Vector> {
     fixed_dt: Option<f64>,
     static_limits: Vec<(Limit, f64)>,
     c_max: f64,
-    /// The schedule's stages: what `execute` runs, in order.
-    stages: Vec<Stage>,
+    /// The schedule: its stages are what `execute` runs, in order.
+    schedule: Schedule,
     body_force: bool,
     partners: Partners,
     forces: Forces<V>,
@@ -359,7 +359,7 @@ impl<V: Vector> Simulation<V> {
             fixed_dt,
             static_limits,
             c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
-            stages: l.schedule.stages.clone(),
+            schedule: l.schedule.clone(),
             body_force,
             partners,
             forces: Forces::for_terms(terms, renormalised),
@@ -462,7 +462,7 @@ impl<V: Vector> Simulation<V> {
     /// current positions (t = 0).
     fn execute(&mut self, dt: f64, initial: bool) {
         // Taken out for the loop, so that each pass may borrow the simulation mutably.
-        let stages = std::mem::take(&mut self.stages);
+        let stages = std::mem::take(&mut self.schedule.stages);
         for stage in stages.iter().filter(|s| !initial || s.evaluates()) {
             match stage {
                 // `new` refused the integrators the solver does not run.
@@ -481,7 +481,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::Dissipation(_) => self.dissipation(dt),
             }
         }
-        self.stages = stages;
+        self.schedule.stages = stages;
     }
 
     /// Total fluid momentum (fixed-order sum).
@@ -522,7 +522,7 @@ impl<V: Vector> Simulation<V> {
     /// True when the schedule has an implicit dissipative step (the viscous term is not in the
     /// explicit pair pass).
     pub(crate) fn has_implicit_step(&self) -> bool {
-        self.stages.iter().any(|s| matches!(s, Stage::Dissipation(_)))
+        self.schedule.implicit_dissipation()
     }
 
     /// Caps the implicit step's iterations per step (below the solver's own cap: to test the guard).
