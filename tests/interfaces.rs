@@ -131,13 +131,13 @@ fn a_flat_interface_with_surface_tension_keeps_the_two_layer_answer() {
 }
 
 /// A circular drop of radius 8 spacings in empty space (the one-phase drop, continuity density,
-/// free-surface tension in force form).
+/// free-surface tension in force form), at the smoothing the checker asks for on a free surface.
 const FREE_DROP: &str = r#"scenario "free_drop" {
   let dx = 10 um
   let W = 32 * dx
   let R = 8 * dx
   space 2d { box (0, 0) to (W, W) }
-  particles { spacing dx   kernel quintic }
+  particles { spacing dx   kernel quintic   smoothing 1.2 }
   phase water { density 1000 kg/m^3   viscosity 0.04 Pa*s   eos linear { sound_speed 10 m/s   background_pressure 0 Pa } }
   fill water { circle (0.5 * W, 0.5 * W) radius R }
   surface_tension water empty 0.01 N/m
@@ -152,8 +152,8 @@ fn a_free_drop_holds_its_pressure_and_shape() {
     let sim: Simulation<DVec2> = run(&l, 1e-3);
     let shape = measure::drop_shape(&sim, &l.surface_tension, Some(80e-6)).unwrap();
     eprintln!("free: {shape:?}");
-    // At 8 spacings (measured 3.2%; 0.2% at 16 spacings, docs/validation.md).
-    assert!((shape.laplace_ratio - 1.0).abs() < 0.05, "Δp/(α/R) = {}", shape.laplace_ratio);
+    // At 8 spacings and h = 1.2 dx (measured 0.35%; 3.2% at h = dx; docs/validation.md §4).
+    assert!((shape.laplace_ratio - 1.0).abs() < 0.02, "Δp/(α/R) = {}", shape.laplace_ratio);
     assert!(shape.radius_spread < 0.03, "radius spread {}", shape.radius_spread);
     assert!(shape.spurious_speed < 0.02, "spurious u η/α = {}", shape.spurious_speed);
     // No particle left the drop: all within 1.5 R of the centroid.

@@ -70,6 +70,7 @@ catalogue! {
     PlotMismatch => "sdpd::check::plot_mismatch", "Warning: a plot the scene cannot draw as asked.";
     ThermalDensityFluctuations => "sdpd::check::thermal_density_fluctuations", "Warning: thermal density fluctuations reach the density tolerance.";
     LowBackgroundPressure => "sdpd::check::low_background_pressure", "Warning: the background pressure is below the interface stress of a surface tension.";
+    NarrowFreeSurfaceKernel => "sdpd::check::narrow_free_surface_kernel", "Warning: surface tension on a free surface with a kernel too narrow to keep a finely resolved drop stable.";
     ReferenceMismatch => "sdpd::check::reference_mismatch", "Warning: a reference's parameter differs from the scene's own.";
     NoFluid => "sdpd::lower::no_fluid", "No fluid particle is left: walls cover all fluid, or nothing is filled.";
     EmptyFill => "sdpd::lower::empty_fill", "Warning: a fill places no particle (overridden, carved out or too small).";

@@ -33,6 +33,21 @@ impl KernelKind {
             KernelKind::WendlandC2 | KernelKind::CubicSpline => 2.0,
         }
     }
+
+    /// The least `h / dx` at which surface tension on a free surface was measured to hold the
+    /// seed's square drop at 32 spacings in radius, or `None` where no width was. Narrower, the
+    /// curvature of the outermost particles is misread (several times too large at a notch), so
+    /// a mode-4 deformation grows with notches along the lattice axes: the quintic at `h = dx`
+    /// breaks the square drop up within 3 ms; at `h = 1.2 dx` it holds within 1.2% to 9 ms. A
+    /// drop cut round from the lattice is harder: at 32 spacings it deforms at 1.0 to 1.4 (7% to
+    /// 85% off) and holds within 1.5% to 4 ms at 1.5. The Wendland C2 at `h = 1.5 dx` holds the
+    /// square drop and breaks the round one up within 1.2 ms; the cubic spline was not measured.
+    pub fn min_free_surface_smoothing(self) -> Option<f64> {
+        match self {
+            KernelKind::Quintic => Some(1.2),
+            KernelKind::WendlandC2 | KernelKind::CubicSpline => None,
+        }
+    }
 }
 
 /// How many standard deviations of the thermal density fluctuation the density tolerance must

@@ -1460,6 +1460,41 @@ impl Cx {
         }
     }
 
+    /// Surface tension on a free surface needs a kernel wide enough for the curvature of the
+    /// outermost particles (`KernelKind::min_free_surface_smoothing`).
+    fn free_surface_kernel_rule(&mut self, scene: &Scene) {
+        let pp = &scene.particles;
+        let least = pp.kernel.min_free_surface_smoothing();
+        if least.is_some_and(|least| pp.smoothing >= least * (1.0 - 1e-9)) {
+            return;
+        }
+        let help = match least {
+            Some(least) => format!(
+                "set `smoothing {least:.1}` or more in `particles` (1.5 for a drop cut round from the lattice, which deforms up to 1.4)"
+            ),
+            None => format!(
+                "no smoothing of this kernel was measured to hold such a drop: use `kernel quintic   smoothing {:.1}` in `particles`",
+                KernelKind::Quintic.min_free_surface_smoothing().unwrap_or(1.2)
+            ),
+        };
+        for st in scene.surface_tension.iter().filter(|st| st.b.is_none() && st.alpha > 0.0) {
+            self.err(
+                Diagnostic::warning(
+                    Code::NarrowFreeSurfaceKernel,
+                    st.origin,
+                    format!(
+                        "surface tension on the free surface of `{}` with this kernel at smoothing {:.1} (h / spacing): a drop of tens of spacings in radius misreads its curvature and breaks up",
+                        scene.phases[st.a].name,
+                        pp.smoothing
+                    ),
+                    "this surface tension",
+                )
+                .with_label(pp.origin, "this kernel")
+                .with_help(help.clone()),
+            );
+        }
+    }
+
     /// Thermal density fluctuations per particle (`Kernel::thermal_density_deviation`): a run of
     /// many steps samples excursions of several standard deviations, so the tolerance must leave
     /// room for `THERMAL_DENSITY_DEVIATIONS` of them.
@@ -1615,6 +1650,7 @@ impl Cx {
                 }
             }
         }
+        self.free_surface_kernel_rule(scene);
         if let Some(t) = &scene.thermal {
             self.thermal_density_rule(scene, t);
         }
