@@ -228,8 +228,6 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         .thermal
         .as_ref()
         .map(|t| crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(t.temperature), until));
-    // A noisy flow is compared acc.averaged over time (see `AveragedProfileError`), after the
-    // acc.thermometer's warm-up.
     // A noisy flow is compared averaged over time (see `AveragedProfileError`), after the
     // thermometer's warm-up.
     let averaged = match (&thermometer, reference) {

@@ -266,7 +266,6 @@ impl Cx {
         Some(DVec3::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0)))
     }
 
-    /// A word chosen from a list (`quintic`, `auto`, `hdf5`).
     /// A setting with two choices, the first the default: true where the block picks the second.
     fn either(&mut self, b: &Block<'_>, key: &str, choices: [&str; 2]) -> Option<bool> {
         match b.get(key) {
@@ -275,6 +274,7 @@ impl Cx {
         }
     }
 
+    /// A word chosen from a list (`quintic`, `auto`, `hdf5`).
     fn word(&mut self, key: &str, e: &Expr, choices: &[&str], code: Code) -> Option<usize> {
         let ExprKind::Name(id) = &e.kind else {
             self.err(
