@@ -107,30 +107,23 @@ impl FourthMoment {
             rhs[p] = if a == b { -1.0 } else { 0.0 };
         }
         let Some(x) = crate::math::solve_small(&mut k, &mut rhs, n) else { return V::MAT_IDENTITY };
-        let deviation = v
-            .iter()
-            .enumerate()
-            .map(|(p, &(a, b))| {
-                let e = x[p] - if a == b { 1.0 } else { 0.0 };
-                if a == b {
-                    e * e
-                } else {
-                    2.0 * e * e
-                }
-            })
-            .sum::<f64>()
-            .sqrt();
+        // `A - I` in Voigt order; its Frobenius norm counts each off-diagonal entry twice.
+        let mut e = [0.0; 6];
+        for (p, &(a, b)) in v.iter().enumerate() {
+            e[p] = x[p] - if a == b { 1.0 } else { 0.0 };
+        }
+        let deviation =
+            v.iter().zip(&e).map(|(&(a, b), e)| if a == b { e * e } else { 2.0 * e * e }).sum::<f64>().sqrt();
         let share = ((2.0 * RENORMALISATION_FULL - deviation) / RENORMALISATION_FULL).clamp(0.0, 1.0);
         let unit = |a: usize| {
-            let mut e = V::ZERO;
-            e.set(a, 1.0);
-            e
+            let mut u = V::ZERO;
+            u.set(a, 1.0);
+            u
         };
         let mut m = V::MAT_IDENTITY;
-        for (p, &(a, b)) in v.iter().enumerate() {
-            let e = (x[p] - if a == b { 1.0 } else { 0.0 }) * share;
+        for (&(a, b), &e) in v.iter().zip(&e) {
             let t = if a == b { unit(a).outer(unit(a)) } else { unit(a).outer(unit(b)) + unit(b).outer(unit(a)) };
-            m = m + t * e;
+            m = m + t * (e * share);
         }
         m
     }
