@@ -147,3 +147,10 @@ impl Checked {
         }
     }
 }
+
+/// The moment this process first asked (the command line's start): a run's reported wall time
+/// counts from it.
+pub fn started() -> std::time::Instant {
+    static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    *STARTED.get_or_init(std::time::Instant::now)
+}

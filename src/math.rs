@@ -68,6 +68,23 @@ pub trait Vector:
     fn mat_det(m: Self::Mat) -> f64;
     /// Inverse (of a matrix with a non-zero determinant).
     fn mat_inverse(m: Self::Mat) -> Self::Mat;
+    /// The minimum image of a separation on the periodic axes (`period[a] > 0`, one period at
+    /// most away).
+    fn minimum_image(self, period: &[f64; 3]) -> Self;
+}
+
+/// One component's minimum image (`l = 0`: not periodic, unchanged). Branches, not selects: the
+/// first is the same for every pair and a wrap is rare, so both are predicted.
+#[inline(always)]
+fn wrap1(x: f64, l: f64) -> f64 {
+    if l > 0.0 {
+        if x > 0.5 * l {
+            return x - l;
+        } else if x < -0.5 * l {
+            return x + l;
+        }
+    }
+    x
 }
 
 /// The inverse of a renormalisation matrix `Σ_j V_j ∇W_ij ⊗ r_ji`, or `None` where its neighbours
@@ -162,6 +179,10 @@ impl Vector for DVec2 {
         m.determinant()
     }
     #[inline(always)]
+    fn minimum_image(self, period: &[f64; 3]) -> Self {
+        DVec2::new(wrap1(self.x, period[0]), wrap1(self.y, period[1]))
+    }
+    #[inline(always)]
     fn mat_inverse(m: DMat2) -> DMat2 {
         m.inverse()
     }
@@ -217,6 +238,10 @@ impl Vector for DVec3 {
     #[inline(always)]
     fn mat_det(m: DMat3) -> f64 {
         m.determinant()
+    }
+    #[inline(always)]
+    fn minimum_image(self, period: &[f64; 3]) -> Self {
+        DVec3::new(wrap1(self.x, period[0]), wrap1(self.y, period[1]), wrap1(self.z, period[2]))
     }
     #[inline(always)]
     fn mat_inverse(m: DMat3) -> DMat3 {

@@ -32,6 +32,9 @@ pub struct RunOptions {
     pub until: Option<f64>,
     /// Continue from the checkpoint in `out` instead of starting at t = 0.
     pub resume: bool,
+    /// When the user's wait began (the command's start, before reading the scene); `None`: when
+    /// `run` is called. The report's `wall_time_s` counts from here.
+    pub started: Option<Instant>,
 }
 
 /// What a run writes at every output to continue from there (`checkpoint.bin`, replaced
@@ -161,6 +164,7 @@ impl Progress {
 }
 
 fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Result<Outcome, Diagnostic> {
+    let began = opts.started.unwrap_or_else(Instant::now);
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| output_error(out, e, l.run.origin))?;
     let until = opts.until.unwrap_or(l.run.until);
@@ -261,6 +265,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         fluid: sim.fluid_count(),
         mass0: 0.0,
         stepping: 0.0,
+        waited: 0.0,
         errors: Vec::new(),
         interface: Vec::new(),
         energy: Vec::new(),
@@ -284,6 +289,8 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         averaged,
     };
     let mut k = 0u64;
+    // The wall time of the invocations a resumed run continues.
+    let mut waited_before = 0.0;
     // Continuing: everything as it was right after the checkpoint's output.
     let mut skip_output = false;
     if let Some(c) = resumed {
@@ -291,6 +298,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         k = c.k;
         acc = c.acc;
         acc.tally.threads = threads;
+        waited_before = acc.tally.waited;
         if let Some(p) = pictures.as_mut() {
             p.resume_at(c.frames);
         }
@@ -399,6 +407,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
             }
             let rate = if acc.tally.stepping > 0.0 { sim.steps as f64 / acc.tally.stepping } else { 0.0 };
             progress.update(opts.progress, sim.time, sim.steps, rate, err.as_ref().and_then(|e| e.l2_rel), true);
+            acc.tally.waited = waited_before + began.elapsed().as_secs_f64();
             let report = acc.tally.report(l, opts, &sim, "running", None);
             write_report(out, &report, l.run.origin)?;
             // After every other output of this time, so that a run resumed from it rewrites nothing.
@@ -514,6 +523,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     acc.tally.outputs.push("checkpoint.bin".into());
     acc.tally.outputs.push("report.json".into());
     let status = if failure.is_some() { "failed" } else { "completed" };
+    acc.tally.waited = waited_before + began.elapsed().as_secs_f64();
     let report = acc.tally.report(l, opts, &sim, status, failure.as_ref());
     write_report(out, &report, l.run.origin)?;
     Ok(Outcome { report, failure })
@@ -649,6 +659,8 @@ struct Tally {
     mass0: f64,
     /// Wall time spent stepping, s.
     stepping: f64,
+    /// Wall time the user has waited, over every invocation of a resumed run, s.
+    waited: f64,
     errors: Vec<ErrorPoint>,
     interface: Vec<measure::DropShape>,
     energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -695,7 +707,8 @@ impl Tally {
                 max: if self.dt_max > 0.0 { self.dt_max } else { l.time_step.dt },
                 binding: sim.binding.name().to_string(),
             },
-            wall_time_s: stepping,
+            wall_time_s: self.waited.max(stepping),
+            step_loop_s: stepping,
             particle_steps_per_s: if stepping > 0.0 { total as f64 * sim.steps as f64 / stepping } else { 0.0 },
             reference: l.references.first().map(|r| r.kind.name().to_string()),
             final_error: self.errors.last().cloned(),

@@ -88,5 +88,11 @@ fn measure<V: crate::math::Vector>(l: &crate::lower::Lowered<V>, steps: u64) -> 
     }
     let el = t0.elapsed().as_secs_f64();
     let n = sim.state.len();
+    if std::env::var_os("SDPD_STAGE_TIMES").is_some() {
+        let total: f64 = sim.stage_times().iter().map(|s| s.1).sum();
+        for (name, t) in sim.stage_times() {
+            eprintln!("  {name:<20} {:5.1}%", 100.0 * t / total);
+        }
+    }
     Some((n, n as f64 * steps as f64 / el, pairs as f64 / el, sim.bytes_per_particle()))
 }

@@ -154,6 +154,8 @@ pub enum Command {
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
+    // The user's wait starts here: reading and lowering the scene count in the run's wall time.
+    let _ = crate::started();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -221,6 +223,7 @@ pub fn main() -> ExitCode {
                     file: file.display().to_string(),
                     until: *until,
                     resume: *resume,
+                    started: Some(crate::started()),
                 };
                 let sources = sources_of(&lowered);
                 match crate::run::run(&lowered, &ro) {
@@ -313,12 +316,13 @@ fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
         })
         .unwrap_or_default();
     outln!(
-        "{}: {} after {} steps to t = {:.4e} s in {:.2} s ({:.3e} particle-steps/s, {} threads){}",
+        "{}: {} after {} steps to t = {:.4e} s in {:.2} s ({:.2} s in the step loop, {:.3e} particle-steps/s, {} threads){}",
         r.scenario,
         r.status,
         r.steps,
         r.simulated_time,
         r.wall_time_s,
+        r.step_loop_s,
         r.particle_steps_per_s,
         r.threads,
         err

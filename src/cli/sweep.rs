@@ -155,6 +155,7 @@ pub(super) fn sweep(
             file: o.file.display().to_string(),
             until: o.until,
             resume: false,
+            started: None,
         };
         let outcome = match run(&lowered, &ro) {
             Ok(o) => o,

@@ -108,9 +108,13 @@ pub struct Report {
     pub simulated_time: f64,
     /// Time step statistics.
     pub time_step: TimeStepStats,
-    /// Wall time of the stepping (start-up and output excluded), s.
+    /// Wall time the user waited for the run, from the command's start (reading and lowering the
+    /// scene, start-up, stepping and outputs; summed over the invocations of a resumed run), s.
     pub wall_time_s: f64,
-    /// particles × steps / wall time.
+    /// The step loop's share of it (start-up and outputs excluded), s.
+    #[serde(default)]
+    pub step_loop_s: f64,
+    /// particles × steps / step-loop time.
     pub particle_steps_per_s: f64,
     /// The reference measured against, if any.
     pub reference: Option<String>,

@@ -109,13 +109,23 @@ pub enum NoSlip {
     Linear,
 }
 
+/// Which viscous operator the viscous term uses.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ViscousOperator {
+    /// Hu & Adams (2006): `η̄ (V_i² + V_j²) (W'/r) v_ij`.
+    Standard,
+    /// The pair weights scaled by each particle's renormalisation tensor, exact for quadratic
+    /// velocity fields (`viscous::RenormalisedViscous`).
+    Renormalised,
+}
+
 /// The force terms of the momentum equation (physics.md), one file each in the solver.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum ForceTerm {
     /// `-(1/m_i) Σ (p_i V_i² + p_j V_j²) W' e_ij` (Hu & Adams 2006).
     PressureGradient,
-    /// `(1/m_i) Σ η̄ (V_i² + V_j²) (W'/r) v_ij` (Hu & Adams 2006).
-    Viscous,
+    /// `(1/m_i) Σ η̄ (V_i² + V_j²) (W'/r) v_ij` (Hu & Adams 2006), with its operator.
+    Viscous(ViscousOperator),
     /// `(1/m_i) Σ (Π_i V_i² + Π_j V_j²) · W' e_ij` (CSF in stress form, Hu & Adams 2006).
     SurfaceTension,
     /// `-α κ n / ρ` on a free surface (CSF in force form, Brackbill et al. 1992, Morris 2000).
@@ -131,7 +141,7 @@ impl ForceTerm {
     pub fn name(self) -> &'static str {
         match self {
             ForceTerm::PressureGradient => "pressure_gradient",
-            ForceTerm::Viscous => "viscous",
+            ForceTerm::Viscous(_) => "viscous",
             ForceTerm::SurfaceTension => "surface_tension",
             ForceTerm::FreeSurfaceTension => "free_surface_tension",
             ForceTerm::BodyForce => "body_force",
@@ -265,9 +275,14 @@ impl Schedule {
             stages.push(Stage::Curvature);
         }
         let implicit = rule_implicit_dissipation(scene);
+        let viscous = ForceTerm::Viscous(if rule_viscous_renormalisation(scene) {
+            ViscousOperator::Renormalised
+        } else {
+            ViscousOperator::Standard
+        });
         let mut terms = vec![ForceTerm::PressureGradient];
         if !implicit {
-            terms.push(ForceTerm::Viscous);
+            terms.push(viscous);
         }
         if surface_tension {
             terms.push(ForceTerm::SurfaceTension);
@@ -287,7 +302,7 @@ impl Schedule {
         }
         stages.push(Stage::Kick(scene.run.integrator));
         if implicit {
-            let mut dissipative = vec![ForceTerm::Viscous];
+            let mut dissipative = vec![viscous];
             if rule_thermal_noise(scene) {
                 dissipative.push(ForceTerm::ThermalNoise);
             }

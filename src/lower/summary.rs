@@ -2,7 +2,7 @@
 //! Numbers are printed at fixed significant digits so the text only changes when the scene does.
 
 use super::particles::Kind;
-use super::schedule::{ForceTerm, Stage};
+use super::schedule::{ForceTerm, Stage, ViscousOperator};
 use super::timestep::Limit;
 use super::Lowered;
 use crate::lang::scene::{EosKind, ReferenceKind};
@@ -22,7 +22,7 @@ fn e(v: f64) -> String {
 fn term_name<V: Vector>(l: &Lowered<V>, t: ForceTerm) -> String {
     match (t, &l.thermal) {
         (ForceTerm::ThermalNoise, Some(th)) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
-        (ForceTerm::Viscous, _) if l.run.renormalised_viscosity => "viscous (renormalised)".to_string(),
+        (ForceTerm::Viscous(ViscousOperator::Renormalised), _) => "viscous (renormalised)".to_string(),
         _ => t.name().to_string(),
     }
 }

@@ -119,15 +119,22 @@ pub fn velocity(kind: &ReferenceKind, y: f64, t: f64) -> Option<f64> {
 /// Morris, Fox & Zhu (1997) transient Poiseuille flow from rest:
 /// `u = F/(2ν) y (L - y) - Σ_n 4 F L² / (ν π³ (2n+1)³) sin((2n+1) π y / L) exp(-(2n+1)² π² ν t / L²)`.
 pub fn poiseuille(l: f64, f: f64, nu: f64, y: f64, t: f64) -> f64 {
+    // At rest at the start: the series is the parabola's own Fourier series there, and it
+    // converges like k⁻³ (10⁵ terms for 1e-15), so it is not summed.
+    if t <= 0.0 {
+        return 0.0;
+    }
     let steady = f / (2.0 * nu) * y * (l - y);
+    let scale = f * l * l / nu;
     let mut sum = 0.0;
     for n in 0..MAX_TERMS {
         let k = (2 * n + 1) as f64;
         let decay = (-k * k * PI * PI * nu * t / (l * l)).exp();
-        let term = 4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3)) * (k * PI * y / l).sin() * decay;
-        sum += term;
-        if decay < 1e-18 || (4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3))) < 1e-17 * steady.abs().max(f * l * l / nu)
-        {
+        let amplitude = 4.0 * f * l * l / (nu * PI.powi(3) * k.powi(3)) * decay;
+        sum += amplitude * (k * PI * y / l).sin();
+        // The terms left are each smaller than this one (both factors fall with k) and their sum
+        // is below k/2 times it: stop once that is below 1e-16 of the flow's scale.
+        if amplitude * k < 2e-16 * scale {
             break;
         }
     }

@@ -17,6 +17,7 @@
 //! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath; with noise, each fluid
 //! particle sees `ṽ_w` extrapolated from its other neighbours only.
 
+use super::neighbours::{for_each_row, for_each_row2};
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
@@ -52,8 +53,9 @@ pub struct Dissipation<V: Vector> {
     pub implicit_walls: bool,
     /// The implicit weight θ: `(M + θ dt L) v⁺ = (M - (1 - θ) dt L) v + ξ`.
     pub theta: f64,
+    /// Per list entry: the pair friction `γ_ij`, and `W_ij`.
     gamma: Vec<f64>,
-    adjacency: Vec<(u32, f64)>,
+    w: Vec<f64>,
     exclusion: Vec<f64>,
     diagonal: Vec<f64>,
     wall_sums: Vec<(f64, V)>,
@@ -87,7 +89,7 @@ impl<V: Vector> Dissipation<V> {
     /// Bytes per particle held, over `n` particles.
     pub fn bytes(&self, n: usize) -> usize {
         (self.gamma.capacity() * 8
-            + self.adjacency.capacity() * 16
+            + self.w.capacity() * 8
             + self.exclusion.capacity() * 8
             + self.diagonal.capacity() * 8
             + self.wall_sums.capacity() * (8 + 8 * V::DIM)
@@ -140,24 +142,12 @@ fn relative<V: Vector>(now: V, start: V) -> f64 {
 
 /// `Σ_j γ_ij (x_i - x_j) = diag_i x_i - Σ_j γ_ij x_j` over particle `i`'s row of partners.
 #[inline(always)]
-fn row_laplacian<V: Vector>(row: &[(u32, f64)], diagonal: f64, x: &[V], i: usize) -> V {
+fn row_laplacian<V: Vector>(row: &[u32], gamma: &[f64], diagonal: f64, x: &[V], i: usize) -> V {
     let mut s = V::ZERO;
-    for &(j, g) in row {
+    for (&j, &g) in row.iter().zip(gamma) {
         s += x[j as usize] * g;
     }
     x[i] * diagonal - s
-}
-
-/// `buffer` cut into each particle's row of partners, in the list's gather order.
-fn rows_of<'a, T, V: Vector>(buffer: &'a mut [T], list: &super::neighbours::VerletList<V>) -> Vec<&'a mut [T]> {
-    let mut rows = Vec::with_capacity(list.upper_off.len().saturating_sub(1));
-    let mut rest = buffer;
-    for i in 0..list.upper_off.len().saturating_sub(1) {
-        let (row, tail) = rest.split_at_mut(list.count_of(i));
-        rows.push(row);
-        rest = tail;
-    }
-    rows
 }
 
 /// `Σ_i f(i)` per component, over fixed chunks summed in order: the same bits for any thread count.
@@ -186,6 +176,7 @@ impl<V: Vector> Simulation<V> {
         let n = self.state.len();
         let d = &mut self.dissipation;
         d.gamma.resize(self.list.len(), 0.0);
+        d.w.resize(self.list.len(), 0.0);
         for v in [&mut d.r, &mut d.z, &mut d.p, &mut d.q] {
             v.resize(n, V::ZERO);
         }
@@ -194,16 +185,28 @@ impl<V: Vector> Simulation<V> {
                 v.resize(n, V::ZERO);
             }
         }
-        let (list, dwr, wd) = (&self.list, &self.dwr, &self.wd);
+        let list = &self.list;
         let st = &mut self.state;
         let (kind, ids, mass, v2, eta) = (&st.particles.kind, &st.particles.id, &st.particles.mass, &st.v2, &st.eta);
-        let (renorm, pos, cells) = (&st.renormalisation, &st.particles.pos, &self.cells);
-        d.gamma.par_iter_mut().zip(list.pairs.par_iter()).zip(dwr.par_iter()).for_each(|((g, &[i, j]), &dwr)| {
-            let (i, j) = (i as usize, j as usize);
-            let dwr = viscous::friction_dw_over_r(dwr, eta, renorm, i, j, || cells.delta(pos[i], pos[j]));
-            *g = thermal_noise::friction(eta[i], eta[j], v2[i] + v2[j], dwr);
+        let (renorm, pos, cells, kernel) = (&st.renormalisation, &st.particles.pos, &self.cells, self.kernel);
+        // Each entry's W and γ, computed from both sides of a pair with the same operands: the
+        // two are equal, so the friction matrix is exactly symmetric.
+        let s2 = kernel.support() * kernel.support();
+        for_each_row2(&mut d.w, &mut d.gamma, &list.offsets, 0..n, &|i, w_row: &mut [f64], g_row: &mut [f64]| {
+            for ((&j, w), g) in list.row(i).iter().zip(w_row.iter_mut()).zip(g_row.iter_mut()) {
+                let j = j as usize;
+                let dr = cells.delta(pos[i], pos[j]);
+                let r2 = dr.length_squared();
+                (*w, *g) = if r2 < s2 {
+                    let (wk, dwr) = kernel.w_and_dw_over_r(r2.sqrt());
+                    let dwr = viscous::friction_dw_over_r(dwr, eta, renorm, i, j, || dr);
+                    (wk, thermal_noise::friction(eta[i], eta[j], v2[i] + v2[j], dwr))
+                } else {
+                    (0.0, 0.0)
+                };
+            }
         });
-        let gamma = &d.gamma;
+        let (gamma, wd) = (&d.gamma, &d.w);
 
         // The velocities the friction sees: the fluid's own, the walls' no-slip ṽ_w from them
         // (Adami 2012), kept as the sums `Σ W`, `Σ W v_f` of each wall particle.
@@ -241,41 +244,17 @@ impl<V: Vector> Simulation<V> {
             }
         };
 
-        // The random impulse of each pair on its first particle.
-        if let Some(noise) = d.noise {
-            let step = self.steps;
-            self.fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(gamma.par_iter()).for_each(
-                |((f, &[i, j]), &g)| {
-                    *f = if g > 0.0 {
-                        let amp = thermal_noise::amplitude(noise.kt, g, dt);
-                        thermal_noise::impulse(noise.seed, step, ids[i as usize], ids[j as usize], amp)
-                    } else {
-                        V::ZERO
-                    };
-                },
-            );
-        }
-        let fpair = &self.fpair;
-
-        // Each particle's partners and frictions side by side, in the fixed gather order, and the
-        // sum of its frictions: the iterations stream these instead of chasing pair slots.
-        d.adjacency.resize(list.len() * 2, (0, 0.0));
+        // Each particle's frictions summed: the diagonal of the friction Laplacian.
         d.diagonal.resize(n, 0.0);
-        rows_of(&mut d.adjacency, list).into_par_iter().zip(d.diagonal.par_iter_mut()).enumerate().for_each(
-            |(i, (row, diag))| {
-                *diag = 0.0;
-                for ((j, u), slot) in list.partners(i).zip(row.iter_mut()) {
-                    *slot = (j as u32, gamma[u]);
-                    *diag += gamma[u];
-                }
-            },
-        );
+        d.diagonal.par_iter_mut().enumerate().for_each(|(i, diag)| {
+            *diag = gamma[list.range(i)].iter().sum();
+        });
         // With noise and the walls inside the system, the linear part of the no-slip velocity a
         // fluid particle sees leaves its own velocity out (as `wall_seen` does):
         // `(S - a x_i)/(W - a) = S/W - a/(W - a) (x_i - S/W)`, `a` its own weight.
         if noisy && d.implicit_walls {
-            d.exclusion.resize(list.len() * 2, 0.0);
-            rows_of(&mut d.exclusion, list).into_par_iter().enumerate().for_each(|(i, row)| {
+            d.exclusion.resize(list.len(), 0.0);
+            for_each_row(&mut d.exclusion, &list.offsets, 0..n, &|i, row: &mut [f64]| {
                 for ((j, u), slot) in list.partners(i).zip(row.iter_mut()) {
                     let rest = wall_sums[j].0 - wd[u];
                     *slot = if kind[i] == Kind::Fluid && kind[j] == Kind::Wall && rest > 1e-12 * wall_sums[j].0 {
@@ -286,20 +265,30 @@ impl<V: Vector> Simulation<V> {
                 }
             });
         }
-        let (adjacency, diagonal) = (&d.adjacency, &d.diagonal);
-        // Row `i` starts after the pairs of all earlier particles, from both sides.
-        let start = |i: usize| (list.lower_off[i] + list.upper_off[i]) as usize;
+        let diagonal = &d.diagonal;
         // Wall entries of `x` are zero here: the walls are a bath.
-        let laplacian = |x: &[V], i: usize| row_laplacian(&adjacency[start(i)..start(i + 1)], diagonal[i], x, i);
+        let laplacian = |x: &[V], i: usize| row_laplacian(list.row(i), &gamma[list.range(i)], diagonal[i], x, i);
+        // The random impulse of pair (i, j) on i (its partner computes the exact negative).
+        let noise = d.noise;
+        let step = self.steps;
+        let impulse = |i: usize, j: usize, k: usize| match noise {
+            Some(noise) if gamma[k] > 0.0 => {
+                let amp = thermal_noise::amplitude(noise.kt, gamma[k], dt);
+                thermal_noise::impulse(noise.seed, step, ids[i], ids[j], amp)
+            }
+            _ => V::ZERO,
+        };
         // r₀ = b - A v = -dt L v (walls at ṽ) + ξ.
         d.r.par_iter_mut().enumerate().for_each(|(i, r)| {
             *r = V::ZERO;
             if kind[i] != Kind::Fluid {
                 return;
             }
-            let xi = if noisy { list.gather_antisymmetric(i, fpair) } else { V::ZERO };
-            let mut friction = V::ZERO;
+            let (mut xi, mut friction) = (V::ZERO, V::ZERO);
             for (j, u) in list.partners(i) {
+                if noisy {
+                    xi += impulse(i, j, u);
+                }
                 let other = if kind[j] == Kind::Fluid { vel[j] } else { wall_seen(j, i, u) };
                 friction += (vel[i] - other) * gamma[u];
             }
@@ -309,20 +298,7 @@ impl<V: Vector> Simulation<V> {
         let cap = d.cap;
         let (iterations, converged, ratio) = if d.implicit_walls {
             let exclusion = &d.exclusion;
-            let ctx = System {
-                kind,
-                mass,
-                list,
-                wd,
-                wall_sums,
-                scale,
-                adjacency,
-                exclusion,
-                diagonal,
-                start: &start,
-                theta,
-                dt,
-            };
+            let ctx = System { kind, mass, list, wd, wall_sums, scale, gamma, exclusion, diagonal, theta, dt };
             let bufs = Buffers {
                 r: &mut d.r,
                 rhat: &mut d.rhat,
@@ -390,7 +366,7 @@ impl<V: Vector> Simulation<V> {
 /// The implicit system with the walls inside: `A x = M x + θ dt L x`, where a wall partner of a
 /// fluid particle enters with the linear part of its no-slip velocity, `-Σ_f W_wf x_f / Σ_f W_wf`
 /// (Adami 2012). Not symmetric, hence BiCGSTAB.
-struct System<'a, V: Vector, S: Fn(usize) -> usize> {
+struct System<'a, V: Vector> {
     kind: &'a [Kind],
     mass: &'a [f64],
     list: &'a super::neighbours::VerletList<V>,
@@ -398,11 +374,11 @@ struct System<'a, V: Vector, S: Fn(usize) -> usize> {
     wall_sums: &'a [(f64, V)],
     /// Each wall particle's no-slip scale `β` (empty: Adami's 1).
     scale: &'a [f64],
-    adjacency: &'a [(u32, f64)],
+    /// Per list entry: the pair friction.
+    gamma: &'a [f64],
     /// Per row entry, with noise: the own-velocity exclusion `γ a / (W - a)` of a wall partner.
     exclusion: &'a [f64],
     diagonal: &'a [f64],
-    start: &'a S,
     theta: f64,
     dt: f64,
 }
@@ -419,7 +395,7 @@ struct Buffers<'a, V> {
     fill: &'a mut Vec<V>,
 }
 
-impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
+impl<V: Vector> System<'_, V> {
     /// Jacobi: `K⁻¹ r`, zero on walls.
     fn precondition(&self, r: &[V], z: &mut [V]) {
         let scale = self.theta * self.dt;
@@ -457,11 +433,11 @@ impl<V: Vector, S: Fn(usize) -> usize + Sync> System<'_, V, S> {
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
             *o = V::ZERO;
             if self.kind[i] == Kind::Fluid {
-                let (a, b) = ((self.start)(i), (self.start)(i + 1));
-                let mut l = row_laplacian(&self.adjacency[a..b], self.diagonal[i], x, i);
+                let (row, range) = (self.list.row(i), self.list.range(i));
+                let mut l = row_laplacian(row, &self.gamma[range.clone()], self.diagonal[i], x, i);
                 if !self.exclusion.is_empty() {
                     // x_j holds -β S/W for a wall partner: -c β (x_i - S/W) = -c (β x_i + x_j).
-                    for (&(j, _), &c) in self.adjacency[a..b].iter().zip(&self.exclusion[a..b]) {
+                    for (&j, &c) in row.iter().zip(&self.exclusion[range]) {
                         l -= (x[i] * scale_of(self.scale, j as usize) + x[j as usize]) * c;
                     }
                 }

@@ -71,42 +71,46 @@ impl<V: Vector> Simulation<V> {
     fn power(&self) -> (f64, f64) {
         let s = &self.state;
         let (kind, vd, v2, eta, pv2) = (&s.particles.kind, &s.vdis, &s.v2, &s.eta, &s.pv2);
-        let (list, dwr, cells, pos) = (&self.list, &self.dwr, &self.cells, &s.particles.pos);
+        let pairs = super::passes::Pairs::new(&self.list, &self.cells, &s.particles.pos, self.kernel);
         let walls = &self.walls;
         let group = &s.particles.group;
         // With an implicit dissipative step the viscous pair force is not in the explicit pass:
         // its energy is counted by the step itself (`dissipation`).
         let explicit_viscous = !self.has_implicit_step();
         let renorm = &s.renormalisation;
-        // Per pair in parallel, then summed in pair order: the same total for any thread count.
-        let per_pair: Vec<(f64, f64)> = list
-            .pairs
-            .par_iter()
-            .zip(dwr.par_iter())
-            .map(|(&[i, j], &g)| {
-                let (i, j) = (i as usize, j as usize);
-                let visc = if explicit_viscous {
-                    let g = viscous::friction_dw_over_r(g, eta, renorm, i, j, || cells.delta(pos[i], pos[j]));
-                    viscous::pair(viscous::pair_viscosity(eta[i], eta[j]), v2[i] + v2[j], g, vd[i] - vd[j])
-                } else {
-                    V::ZERO
-                };
-                match (kind[i], kind[j]) {
-                    (Kind::Fluid, Kind::Fluid) => (-visc.dot(vd[i] - vd[j]), 0.0),
-                    (Kind::Fluid, Kind::Wall) | (Kind::Wall, Kind::Fluid) => {
-                        let (f, w) = if kind[i] == Kind::Fluid { (i, j) } else { (j, i) };
-                        let d = cells.delta(pos[f], pos[w]);
-                        let press = pressure_gradient::pair(pv2[f], pv2[w], g, d);
-                        let visc = if f == i { visc } else { -visc };
-                        // The wall moves at its own velocity, not at the mirrored ṽ.
-                        let vw = walls[group[w] as usize].velocity;
-                        (0.0, (press + visc).dot(vd[f] - vw))
-                    }
-                    _ => (0.0, 0.0),
+        // Per fluid particle in parallel (each fluid pair once, from its lower slot; each wall
+        // pair from its fluid side), then summed in slot order: the same total for any thread
+        // count.
+        let per_particle: Vec<(f64, f64)> = (0..s.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut out = (0.0, 0.0);
+                if kind[i] != Kind::Fluid {
+                    return out;
                 }
+                pairs.each(i, |j, d, _, g| {
+                    if kind[j] == Kind::Fluid && j < i {
+                        return;
+                    }
+                    let visc = if explicit_viscous {
+                        let g = viscous::friction_dw_over_r(g, eta, renorm, i, j, || d);
+                        viscous::pair(viscous::pair_viscosity(eta[i], eta[j]), v2[i] + v2[j], g, vd[i] - vd[j])
+                    } else {
+                        V::ZERO
+                    };
+                    if kind[j] == Kind::Fluid {
+                        out.0 -= visc.dot(vd[i] - vd[j]);
+                    } else {
+                        let press = pressure_gradient::pair(pv2[i], pv2[j], g, d);
+                        // The wall moves at its own velocity, not at the mirrored ṽ.
+                        let vw = walls[group[j] as usize].velocity;
+                        out.1 += (press + visc).dot(vd[i] - vw);
+                    }
+                });
+                out
             })
             .collect();
-        per_pair.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+        per_particle.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
     /// Adds the last step's dissipation and wall work (trapezoidal in time).

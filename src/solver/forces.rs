@@ -1,110 +1,151 @@
 //! The pair-force pass, generic over the combination of scheduled pair terms.
 //!
-//! The combination is chosen once per run ([`Forces::for_terms`]): each variant is one
-//! monomorphised loop, so the scheduled terms are fused into one pass over the pairs and an absent
-//! term is neither packed nor evaluated. Adding a pair term means adding the variants that hold it.
+//! The combination is built from the schedule's term list at each call by [`fuse!`]: one line per
+//! optional term picks its type (or [`Absent`]), and every combination is one monomorphised loop,
+//! so the scheduled terms are fused into one gather over each fluid particle's neighbours and an
+//! absent term is neither read nor evaluated. The transport velocity's push, which reads the same
+//! pairs, is fused into the same loop where the schedule runs it right after the forces.
+//!
+//! Adding an explicit pair term: its file in `physics/terms/` implementing [`PairTerm`], its rule in
+//! `lower/schedule.rs`, and one line in [`accelerations`] (see `docs/adding-a-term.md`).
 
-use super::neighbours::{CellList, VerletList};
-use crate::lower::schedule::ForceTerm;
+use super::neighbours::Shared;
+use super::passes::Pairs;
+use crate::lower::particles::Kind;
+use crate::lower::schedule::{ForceTerm, ViscousOperator};
 use crate::math::Vector;
-use crate::physics::terms::pressure_gradient::PressureGradient;
+use crate::physics::terms::pressure_gradient::{self, PressureGradient};
 use crate::physics::terms::surface_tension_csf::CsfSurfaceTension;
 use crate::physics::terms::viscous::{RenormalisedViscous, Viscous};
-use crate::physics::terms::{Inputs, PairTerm};
+use crate::physics::terms::{body_force, Absent, Inputs, PairTerm};
 use rayon::prelude::*;
 
-/// One combination of pair terms with its packed per-particle values.
-pub struct ForcePass<V: Vector, T: PairTerm<V>> {
-    term: T,
-    hot: Vec<(V, T::Packed)>,
+/// What the pass reads besides the pair terms' own inputs.
+pub struct Context<'a, V: Vector> {
+    /// The neighbours and the kernel.
+    pub pairs: Pairs<'a, V>,
+    /// The fields the pair terms read.
+    pub inputs: Inputs<'a, V>,
+    /// Particle kinds.
+    pub kind: &'a [Kind],
+    /// Masses.
+    pub mass: &'a [f64],
+    /// Each particle's phase (fluid).
+    pub group: &'a [u16],
+    /// Each particle's equation-of-state phase (walls: their fluid's).
+    pub eos_phase: &'a [u16],
+    /// Each phase's body force, where the body-force term is scheduled (empty otherwise).
+    pub body: &'a [V],
+    /// The free-surface force per unit mass, where that term is scheduled (empty otherwise).
+    pub surface: &'a [V],
+    /// Each phase's background pressure for the transport velocity's push, where fused.
+    pub background: &'a [f64],
 }
 
-impl<V: Vector, T: PairTerm<V>> ForcePass<V, T> {
-    fn new(term: T) -> Self {
-        ForcePass { term, hot: Vec::new() }
-    }
+/// The selection of the optional pair terms, read off the schedule's term list.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct Selection {
+    /// The viscous term's operator, where the term is explicit.
+    pub viscous: Option<ViscousOperator>,
+    /// The interface stress (CSF) between phases.
+    pub surface_tension: bool,
+    /// The transport velocity's push fused into the loop.
+    pub transport: bool,
+}
 
-    /// Packs every particle's values, then computes the force of every pair once, on its first
-    /// particle (`fpair[u]` acts on `pairs[u][0]`, its negative on `pairs[u][1]`).
-    fn run(&mut self, x: &Inputs<V>, pos: &[V], list: &VerletList<V>, dwr: &[f64], cells: &CellList, fpair: &mut [V]) {
-        let term = self.term;
-        (0..pos.len()).into_par_iter().map(|i| (pos[i], term.pack(x, i))).collect_into_vec(&mut self.hot);
-        let hot = &self.hot;
-        fpair.par_iter_mut().zip(list.pairs.par_iter()).zip(dwr.par_iter()).for_each(|((f, &[i, j]), &dwr)| {
-            let (a, b) = (&hot[i as usize], &hot[j as usize]);
-            *f = term.pair(&a.1, &b.1, cells.delta(a.0, b.0), dwr);
+impl Selection {
+    /// The terms of a `forces` stage; `transport` where the transport velocity's stage follows it.
+    pub fn of(terms: &[ForceTerm], transport: bool) -> Self {
+        Selection {
+            viscous: terms.iter().find_map(|t| match t {
+                ForceTerm::Viscous(op) => Some(*op),
+                _ => None,
+            }),
+            surface_tension: terms.contains(&ForceTerm::SurfaceTension),
+            transport,
+        }
+    }
+}
+
+/// Every fluid particle's acceleration (and, fused, its transport push) from the selected terms,
+/// plus the body and free-surface forces; returns the number of pair interactions evaluated.
+pub fn accelerations<V: Vector>(sel: Selection, c: &Context<V>, acc: &mut [V], shift: &mut [V]) -> u64 {
+    // Nests one `match` per optional term, each arm adding its choice to the fused tuple; at the
+    // leaf the monomorphised loop runs.
+    macro_rules! fuse {
+        ($acc:expr;) => {
+            if sel.transport {
+                run::<V, _, true>($acc, c, acc, shift)
+            } else {
+                run::<V, _, false>($acc, c, acc, shift)
+            }
+        };
+        ($acc:expr; [$sel:expr => { $($pat:pat => $term:expr),+ $(,)? }] $($rest:tt)*) => {
+            fuse!(@arms $acc; $sel; [$($rest)*]; $($pat => $term),+)
+        };
+        (@arms $acc:expr; $sel:expr; $rest:tt; $($pat:pat => $term:expr),+) => {
+            match $sel {
+                $($pat => fuse!(@then ($acc, $term); $rest),)+
+            }
+        };
+        (@then $acc:expr; [$($rest:tt)*]) => {
+            fuse!($acc; $($rest)*)
+        };
+    }
+    // The pressure gradient is always there; one line per optional pair term.
+    fuse!(PressureGradient;
+        [sel.viscous => {
+            None => Absent,
+            Some(ViscousOperator::Standard) => Viscous,
+            Some(ViscousOperator::Renormalised) => RenormalisedViscous,
+        }]
+        [sel.surface_tension => { false => Absent, true => CsfSurfaceTension }])
+}
+
+/// The fused loop for the term tuple `T`.
+fn run<V: Vector, T: PairTerm<V>, const TRANSPORT: bool>(
+    term: T,
+    c: &Context<V>,
+    acc: &mut [V],
+    shift: &mut [V],
+) -> u64 {
+    let x = &c.inputs;
+    acc.par_iter_mut().for_each(|a| *a = V::ZERO);
+    // Each pair once: the force on `i` and its exact negative on `j`.
+    let pairs = if TRANSPORT {
+        shift.par_iter_mut().for_each(|a| *a = V::ZERO);
+        let pb = |i: usize| c.background[c.eos_phase[i] as usize];
+        c.pairs.symmetric((Shared::new(acc), Shared::new(shift)), |i, j, d, _, dwr| {
+            let f = term.pair(&term.pack(x, i), &term.pack(x, j), d, dwr);
+            let (bi, bj) = (pb(i), pb(j));
+            let push_i = pressure_gradient::pair(bi * x.v2[i], bi * x.v2[j], dwr, d);
+            let push_j = pressure_gradient::pair(bj * x.v2[j], bj * x.v2[i], dwr, -d);
+            ((f, push_i), (-f, push_j))
+        })
+    } else {
+        c.pairs.symmetric(Shared::new(acc), |i, j, d, _, dwr| {
+            let f = term.pair(&term.pack(x, i), &term.pack(x, j), d, dwr);
+            (f, -f)
+        })
+    };
+    let finish = |i: usize, f: V| -> V {
+        if c.kind[i] != Kind::Fluid {
+            return V::ZERO;
+        }
+        let mut a = f / c.mass[i];
+        if let Some(g) = c.body.get(c.group[i] as usize) {
+            a += body_force::acceleration(*g);
+        }
+        if let Some(s) = c.surface.get(i) {
+            a += *s;
+        }
+        a
+    };
+    acc.par_iter_mut().enumerate().for_each(|(i, a)| *a = finish(i, *a));
+    if TRANSPORT {
+        shift.par_iter_mut().enumerate().for_each(|(i, s)| {
+            *s = if c.kind[i] == Kind::Fluid { *s / c.mass[i] } else { V::ZERO };
         });
     }
-
-    fn packed_bytes(&self) -> usize {
-        std::mem::size_of::<(V, T::Packed)>()
-    }
-}
-
-/// The pair-term combinations the solver runs.
-pub enum Forces<V: Vector> {
-    /// Pressure and viscous forces.
-    Fluid(ForcePass<V, (PressureGradient, Viscous)>),
-    /// Pressure, viscous and interface (CSF) forces.
-    Capillary(ForcePass<V, ((PressureGradient, Viscous), CsfSurfaceTension)>),
-    /// Pressure and renormalised viscous forces.
-    FluidRenormalised(ForcePass<V, (PressureGradient, RenormalisedViscous)>),
-    /// Pressure, renormalised viscous and interface (CSF) forces.
-    CapillaryRenormalised(ForcePass<V, ((PressureGradient, RenormalisedViscous), CsfSurfaceTension)>),
-    /// Pressure forces only (the viscous term is in the implicit dissipative step).
-    Pressure(ForcePass<V, PressureGradient>),
-    /// Pressure and interface forces (the viscous term is in the implicit dissipative step).
-    PressureCapillary(ForcePass<V, (PressureGradient, CsfSurfaceTension)>),
-}
-
-impl<V: Vector> Forces<V> {
-    /// The combination for the scheduled terms. Terms that are not pair terms (the body force) are
-    /// applied per particle by the caller; those the solver does not run yet are refused before.
-    /// `renormalised` picks the renormalised viscous term.
-    pub fn for_terms(terms: &[ForceTerm], renormalised: bool) -> Self {
-        let viscous = terms.contains(&ForceTerm::Viscous);
-        match (viscous, terms.contains(&ForceTerm::SurfaceTension), renormalised) {
-            (true, true, false) => Forces::Capillary(ForcePass::new(((PressureGradient, Viscous), CsfSurfaceTension))),
-            (true, false, false) => Forces::Fluid(ForcePass::new((PressureGradient, Viscous))),
-            (true, true, true) => Forces::CapillaryRenormalised(ForcePass::new((
-                (PressureGradient, RenormalisedViscous),
-                CsfSurfaceTension,
-            ))),
-            (true, false, true) => Forces::FluidRenormalised(ForcePass::new((PressureGradient, RenormalisedViscous))),
-            (false, true, _) => Forces::PressureCapillary(ForcePass::new((PressureGradient, CsfSurfaceTension))),
-            (false, false, _) => Forces::Pressure(ForcePass::new(PressureGradient)),
-        }
-    }
-
-    /// Runs the pass (see [`ForcePass`]).
-    pub fn run(
-        &mut self,
-        x: &Inputs<V>,
-        pos: &[V],
-        list: &VerletList<V>,
-        dwr: &[f64],
-        cells: &CellList,
-        fpair: &mut [V],
-    ) {
-        match self {
-            Forces::Fluid(p) => p.run(x, pos, list, dwr, cells, fpair),
-            Forces::Capillary(p) => p.run(x, pos, list, dwr, cells, fpair),
-            Forces::FluidRenormalised(p) => p.run(x, pos, list, dwr, cells, fpair),
-            Forces::CapillaryRenormalised(p) => p.run(x, pos, list, dwr, cells, fpair),
-            Forces::Pressure(p) => p.run(x, pos, list, dwr, cells, fpair),
-            Forces::PressureCapillary(p) => p.run(x, pos, list, dwr, cells, fpair),
-        }
-    }
-
-    /// Bytes per particle of the packed values.
-    pub fn packed_bytes(&self) -> usize {
-        match self {
-            Forces::Fluid(p) => p.packed_bytes(),
-            Forces::Capillary(p) => p.packed_bytes(),
-            Forces::FluidRenormalised(p) => p.packed_bytes(),
-            Forces::CapillaryRenormalised(p) => p.packed_bytes(),
-            Forces::Pressure(p) => p.packed_bytes(),
-            Forces::PressureCapillary(p) => p.packed_bytes(),
-        }
-    }
+    pairs
 }

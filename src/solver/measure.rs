@@ -232,8 +232,7 @@ fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64)
         i
     }
     let pos = &s.particles.pos;
-    for &[a, b] in &sim.list.pairs {
-        let (a, b) = (a as usize, b as usize);
+    for (a, b) in (0..n).flat_map(|a| sim.list.row(a).iter().map(move |&b| (a, b as usize))).filter(|&(a, b)| a < b) {
         if member(a) && member(b) && sim.cells.delta(pos[a], pos[b]).length() < link {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {

@@ -28,7 +28,6 @@ use crate::lower::{Lowered, TimeStep};
 use crate::math::Vector;
 use crate::physics::eos::Eos;
 use crate::physics::kernels::Kernel;
-use forces::Forces;
 use neighbours::{CellList, VerletList};
 
 /// Constants of one phase.
@@ -181,20 +180,22 @@ pub struct Simulation<V: Vector> {
     c_max: f64,
     /// The schedule: its stages are what `execute` runs, in order.
     schedule: Schedule,
-    body_force: bool,
     partners: Partners,
-    forces: Forces<V>,
     cells: CellList,
-    /// The Verlet pair lists.
+    /// The Verlet neighbour lists.
     pub list: VerletList<V>,
-    /// W of each pair.
-    wd: Vec<f64>,
-    /// W'/r of each pair.
-    dwr: Vec<f64>,
+    /// Scratch of the list build: which particles are walls.
+    solid: Vec<bool>,
+    /// The density summation computes the equation of state in its own pass (the schedule runs
+    /// the equation of state right after it).
+    fuse_eos: bool,
+    /// The force pass computes the transport velocity's push in its own loop (the schedule runs
+    /// the transport velocity right after the forces).
+    fuse_transport: bool,
     /// Peak fluid speed after the last step.
     vmax: f64,
-    /// The force of each pair on its first particle.
-    fpair: Vec<V>,
+    /// Wall-clock seconds spent in each stage of the schedule so far, in its order.
+    pub stage_seconds: Vec<f64>,
     /// True when the last drift made the pair lists stale.
     stale: bool,
     /// Scratch: the advective and diffusive density rates of the continuity pass.
@@ -222,6 +223,13 @@ fn box_arrays<V: Vector>(lo: V, hi: V) -> ([f64; 3], [f64; 3]) {
     (min, max)
 }
 
+/// True when a stage matching `second` comes right after one matching `first`: the solver then
+/// runs the two in one pass (still in the schedule's order: the second reads only what the first
+/// wrote for the same particle, or what was written before both).
+fn follows(stages: &[Stage], first: impl Fn(&Stage) -> bool, second: impl Fn(&Stage) -> bool) -> bool {
+    stages.windows(2).any(|w| first(&w[0]) && second(&w[1]))
+}
+
 /// How far a fixed step may exceed the acoustic limit at the current peak speed before the run stops.
 const ACOUSTIC_MARGIN: f64 = 1.5;
 
@@ -244,7 +252,6 @@ impl<V: Vector> Simulation<V> {
                 _ => None,
             })
             .unwrap_or(&[]);
-        let body_force = terms.contains(&ForceTerm::BodyForce);
         let noise = l.thermal.as_ref().map(|t| dissipation::Noise {
             kt: K_B * t.temperature / if V::DIM == 2 { l.thickness } else { 1.0 },
             seed: t.seed,
@@ -360,15 +367,18 @@ impl<V: Vector> Simulation<V> {
             static_limits,
             c_max: l.phases.iter().map(|p| p.eos.sound_speed).fold(0.0, f64::max),
             schedule: l.schedule.clone(),
-            body_force,
             partners,
-            forces: Forces::for_terms(terms, renormalised),
             cells,
             list: VerletList::new(skin),
-            wd: Vec::new(),
-            dwr: Vec::new(),
+            solid: Vec::new(),
+            fuse_eos: follows(&l.schedule.stages, |s| *s == Stage::DensitySummation, |s| *s == Stage::EquationOfState),
+            fuse_transport: follows(
+                &l.schedule.stages,
+                |s| matches!(s, Stage::Forces(_)),
+                |s| *s == Stage::TransportVelocity,
+            ),
             vmax,
-            fpair: Vec::new(),
+            stage_seconds: Vec::new(),
             stale: true,
             rates: Vec::new(),
             energy: None,
@@ -463,7 +473,11 @@ impl<V: Vector> Simulation<V> {
     fn execute(&mut self, dt: f64, initial: bool) {
         // Taken out for the loop, so that each pass may borrow the simulation mutably.
         let stages = std::mem::take(&mut self.schedule.stages);
-        for stage in stages.iter().filter(|s| !initial || s.evaluates()) {
+        if self.stage_seconds.len() != stages.len() {
+            self.stage_seconds = vec![0.0; stages.len()];
+        }
+        for (k, stage) in stages.iter().enumerate().filter(|(_, s)| !initial || s.evaluates()) {
+            let t0 = std::time::Instant::now();
             match stage {
                 // `new` refused the integrators the solver does not run.
                 Stage::KickDrift(_) => self.kick_drift(dt),
@@ -474,14 +488,20 @@ impl<V: Vector> Simulation<V> {
                 Stage::WallExtrapolation(no_slip) => self.wall_extrapolation(*no_slip),
                 Stage::ColourGradient => self.colour_gradient(),
                 Stage::Curvature => self.curvature(),
-                Stage::Forces(_) => self.forces(),
+                Stage::Forces(terms) => self.forces(terms),
                 Stage::TransportVelocity => self.transport_velocity(),
                 Stage::ViscousRenormalisation => self.viscous_renormalisation(),
                 Stage::Kick(_) => self.kick(0.5 * dt),
                 Stage::Dissipation(_) => self.dissipation(dt),
             }
+            self.stage_seconds[k] += t0.elapsed().as_secs_f64();
         }
         self.schedule.stages = stages;
+    }
+
+    /// The schedule's stages with the seconds spent in each so far.
+    pub fn stage_times(&self) -> Vec<(&'static str, f64)> {
+        self.schedule.stages.iter().zip(&self.stage_seconds).map(|(s, t)| (s.name(), *t)).collect()
     }
 
     /// Total fluid momentum (fixed-order sum).
@@ -510,12 +530,8 @@ impl<V: Vector> Simulation<V> {
             + (s.stress_v2.capacity() + s.renormalisation.capacity()) * std::mem::size_of::<V::Mat>()
             + (s.colour.capacity() + s.surface_normal.capacity() + s.surface_acc.capacity()) * 8 * d;
         let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
-        let lists = (self.list.pairs.capacity() * (8 + 4 + 16 + 8 * d)
-            + (self.list.upper_off.capacity() + self.list.lower_off.capacity()) * 4
-            + optional
-            + self.state.len() * (8 * d + self.forces.packed_bytes()))
-            / n
-            + self.dissipation.bytes(n);
+        let lists =
+            (self.list.bytes() + optional + self.solid.capacity() + self.cells.bytes()) / n + self.dissipation.bytes(n);
         state + lists
     }
 

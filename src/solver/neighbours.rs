@@ -85,6 +85,12 @@ impl CellList {
         out
     }
 
+    /// Bytes held (cell starts, stencils, the particles' cell keys).
+    pub fn bytes(&self) -> usize {
+        (self.starts.capacity() + self.keys.capacity()) * 4
+            + self.stencil.iter().map(|s| s.capacity() * 4 + std::mem::size_of::<Vec<u32>>()).sum::<usize>()
+    }
+
     /// The cell of a position.
     #[inline(always)]
     fn key<V: Vector>(&self, p: V) -> u32 {
@@ -161,38 +167,32 @@ impl CellList {
     /// `r_i - r_j` with the minimum image on periodic axes.
     #[inline(always)]
     pub fn delta<V: Vector>(&self, pi: V, pj: V) -> V {
-        let mut d = pi - pj;
-        for a in 0..V::DIM {
-            let l = self.period[a];
-            if l > 0.0 {
-                let x = d.get(a);
-                if x > 0.5 * l {
-                    d.set(a, x - l);
-                } else if x < -0.5 * l {
-                    d.set(a, x + l);
-                }
-            }
-        }
-        d
+        (pi - pj).minimum_image(&self.period)
     }
 }
 
-/// Verlet pair lists with a skin: every unordered pair within `support + skin` once (wall-wall pairs
-/// left out: they never interact), rebuilt with a re-sort by cell only once some particle has moved
-/// more than half the skin. Pair quantities (kernel values, pair forces) are computed once per pair
-/// into per-pair buffers, and each particle then gathers its pairs in one fixed order: the lower
-/// partners (`j < i`) by ascending `j`, then the upper ones by ascending `j`. The result does not
-/// depend on the thread count, and the pair terms are exactly antisymmetric.
+/// Verlet neighbour lists with a skin, in compressed rows: each particle's neighbours within
+/// `support + skin` (itself and wall-wall pairs left out: they never interact), by ascending slot,
+/// rebuilt with a re-sort by cell only once some particle has moved more than half the skin.
+///
+/// Every pass is a gather: particle `i` sums over its own row, computing the kernel where it is
+/// used, so there is no per-pair buffer and no scatter. A pair is evaluated from both sides; the
+/// pair terms are written so that the two evaluations are exact negatives (`r_j - r_i` is the
+/// exact negative of `r_i - r_j`), and each row is walked in one fixed order: the result does not
+/// depend on the thread count, and momentum is conserved to round-off.
 #[derive(Clone, Debug, Default)]
 pub struct VerletList<V: Vector> {
-    /// The pairs `[i, j]`, `i < j`, sorted by `(i, j)`.
-    pub pairs: Vec<[u32; 2]>,
-    /// `pairs[upper_off[i]..upper_off[i + 1]]` are the pairs whose first particle is `i`.
-    pub upper_off: Vec<u32>,
-    /// `lower[lower_off[i]..lower_off[i + 1]]` are the slots of the pairs whose second particle is `i`.
-    pub lower_off: Vec<u32>,
-    /// Pair slots, grouped by second particle, ascending first particle.
-    pub lower: Vec<u32>,
+    /// `entries[offsets[i]..offsets[i + 1]]` is particle `i`'s row.
+    pub offsets: Vec<u32>,
+    /// The rows' neighbour slots, ascending within each row.
+    pub entries: Vec<u32>,
+    /// Per row: the first entry with `j > i` (the row's upper half starts there).
+    upper: Vec<u32>,
+    /// Per row: the first entry whose partner lies outside the row's block.
+    outside: Vec<u32>,
+    /// The blocks of the symmetric passes: slot ranges of whole cell planes along the slowest
+    /// axis, at least two planes each (see [`VerletList::symmetric`]).
+    pub blocks: Vec<std::ops::Range<usize>>,
     /// Positions when the list was built.
     built: Vec<V>,
     /// Extra radius beyond the support.
@@ -201,61 +201,197 @@ pub struct VerletList<V: Vector> {
     pub rebuilds: u64,
 }
 
+/// The blocks of the symmetric passes: slot ranges of two or more whole cell planes along the
+/// slowest axis of the cell order (one block where there are fewer than four planes).
+fn blocks_of(cells: &CellList, n: usize) -> Vec<std::ops::Range<usize>> {
+    let planes = cells.n[cells.dim - 1];
+    let plane_cells: usize = cells.n[..cells.dim - 1].iter().product();
+    if planes < 4 || cells.starts.len() < planes * plane_cells + 1 {
+        return std::iter::once(0..n).collect();
+    }
+    let start = |p: usize| cells.starts[p * plane_cells] as usize;
+    let count = planes / 2;
+    (0..count).map(|b| start(2 * b)..if b + 1 == count { n } else { start(2 * b + 2) }).collect()
+}
+
+/// Where a symmetric pass adds its contributions: one per-particle slice, or two side by side.
+pub trait Sink: Sync {
+    /// One particle's contribution.
+    type Item: Copy + Send;
+    /// `out[i] += v`.
+    ///
+    /// # Safety
+    /// No other task may access slot `i` during the call.
+    unsafe fn add(&self, i: usize, v: Self::Item);
+}
+
+/// A slice written from several tasks at slots that the caller proves disjoint.
+pub struct Shared<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: access goes through `add`, whose callers guarantee that no two tasks touch one slot.
+unsafe impl<T: Send> Sync for Shared<'_, T> {}
+unsafe impl<T: Send> Send for Shared<'_, T> {}
+
+impl<'a, T> Shared<'a, T> {
+    /// Borrows `s` for a symmetric pass.
+    pub fn new(s: &'a mut [T]) -> Self {
+        Shared { ptr: s.as_mut_ptr(), len: s.len(), _borrow: std::marker::PhantomData }
+    }
+}
+
+impl<T: Copy + Send + std::ops::AddAssign> Sink for Shared<'_, T> {
+    type Item = T;
+    #[inline(always)]
+    unsafe fn add(&self, i: usize, v: T) {
+        assert!(i < self.len);
+        *self.ptr.add(i) += v;
+    }
+}
+
+impl<A: Sink, B: Sink> Sink for (A, B) {
+    type Item = (A::Item, B::Item);
+    #[inline(always)]
+    unsafe fn add(&self, i: usize, v: Self::Item) {
+        self.0.add(i, v.0);
+        self.1.add(i, v.1);
+    }
+}
+
+/// Rows per task of the parallel build (below it a range is filled serially).
+const ROWS_PER_TASK: usize = 512;
+
+/// Calls `fill(i, row_i)` for every particle `i` in `range`, in parallel over halves of the range:
+/// the rows are disjoint slices of a per-entry buffer `entries` (the list's own, or one indexed
+/// like it), split at their offsets (no allocation).
+pub fn for_each_row<T: Send>(
+    entries: &mut [T],
+    offsets: &[u32],
+    range: std::ops::Range<usize>,
+    fill: &(impl Fn(usize, &mut [T]) + Sync),
+) {
+    if range.len() <= ROWS_PER_TASK {
+        let mut rest = entries;
+        for i in range {
+            let (row, tail) = rest.split_at_mut(offsets[i + 1] as usize - offsets[i] as usize);
+            fill(i, row);
+            rest = tail;
+        }
+        return;
+    }
+    let mid = range.start + range.len() / 2;
+    let (a, b) = entries.split_at_mut(offsets[mid] as usize - offsets[range.start] as usize);
+    rayon::join(|| for_each_row(a, offsets, range.start..mid, fill), || for_each_row(b, offsets, mid..range.end, fill));
+}
+
+/// [`for_each_row`] over two per-entry buffers at once: `fill(i, row_a, row_b)`.
+pub fn for_each_row2<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    offsets: &[u32],
+    range: std::ops::Range<usize>,
+    fill: &(impl Fn(usize, &mut [A], &mut [B]) + Sync),
+) {
+    if range.len() <= ROWS_PER_TASK {
+        let (mut ra, mut rb) = (a, b);
+        for i in range {
+            let len = offsets[i + 1] as usize - offsets[i] as usize;
+            let (xa, ta) = ra.split_at_mut(len);
+            let (xb, tb) = rb.split_at_mut(len);
+            fill(i, xa, xb);
+            (ra, rb) = (ta, tb);
+        }
+        return;
+    }
+    let mid = range.start + range.len() / 2;
+    let at = offsets[mid] as usize - offsets[range.start] as usize;
+    let (a0, a1) = a.split_at_mut(at);
+    let (b0, b1) = b.split_at_mut(at);
+    rayon::join(
+        || for_each_row2(a0, b0, offsets, range.start..mid, fill),
+        || for_each_row2(a1, b1, offsets, mid..range.end, fill),
+    );
+}
+
 impl<V: Vector> VerletList<V> {
     /// An empty list with the given skin.
     pub fn new(skin: f64) -> Self {
         VerletList { skin, ..Default::default() }
     }
 
-    /// Builds the pairs for positions already sorted by `cells`; `solid[i]` marks particles that
-    /// never interact with each other (walls).
+    /// Visits particle `i`'s candidates within `r2` in ascending slot order. Stencil cells are
+    /// ascending and hold ascending slots (particles are sorted by cell), so the row comes out
+    /// sorted without a sort.
+    #[inline(always)]
+    fn visit(cells: &CellList, pos: &[V], solid: &[bool], r2: f64, i: usize, mut f: impl FnMut(u32)) {
+        let pi = pos[i];
+        for &c in &cells.stencil[cells.cell_of(pi)] {
+            for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
+                let ju = j as usize;
+                if ju != i && !(solid[i] && solid[ju]) && cells.delta(pi, pos[ju]).length_squared() < r2 {
+                    f(j);
+                }
+            }
+        }
+    }
+
+    /// Builds the rows for positions already sorted by `cells`; `solid[i]` marks particles that
+    /// never interact with each other (walls). Two parallel passes, count then fill, into the
+    /// list's own buffers.
     pub fn build(&mut self, cells: &CellList, pos: &[V], solid: &[bool], radius: f64) {
         use rayon::prelude::*;
         let r2 = radius * radius;
         let n = pos.len();
-        let upper: Vec<Vec<u32>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let pi = pos[i];
-                let mut out = Vec::with_capacity(24);
-                for &c in &cells.stencil[cells.cell_of(pi)] {
-                    for j in cells.starts[c as usize]..cells.starts[c as usize + 1] {
-                        let ju = j as usize;
-                        if ju > i && !(solid[i] && solid[ju]) && cells.delta(pi, pos[ju]).length_squared() < r2 {
-                            out.push(j);
-                        }
-                    }
-                }
-                // Stencil cells are visited in ascending order and hold ascending slots, but a
-                // periodic stencil can wrap: sort so the gather order is ascending `j`.
-                out.sort_unstable();
-                out
-            })
-            .collect();
-        self.pairs.clear();
-        self.upper_off.clear();
-        self.upper_off.push(0);
-        let mut lower_count = vec![0u32; n + 1];
-        for (i, l) in upper.iter().enumerate() {
-            for &j in l {
-                self.pairs.push([i as u32, j]);
-                lower_count[j as usize + 1] += 1;
-            }
-            self.upper_off.push(self.pairs.len() as u32);
-        }
+        self.offsets.resize(n + 1, 0);
+        self.offsets[0] = 0;
+        self.offsets[1..].par_iter_mut().enumerate().for_each(|(i, c)| {
+            let mut count = 0u32;
+            Self::visit(cells, pos, solid, r2, i, |_| count += 1);
+            *c = count;
+        });
         for i in 0..n {
-            lower_count[i + 1] += lower_count[i];
+            self.offsets[i + 1] += self.offsets[i];
         }
-        self.lower_off = lower_count;
-        let mut next = self.lower_off.clone();
-        self.lower = vec![0; self.pairs.len()];
-        for (u, p) in self.pairs.iter().enumerate() {
-            let j = p[1] as usize;
-            self.lower[next[j] as usize] = u as u32;
-            next[j] += 1;
+        self.entries.resize(self.offsets[n] as usize, 0);
+        for_each_row(&mut self.entries, &self.offsets, 0..n, &|i, row: &mut [u32]| {
+            let mut k = 0;
+            Self::visit(cells, pos, solid, r2, i, |j| {
+                row[k] = j;
+                k += 1;
+            });
+            debug_assert!(row.windows(2).all(|w| w[0] < w[1]), "rows ascend");
+        });
+        self.blocks = blocks_of(cells, n);
+        let mut block_end = vec![0u32; n];
+        for b in &self.blocks {
+            block_end[b.clone()].fill(b.end as u32);
         }
-        self.built = pos.to_vec();
+        self.upper.resize(n, 0);
+        self.outside.resize(n, 0);
+        let (entries, offsets) = (&self.entries, &self.offsets);
+        self.upper.par_iter_mut().zip(self.outside.par_iter_mut()).enumerate().for_each(|(i, (up, out))| {
+            let row = &entries[offsets[i] as usize..offsets[i + 1] as usize];
+            *up = offsets[i] + row.partition_point(|&j| (j as usize) < i) as u32;
+            *out = offsets[i] + row.partition_point(|&j| j < block_end[i]) as u32;
+        });
+        self.built.clear();
+        self.built.extend_from_slice(pos);
         self.rebuilds += 1;
+    }
+
+    /// Row `i`'s upper partners inside its block, then those outside it (both ascending).
+    #[inline(always)]
+    fn upper_split(&self, i: usize) -> (&[u32], &[u32]) {
+        let (a, m, b) = (self.upper[i] as usize, self.outside[i] as usize, self.offsets[i + 1] as usize);
+        (&self.entries[a..m], &self.entries[m..b])
+    }
+
+    /// Number of rows (particles).
+    pub fn count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
     }
 
     /// Positions at the last build.
@@ -263,54 +399,112 @@ impl<V: Vector> VerletList<V> {
         &self.built
     }
 
-    /// Number of pairs.
+    /// Number of entries (each pair counted from both sides, fluid-wall pairs included).
     pub fn len(&self) -> usize {
-        self.pairs.len()
+        self.entries.len()
     }
 
-    /// True when there is no pair.
+    /// True when there is no entry.
     pub fn is_empty(&self) -> bool {
-        self.pairs.is_empty()
+        self.entries.is_empty()
     }
 
-    /// The slots of particle `i`'s lower pairs (partner `pairs[u][0] < i`).
+    /// The entry range of particle `i`'s row.
     #[inline(always)]
-    pub fn lower_of(&self, i: usize) -> &[u32] {
-        &self.lower[self.lower_off[i] as usize..self.lower_off[i + 1] as usize]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
     }
 
-    /// Particle `i`'s partners with their pair slots, `(j, u)`, in the fixed gather order: the
-    /// lower partners by ascending `j`, then the upper ones.
+    /// Particle `i`'s neighbour slots, ascending.
+    #[inline(always)]
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.entries[self.range(i)]
+    }
+
+    /// Particle `i`'s partners with their entry index, `(j, k)`, in the fixed gather order
+    /// (ascending `j`): per-entry buffers are indexed by `k`.
     #[inline(always)]
     pub fn partners(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
-        let lower = self.lower_of(i).iter().map(move |&u| (self.pairs[u as usize][0] as usize, u as usize));
-        lower.chain(self.upper_of(i).map(move |u| (self.pairs[u][1] as usize, u)))
+        let r = self.range(i);
+        self.entries[r.clone()].iter().zip(r).map(|(&j, k)| (j as usize, k))
     }
 
-    /// `Σ` over particle `i`'s pairs of a per-pair quantity that acts on the pair's first particle
-    /// and, negated, on its second (a pair force or impulse), in the fixed gather order.
-    #[inline(always)]
-    pub fn gather_antisymmetric(&self, i: usize, per_pair: &[V]) -> V {
-        let mut f = V::ZERO;
-        for &u in self.lower_of(i) {
-            f -= per_pair[u as usize];
-        }
-        for u in self.upper_of(i) {
-            f += per_pair[u];
-        }
-        f
-    }
-
-    /// The number of particle `i`'s pairs.
+    /// The number of particle `i`'s neighbours.
     #[inline(always)]
     pub fn count_of(&self, i: usize) -> usize {
-        self.lower_of(i).len() + self.upper_of(i).len()
+        (self.offsets[i + 1] - self.offsets[i]) as usize
     }
 
-    /// The slot range of particle `i`'s upper pairs (partner `pairs[u][1] > i`).
-    #[inline(always)]
-    pub fn upper_of(&self, i: usize) -> std::ops::Range<usize> {
-        self.upper_off[i] as usize..self.upper_off[i + 1] as usize
+    /// Bytes held (rows, offsets and the positions at the last build).
+    pub fn bytes(&self) -> usize {
+        self.entries.capacity() * 4
+            + (self.offsets.capacity() + self.upper.capacity() + self.outside.capacity()) * 4
+            + self.built.capacity() * std::mem::size_of::<V>()
+    }
+
+    /// A symmetric pass: `pair(i, j)` is evaluated once for each pair `i < j` and returns the
+    /// contributions `(to_i, to_j)`, added to `out[i]` and `out[j]` (which start as they are).
+    ///
+    /// Each particle's sum is made in an order that depends on the list alone, never on the thread
+    /// count. First, in parallel over the blocks, each block's rows in ascending order with their
+    /// partners inside the block: a particle receives its lower partners' contributions by
+    /// ascending slot, then its own row's, as a gather would. Then, in parallel over the blocks,
+    /// each block's rows with their partners outside it. The partners of a block's rows lie at
+    /// most one cell plane away (cells are a support wide), in the next block's first plane or,
+    /// across a periodic wrap, in the last block's last plane; with at least two planes a block,
+    /// the cells one block writes in this second phase are written by no other.
+    pub fn symmetric<S: Sink>(
+        &self,
+        shared: S,
+        pair: &(impl Fn(usize, usize) -> Option<(S::Item, S::Item)> + Sync),
+    ) -> u64 {
+        use rayon::prelude::*;
+        let n = self.count();
+        let blocks = &self.blocks;
+        let inside_pairs: u64 = blocks
+            .par_iter()
+            .map(|b| {
+                let mut count = 0;
+                for i in b.clone() {
+                    let (inside, _) = self.upper_split(i);
+                    for &j in inside {
+                        if let Some((ci, cj)) = pair(i, j as usize) {
+                            count += 1;
+                            // SAFETY: `i` and `j` lie in block `b`, which only this task touches.
+                            unsafe {
+                                shared.add(i, ci);
+                                shared.add(j as usize, cj);
+                            }
+                        }
+                    }
+                }
+                count
+            })
+            .sum();
+        let outside_pairs: u64 = blocks
+            .par_iter()
+            .map(|b| {
+                let mut count = 0;
+                for i in b.clone() {
+                    let (_, outside) = self.upper_split(i);
+                    for &j in outside {
+                        if let Some((ci, cj)) = pair(i, j as usize) {
+                            count += 1;
+                            debug_assert!((j as usize) < n);
+                            // SAFETY: the slots one block's task writes here, its own rows with
+                            // partners outside it and those partners, are written by no other
+                            // task (see above; `blocks_of` keeps two planes a block).
+                            unsafe {
+                                shared.add(i, ci);
+                                shared.add(j as usize, cj);
+                            }
+                        }
+                    }
+                }
+                count
+            })
+            .sum();
+        inside_pairs + outside_pairs
     }
 }
 

@@ -1,16 +1,103 @@
 //! The passes of a step, one method each. Each reads and writes named fields of the state; the
 //! schedule decides which run and in what order (see `Simulation::execute`).
 
+use super::forces;
+use super::neighbours::{CellList, Shared, Sink, VerletList};
 use super::{box_arrays, Simulation};
 use crate::lower::particles::Kind;
+use crate::lower::schedule::ForceTerm;
 use crate::lower::schedule::NoSlip;
 use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
+use crate::physics::kernels::{Kernel, CHUNK};
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::FourthMoment;
 use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
-use crate::physics::terms::{body_force, colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
+use crate::physics::terms::{colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
 use rayon::prelude::*;
+
+/// Particle `i`'s neighbours with the kernel computed where it is used: `each(i, f)` calls
+/// `f(j, r_i - r_j, W, W'/r)` for every neighbour within the support, in the row's fixed order.
+#[derive(Copy, Clone)]
+pub struct Pairs<'a, V: Vector> {
+    list: &'a VerletList<V>,
+    cells: &'a CellList,
+    pos: &'a [V],
+    kernel: Kernel,
+    support2: f64,
+}
+
+impl<'a, V: Vector> Pairs<'a, V> {
+    /// The view over a list built for `pos`.
+    pub fn new(list: &'a VerletList<V>, cells: &'a CellList, pos: &'a [V], kernel: Kernel) -> Self {
+        Pairs { list, cells, pos, kernel, support2: kernel.support() * kernel.support() }
+    }
+
+    /// Calls `f(j, r_i - r_j, W_ij, W'_ij / r_ij)` for each neighbour `j` of `i` within the
+    /// support (list entries in the skin are skipped: their terms are exactly zero).
+    /// A symmetric pass over the pairs within the support (see [`VerletList::symmetric`]):
+    /// `f(i, j, r_i - r_j, W, W'/r)` returns the contributions to `i` and to `j`.
+    #[inline(always)]
+    pub fn symmetric<S: Sink>(
+        &self,
+        sink: S,
+        f: impl Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) + Sync,
+    ) -> u64 {
+        let (pos, cells, kernel, s2) = (self.pos, self.cells, self.kernel, self.support2);
+        self.list.symmetric(sink, &|i, j| {
+            let d = cells.delta(pos[i], pos[j]);
+            let r2 = d.length_squared();
+            (r2 < s2).then(|| {
+                let (w, dwr) = kernel.w_and_dw_over_r(r2.sqrt());
+                f(i, j, d, w, dwr)
+            })
+        })
+    }
+
+    /// `Σ_j W_ij` over particle `i`'s row, in its order (entries in the skin add exact zeros).
+    #[inline(always)]
+    pub fn sum_w(&self, i: usize) -> f64 {
+        let pi = self.pos[i];
+        let mut sum = 0.0;
+        for &j in self.list.row(i) {
+            let d = self.cells.delta(pi, self.pos[j as usize]);
+            sum += self.kernel.w_and_dw_over_r(d.length_squared().sqrt()).0;
+        }
+        sum
+    }
+
+    #[inline(always)]
+    pub fn each(&self, i: usize, mut f: impl FnMut(usize, V, f64, f64)) {
+        let pi = self.pos[i];
+        // In chunks: the kernel of a whole chunk at once (vectorised), then the terms in the
+        // row's order.
+        for chunk in self.list.row(i).chunks(CHUNK) {
+            let mut d = [V::ZERO; CHUNK];
+            let mut r2 = [self.support2; CHUNK];
+            for (k, &j) in chunk.iter().enumerate() {
+                d[k] = self.cells.delta(pi, self.pos[j as usize]);
+                r2[k] = d[k].length_squared();
+            }
+            let (mut w, mut dwr) = ([0.0; CHUNK], [0.0; CHUNK]);
+            self.kernel.chunk(&r2, &mut w, &mut dwr);
+            for (k, &j) in chunk.iter().enumerate() {
+                if r2[k] < self.support2 {
+                    f(j as usize, d[k], w[k], dwr[k]);
+                }
+            }
+        }
+    }
+}
+
+/// A fluid particle's `(p, V², (p - p_b) V²)` from its density and number density (`p_b` only
+/// with the transport velocity's gauge).
+#[inline(always)]
+fn pressure_and_volume(ph: &super::PhaseConst<impl Vector>, rho: f64, sigma: f64, gauge: bool) -> (f64, f64, f64) {
+    let p = eos::pressure(&ph.eos, ph.rho0, rho);
+    let vol = 1.0 / sigma;
+    let v2 = vol * vol;
+    (p, v2, (p - if gauge { ph.eos.background_pressure } else { 0.0 }) * v2)
+}
 
 impl<V: Vector> Simulation<V> {
     /// First half kick of the fluid, drift of every particle (walls with their own velocity),
@@ -68,71 +155,62 @@ impl<V: Vector> Simulation<V> {
         self.stale = moved2 > 0.25 * self.list.skin * self.list.skin;
     }
 
-    /// Rebuilds the pair lists when stale (particles re-sorted by cell), then the kernel values of
-    /// every pair, once per pair: (W, W'/r), both zero beyond the support.
+    /// Rebuilds the neighbour lists when stale (particles re-sorted by cell). Kernel values are
+    /// not stored: each pass computes them where it uses them.
     pub(super) fn neighbour_search(&mut self) {
-        let support = self.kernel.support();
         if self.stale {
+            let support = self.kernel.support();
             let (min, max) = box_arrays(self.domain_min, self.domain_max);
             let radius = support + self.list.skin;
             if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.particles.pos) {
                 self.state.permute(&perm);
             }
-            let solid: Vec<bool> = self.state.particles.kind.iter().map(|k| *k == Kind::Wall).collect();
-            self.list.build(&self.cells, &self.state.particles.pos, &solid, radius);
-            self.wd.resize(self.list.len(), 0.0);
-            self.dwr.resize(self.list.len(), 0.0);
-            self.fpair.resize(self.list.len(), V::ZERO);
+            let kind = &self.state.particles.kind;
+            self.solid.clear();
+            self.solid.extend(kind.iter().map(|k| *k == Kind::Wall));
+            self.list.build(&self.cells, &self.state.particles.pos, &self.solid, radius);
             self.stale = false;
         }
-        let (cells, kernel) = (&self.cells, self.kernel);
-        let s2 = support * support;
-        let pos = &self.state.particles.pos;
-        self.pairs = self
-            .wd
-            .par_iter_mut()
-            .zip(self.dwr.par_iter_mut())
-            .zip(self.list.pairs.par_iter())
-            .map(|((wd, dwr), &[i, j])| {
-                let r2 = cells.delta(pos[i as usize], pos[j as usize]).length_squared();
-                let (w, g) = kernel.w_and_dw_over_r(r2.sqrt());
-                *wd = w;
-                *dwr = g;
-                u64::from(r2 < s2)
-            })
-            .sum();
     }
 
-    /// Number density `σ_i = Σ_j W_ij` (self included) and `ρ_i = m_i σ_i` of fluid particles.
+    /// Number density `σ_i = Σ_j W_ij` (self included) and `ρ_i = m_i σ_i` of fluid particles,
+    /// with the equation of state fused in where it is scheduled next (one pass, see
+    /// [`Simulation::equation_of_state`]).
     pub(super) fn density_summation(&mut self) {
-        let (list, wd) = (&self.list, &self.wd);
         let w0 = self.kernel.w(0.0);
+        let fused = self.fuse_eos;
+        let (phases, gauge) = (&self.phases, self.gauge);
         let st = &mut self.state;
-        let (kind, mass) = (&st.particles.kind, &st.particles.mass);
-        st.sigma.par_iter_mut().zip(st.rho.par_iter_mut()).enumerate().for_each(|(i, (sigma, rho))| {
-            if kind[i] != Kind::Fluid {
-                return;
-            }
-            let mut sum = w0;
-            for &u in list.lower_of(i) {
-                sum += wd[u as usize];
-            }
-            for u in list.upper_of(i) {
-                sum += wd[u];
-            }
-            *sigma = sum;
-            *rho = density_summation::density(mass[i], sum);
-        });
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        st.sigma.par_iter_mut().for_each(|s| *s = w0);
+        pairs.symmetric(Shared::new(&mut st.sigma), |_, _, _, w, _| (w, w));
+        let (kind, mass, eos_phase) = (&st.particles.kind, &st.particles.mass, &st.particles.eos_phase);
+        st.sigma
+            .par_iter()
+            .zip(st.rho.par_iter_mut())
+            .zip(st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())))
+            .enumerate()
+            .for_each(|(i, ((&sum, rho), (p, (v2, pv2))))| {
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                *rho = density_summation::density(mass[i], sum);
+                if fused {
+                    let ph = &phases[eos_phase[i] as usize];
+                    (*p, *v2, *pv2) = pressure_and_volume(ph, *rho, sum, gauge);
+                }
+            });
     }
 
     /// Continuity: `dρ_i/dt = ρ_i Σ_j V_j v_ij · ∇W_ij` at the new positions with the volumes of the
     /// last step, then `ρ += dt/2 (dρ/dt_old + dρ/dt_new)` (trapezoidal, second order). Wall
     /// neighbours enter with their own velocity.
     pub(super) fn continuity(&mut self, dt: f64) {
-        let (list, dwr, cells, walls) = (&self.list, &self.dwr, &self.cells, &self.walls);
+        let walls = &self.walls;
         let st = &self.state;
-        let (kind, group, mass, pos, rho, vd) =
-            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.particles.pos, &st.rho, &st.vdis);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, mass, rho, vd) =
+            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.rho, &st.vdis);
         // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
         let grad: Vec<V> = (0..st.len())
             .into_par_iter()
@@ -141,12 +219,13 @@ impl<V: Vector> Simulation<V> {
                     return V::ZERO;
                 }
                 let (mut m, mut g) = (V::MAT_ZERO, V::ZERO);
-                for (j, u) in list.partners(i).filter(|&(j, _)| kind[j] == Kind::Fluid) {
-                    let d = cells.delta(pos[i], pos[j]);
-                    let vol = mass[j] / rho[j];
-                    m = m + d.outer(d) * (-vol * dwr[u]);
-                    g += d * (vol * dwr[u] * (rho[j] - rho[i]));
-                }
+                pairs.each(i, |j, d, _, dwr| {
+                    if kind[j] == Kind::Fluid {
+                        let vol = mass[j] / rho[j];
+                        m = m + d.outer(d) * (-vol * dwr);
+                        g += d * (vol * dwr * (rho[j] - rho[i]));
+                    }
+                });
                 conditioned_inverse::<V>(m).map_or(V::ZERO, |l| V::mat_mul(l, g))
             })
             .collect();
@@ -159,14 +238,13 @@ impl<V: Vector> Simulation<V> {
                     return (0.0, 0.0);
                 }
                 let (mut sum, mut diffusion) = (0.0, 0.0);
-                for (j, u) in list.partners(i) {
+                pairs.each(i, |j, d, _, dwr| {
                     let vol = mass[j] / rho[j];
-                    let d = cells.delta(pos[i], pos[j]);
-                    sum += continuity::term(vol, dwr[u], d, vd[i] - vel(j));
+                    sum += continuity::term(vol, dwr, d, vd[i] - vel(j));
                     if kind[j] == Kind::Fluid {
-                        diffusion += continuity::diffusion(rho[i], rho[j], vol, dwr[u], d, grad[i], grad[j]);
+                        diffusion += continuity::diffusion(rho[i], rho[j], vol, dwr, d, grad[i], grad[j]);
                     }
-                }
+                });
                 let c = phases[eos_phase[i] as usize].eos.sound_speed;
                 (rho[i] * sum, continuity::DELTA * h * c * diffusion)
             })
@@ -196,8 +274,12 @@ impl<V: Vector> Simulation<V> {
         );
     }
 
-    /// Pressure from density, and the volumes `V = 1/σ` the pair terms read, of fluid particles.
+    /// Pressure from density, and the volumes `V = 1/σ` the pair terms read, of fluid particles
+    /// (run by the density summation itself where it precedes: one pass over the particles less).
     pub(super) fn equation_of_state(&mut self) {
+        if self.fuse_eos {
+            return;
+        }
         let phases = &self.phases;
         let gauge = self.gauge;
         let st = &mut self.state;
@@ -207,11 +289,7 @@ impl<V: Vector> Simulation<V> {
                 if kind[i] != Kind::Fluid {
                     return;
                 }
-                let ph = &phases[eos_phase[i] as usize];
-                *p = eos::pressure(&ph.eos, ph.rho0, rho[i]);
-                let vol = 1.0 / sigma[i];
-                *v2 = vol * vol;
-                *pv2 = (*p - if gauge { ph.eos.background_pressure } else { 0.0 }) * *v2;
+                (*p, *v2, *pv2) = pressure_and_volume(&phases[eos_phase[i] as usize], rho[i], sigma[i], gauge);
             },
         );
     }
@@ -223,27 +301,18 @@ impl<V: Vector> Simulation<V> {
         if no_slip == NoSlip::Linear {
             self.no_slip_scales();
         }
-        let (list, wd, cells, phases, walls) = (&self.list, &self.wd, &self.cells, &self.phases, &self.walls);
+        let (phases, walls) = (&self.phases, &self.walls);
         let st = &mut self.state;
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let scale = &st.no_slip_scale;
-        let (pos, kind, eos_phase, group, p_in, rho_in, vd_in) = (
-            &st.particles.pos,
-            &st.particles.kind,
-            &st.particles.eos_phase,
-            &st.particles.group,
-            &st.p,
-            &st.rho,
-            &st.vdis,
-        );
-        let out: Vec<(usize, f64, f64, V)> = (0..pos.len())
+        let (kind, eos_phase, group, p_in, rho_in, vd_in) =
+            (&st.particles.kind, &st.particles.eos_phase, &st.particles.group, &st.p, &st.rho, &st.vdis);
+        let out: Vec<(usize, f64, f64, V)> = (0..kind.len())
             .into_par_iter()
             .filter(|&w| kind[w] == Kind::Wall)
             .map(|w| {
-                let pw = pos[w];
                 let mut sums = WallSums::<V>::default();
-                for (f, u) in list.partners(w) {
-                    sums.add(wd[u], p_in[f], rho_in[f], cells.delta(pw, pos[f]), vd_in[f]);
-                }
+                pairs.each(w, |f, d, wf, _| sums.add(wf, p_in[f], rho_in[f], d, vd_in[f]));
                 let ph = &phases[eos_phase[w] as usize];
                 let vwall = walls[group[w] as usize].velocity;
                 match sums.finish(ph.g, V::ZERO, vwall, scale_of(scale, w)) {
@@ -269,10 +338,11 @@ impl<V: Vector> Simulation<V> {
     /// signed distance, in the shape's frame at the start: walls move rigidly); `β = 1` (Adami)
     /// where it has no depth or no fluid neighbour.
     fn no_slip_scales(&mut self) {
-        let (list, wd, cells, frame, walls) = (&self.list, &self.wd, &self.cells, &self.wall_frame, &self.walls);
+        let (frame, walls) = (&self.wall_frame, &self.walls);
         let floor = 0.25 * self.spacing;
         let st = &mut self.state;
-        let (kind, pos, ids, group) = (&st.particles.kind, &st.particles.pos, &st.particles.id, &st.particles.group);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, ids, group) = (&st.particles.kind, &st.particles.id, &st.particles.group);
         st.no_slip_scale.par_iter_mut().enumerate().for_each(|(w, beta)| {
             *beta = 1.0;
             if kind[w] != Kind::Wall {
@@ -284,12 +354,12 @@ impl<V: Vector> Simulation<V> {
             }
             let shape = &walls[group[w] as usize].shape;
             let (mut sw, mut sd) = (0.0, 0.0);
-            for (f, u) in list.partners(w) {
-                let at = start - cells.delta(pos[w], pos[f]).to_dvec3();
+            pairs.each(w, |_, d, wf, _| {
+                let at = start - d.to_dvec3();
                 let distance = shape.signed_distance(at, V::DIM).map_or(0.0, |(d, _)| d);
-                sw += wd[u];
-                sd += wd[u] * distance;
-            }
+                sw += wf;
+                sd += wf * distance;
+            });
             if sw > 0.0 {
                 *beta = no_slip_scale(depth, sd / sw, floor);
             }
@@ -300,10 +370,13 @@ impl<V: Vector> Simulation<V> {
     /// (Adami, Hu & Adams 2013): zero on a uniform arrangement, it pushes particles apart where
     /// they crowd, so it keeps the distribution regular through the drift alone.
     pub(super) fn transport_velocity(&mut self) {
-        let (list, dwr, cells, phases) = (&self.list, &self.dwr, &self.cells, &self.phases);
+        if self.fuse_transport {
+            return;
+        }
+        let phases = &self.phases;
         let st = &mut self.state;
-        let (kind, eos_phase, mass, pos, v2) =
-            (&st.particles.kind, &st.particles.eos_phase, &st.particles.mass, &st.particles.pos, &st.v2);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, eos_phase, mass, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.particles.mass, &st.v2);
         st.shift.par_iter_mut().enumerate().for_each(|(i, a)| {
             *a = V::ZERO;
             if kind[i] != Kind::Fluid {
@@ -311,9 +384,7 @@ impl<V: Vector> Simulation<V> {
             }
             let pb = phases[eos_phase[i] as usize].eos.background_pressure;
             let mut s = V::ZERO;
-            for (j, u) in list.partners(i) {
-                s += pressure_gradient::pair(pb * v2[i], pb * v2[j], dwr[u], cells.delta(pos[i], pos[j]));
-            }
+            pairs.each(i, |j, d, _, dwr| s += pressure_gradient::pair(pb * v2[i], pb * v2[j], dwr, d));
             *a = s / mass[i];
         });
     }
@@ -322,11 +393,11 @@ impl<V: Vector> Simulation<V> {
     /// Adams 2006; empty space from the deficit of the own colour field), and the interface stress
     /// `Π V²` the CSF pair term reads; towards empty space, the free-surface normal instead.
     pub(super) fn colour_gradient(&mut self) {
-        let (list, dwr, cells, partners) = (&self.list, &self.dwr, &self.cells, &self.partners);
+        let partners = &self.partners;
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
-        let (kind, group, pos, sigma, v2) =
-            (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.v2);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
         let n = st.len();
         let one = |i: usize| {
             let (mut pi, mut normal, mut free) = (V::MAT_ZERO, V::ZERO, V::ZERO);
@@ -335,14 +406,11 @@ impl<V: Vector> Simulation<V> {
             }
             for &(side, alpha) in &partners[group[i] as usize] {
                 let mut g = V::ZERO;
-                for (j, u) in list.partners(i) {
-                    let term = || colour_gradient::term(sigma[j], dwr[u], cells.delta(pos[i], pos[j]));
-                    match side {
-                        Some(l) if kind[j] == Kind::Fluid && group[j] == l => g += term(),
-                        Some(_) => {}
-                        None => g -= term(),
-                    }
-                }
+                pairs.each(i, |j, d, _, dwr| match side {
+                    Some(l) if kind[j] == Kind::Fluid && group[j] == l => g += colour_gradient::term(sigma[j], dwr, d),
+                    Some(_) => {}
+                    None => g -= colour_gradient::term(sigma[j], dwr, d),
+                });
                 match side {
                     Some(_) => {
                         let g = g * sigma[i];
@@ -374,21 +442,24 @@ impl<V: Vector> Simulation<V> {
     /// mass `-α κ n / ρ`. It needs no negative pressure in the surface layer, which the stress form
     /// would (see `surface_tension_csf::free_surface_stress`).
     pub(super) fn curvature(&mut self) {
-        let (list, dwr, cells) = (&self.list, &self.dwr, &self.cells);
         let eps = 0.1 / self.kernel.h;
         let alpha_of: Vec<f64> = self
             .partners
             .iter()
             .map(|ps| ps.iter().filter(|(side, _)| side.is_none()).map(|(_, a)| *a).sum())
             .collect();
-        let wd = &self.wd;
         let w0 = self.kernel.w(0.0);
         let st = &mut self.state;
-        let (kind, group, pos, sigma, rho, normal) =
-            (&st.particles.kind, &st.particles.group, &st.particles.pos, &st.sigma, &st.rho, &st.surface_normal);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, sigma, rho, normal) =
+            (&st.particles.kind, &st.particles.group, &st.sigma, &st.rho, &st.surface_normal);
         let shepard: Vec<f64> = (0..st.particles.len())
             .into_par_iter()
-            .map(|i| w0 / sigma[i] + list.partners(i).map(|(j, u)| wd[u] / sigma[j]).sum::<f64>())
+            .map(|i| {
+                let mut s = 0.0;
+                pairs.each(i, |j, _, w, _| s += w / sigma[j]);
+                w0 / sigma[i] + s
+            })
             .collect();
         let unit = |i: usize| {
             let m = normal[i].length();
@@ -401,18 +472,17 @@ impl<V: Vector> Simulation<V> {
             // ∇·n̂ with the kernel gradient renormalised by `L = (Σ_j V_j ∇W_ij ⊗ (r_j - r_i))⁻¹`
             // (Bonet & Lok 1999) over the neighbours that have a normal: the surface band is
             // thin across and wide along, and a scalar renormalisation overestimates κ by half.
-            let (mut m, mut pairs) = (V::MAT_ZERO, Vec::with_capacity(64));
-            for (j, u) in list.partners(i) {
+            let (mut m, mut terms) = (V::MAT_ZERO, Vec::with_capacity(64));
+            pairs.each(i, |j, d, _, dwr| {
                 if let Some(nj) = unit(j) {
-                    let d = cells.delta(pos[i], pos[j]);
                     let vol = 1.0 / sigma[j];
-                    m = m + d.outer(d) * (-vol * dwr[u]);
-                    pairs.push((nj - ni, d * (vol * dwr[u])));
+                    m = m + d.outer(d) * (-vol * dwr);
+                    terms.push((nj - ni, d * (vol * dwr)));
                 }
-            }
+            });
             // A particle alone in its band (or in a line) has no curvature to speak of.
             let Some(l) = conditioned_inverse::<V>(m) else { return };
-            let kappa_i: f64 = pairs.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
+            let kappa_i: f64 = terms.iter().map(|(dn, gw)| dn.dot(V::mat_mul(l, *gw))).sum();
             // κ at the particle is that of the parallel surface through it; the interface lies
             // `d = (c̃ - 1/2) / |∇c̃|` further out (c̃ the Shepard sum of the colour, |∇c̃| = |n|/2).
             let d = ((shepard[i] - 0.5) / (0.5 * normal[i].length())).max(0.0);
@@ -426,9 +496,9 @@ impl<V: Vector> Simulation<V> {
     /// `w_ij = (V_i² + V_j²) / (2 V_i)`. Walls keep the identity: a wall pair takes its fluid
     /// particle's tensor.
     pub(super) fn viscous_renormalisation(&mut self) {
-        let (list, dwr, cells) = (&self.list, &self.dwr, &self.cells);
         let st = &mut self.state;
-        let (kind, pos, v2) = (&st.particles.kind, &st.particles.pos, &st.v2);
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, v2) = (&st.particles.kind, &st.v2);
         st.renormalisation.par_iter_mut().enumerate().for_each(|(i, a)| {
             if kind[i] != Kind::Fluid {
                 *a = V::MAT_IDENTITY;
@@ -436,46 +506,46 @@ impl<V: Vector> Simulation<V> {
             }
             let half_over_vi = 0.5 / v2[i].sqrt();
             let mut m = FourthMoment::default();
-            for (j, u) in list.partners(i) {
-                if dwr[u] != 0.0 {
-                    m.add(cells.delta(pos[i], pos[j]), (v2[i] + v2[j]) * half_over_vi * dwr[u]);
+            pairs.each(i, |j, d, _, dwr| {
+                if dwr != 0.0 {
+                    m.add(d, (v2[i] + v2[j]) * half_over_vi * dwr);
                 }
-            }
+            });
             *a = m.tensor::<V>();
         });
     }
 
-    /// The scheduled pair terms, fused into one pass over the pairs, then each fluid particle
-    /// gathers its pair forces in a fixed order and adds the body force.
-    pub(super) fn forces(&mut self) {
-        let st = &self.state;
-        let x = Inputs {
-            pv2: &st.pv2,
-            v2: &st.v2,
-            vdis: &st.vdis,
-            eta: &st.eta,
-            stress_v2: &st.stress_v2,
-            renormalisation: &st.renormalisation,
-        };
-        self.forces.run(&x, &st.particles.pos, &self.list, &self.dwr, &self.cells, &mut self.fpair);
-        let (list, fpair, phases, body) = (&self.list, &self.fpair, &self.phases, self.body_force);
+    /// The scheduled pair terms, fused into one gather over each fluid particle's neighbours
+    /// (the transport velocity's push with them where it is scheduled next), with the body and
+    /// free-surface forces.
+    pub(super) fn forces(&mut self, terms: &[ForceTerm]) {
+        let sel = forces::Selection::of(terms, self.fuse_transport);
+        let body: Vec<V> =
+            if terms.contains(&ForceTerm::BodyForce) { self.phases.iter().map(|p| p.g).collect() } else { Vec::new() };
+        let background: Vec<f64> =
+            if sel.transport { self.phases.iter().map(|p| p.eos.background_pressure).collect() } else { Vec::new() };
         let st = &mut self.state;
-        let (kind, group, mass, surface) =
-            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.surface_acc);
-        st.acc.par_iter_mut().enumerate().for_each(|(i, a)| {
-            if kind[i] != Kind::Fluid {
-                *a = V::ZERO;
-                return;
-            }
-            let mut acc = list.gather_antisymmetric(i, fpair) / mass[i];
-            if body {
-                acc += body_force::acceleration(phases[group[i] as usize].g);
-            }
-            if let Some(s) = surface.get(i) {
-                acc += *s;
-            }
-            *a = acc;
-        });
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let surface: &[V] = if terms.contains(&ForceTerm::FreeSurfaceTension) { &st.surface_acc } else { &[] };
+        let c = forces::Context {
+            pairs,
+            inputs: Inputs {
+                pv2: &st.pv2,
+                v2: &st.v2,
+                vdis: &st.vdis,
+                eta: &st.eta,
+                stress_v2: &st.stress_v2,
+                renormalisation: &st.renormalisation,
+            },
+            kind: &st.particles.kind,
+            mass: &st.particles.mass,
+            group: &st.particles.group,
+            eos_phase: &st.particles.eos_phase,
+            body: &body,
+            surface,
+            background: &background,
+        };
+        self.pairs = forces::accelerations(sel, &c, &mut st.acc, &mut st.shift);
     }
 
     /// Second half kick; the peak speed is kept for the next step's acoustic limit.

@@ -37,6 +37,8 @@ pub struct Inputs<'a, V: Vector> {
 
 /// A pair force term: what it reads of a particle, and the force of one pair.
 pub trait PairTerm<V: Vector>: Copy + Send + Sync {
+    /// False only for [`Absent`]: a fused tuple then skips its (zero) contribution at compile time.
+    const PRESENT: bool = true;
     /// The values of one particle the pair function reads.
     type Packed: Copy + Send + Sync;
     /// Packs particle `i`.
@@ -55,7 +57,27 @@ impl<V: Vector, A: PairTerm<V>, B: PairTerm<V>> PairTerm<V> for (A, B) {
     }
     #[inline(always)]
     fn pair(&self, a: &Self::Packed, b: &Self::Packed, dr: V, dw_over_r: f64) -> V {
-        self.0.pair(&a.0, &b.0, dr, dw_over_r) + self.1.pair(&a.1, &b.1, dr, dw_over_r)
+        let first = self.0.pair(&a.0, &b.0, dr, dw_over_r);
+        if B::PRESENT {
+            first + self.1.pair(&a.1, &b.1, dr, dw_over_r)
+        } else {
+            first
+        }
+    }
+}
+
+/// The slot of an optional term the schedule does not hold: reads nothing, adds nothing.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct Absent;
+
+impl<V: Vector> PairTerm<V> for Absent {
+    const PRESENT: bool = false;
+    type Packed = ();
+    #[inline(always)]
+    fn pack(&self, _: &Inputs<V>, _: usize) {}
+    #[inline(always)]
+    fn pair(&self, _: &(), _: &(), _: V, _: f64) -> V {
+        V::ZERO
     }
 }
 
