@@ -89,6 +89,40 @@ fn the_printed_schedule_is_the_executed_order() {
     assert_eq!(printed, names);
 }
 
+/// The stages and terms the solver records as it runs one step, against the schedule's list.
+fn executed_matches_schedule<V: sdpd::math::Vector>(l: &sdpd::lower::Lowered<V>, path: &str) {
+    let mut sim = sdpd::solver::Simulation::new(l).unwrap_or_else(|d| panic!("{path}: {}", d.message));
+    sim.step().unwrap_or_else(|d| panic!("{path}: {}", d.message));
+    let sorted = |mut v: Vec<&'static str>| {
+        v.sort_unstable();
+        v
+    };
+    let expected: Vec<(&str, Vec<&str>)> = l
+        .schedule
+        .stages
+        .iter()
+        .map(|s| {
+            let (name, terms) = s.expected_trace();
+            (name, sorted(terms))
+        })
+        .collect();
+    let ran: Vec<(&str, Vec<&str>)> = sim.trace().iter().map(|(n, t)| (*n, sorted(t.clone()))).collect();
+    assert_eq!(ran, expected, "{path}: what the solver ran is not what the schedule holds");
+}
+
+#[test]
+fn every_shipped_scenario_runs_exactly_its_schedule() {
+    insta::glob!("../scenarios", "**/*.sdpd", |path| {
+        let rel = common::relative(path);
+        let name = rel.display().to_string();
+        match common::pipeline(&rel, &LowerOptions::default()) {
+            Ok((AnyLowered::D2(l), _)) => executed_matches_schedule(&l, &name),
+            Ok((AnyLowered::D3(l), _)) => executed_matches_schedule(&l, &name),
+            Err(d) => panic!("{}", d.render_plain()),
+        }
+    });
+}
+
 #[test]
 fn thermal_box_schedules_noise_in_2d_and_3d() {
     for (path, dim) in [("scenarios/thermal_box.sdpd", 2), ("scenarios/thermal_box_3d.sdpd", 3)] {

@@ -137,6 +137,14 @@ pub enum ForceTerm {
 }
 
 impl ForceTerm {
+    /// The name the solver's execution trace gives the term (the operator's, for the viscous term).
+    pub fn trace_name(self) -> &'static str {
+        match self {
+            ForceTerm::Viscous(ViscousOperator::Renormalised) => "viscous_renormalised",
+            t => t.name(),
+        }
+    }
+
     /// Name in the summary.
     pub fn name(self) -> &'static str {
         match self {
@@ -208,6 +216,18 @@ impl Stage {
             Stage::Kick(_) => "kick",
             Stage::Dissipation(_) => "dissipation",
         }
+    }
+
+    /// What the solver's execution trace must show for this stage: its name and the names of
+    /// the terms (or the no-slip rule) it evaluates.
+    pub fn expected_trace(&self) -> (&'static str, Vec<&'static str>) {
+        let terms = match self {
+            Stage::Forces(ts) | Stage::Dissipation(ts) => ts.iter().map(|t| t.trace_name()).collect(),
+            Stage::WallExtrapolation(NoSlip::Adami) => vec!["no_slip_adami"],
+            Stage::WallExtrapolation(NoSlip::Linear) => vec!["no_slip_linear"],
+            _ => Vec::new(),
+        };
+        (self.name(), terms)
     }
 
     /// The fields this stage writes or reads beyond the core arrays.

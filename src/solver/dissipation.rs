@@ -162,6 +162,12 @@ fn chunked_sum<V: Vector>(n: usize, f: impl Fn(usize) -> V + Sync) -> V {
 impl<V: Vector> Simulation<V> {
     /// The implicit dissipative step over `dt` (see the module).
     pub(super) fn dissipation(&mut self, dt: f64) {
+        self.ran("dissipation");
+        // What the step below evaluates: the renormalised friction where the tensors exist.
+        self.ran_term(if self.state.renormalisation.is_empty() { "viscous" } else { "viscous_renormalised" });
+        if self.dissipation.noise.is_some() {
+            self.ran_term("thermal_noise");
+        }
         let before = self.energy.is_some().then(|| self.kinetic_energy());
         self.implicit_step(dt);
         if let Some(before) = before {

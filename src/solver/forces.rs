@@ -69,15 +69,24 @@ impl Selection {
 
 /// Every fluid particle's acceleration (and, fused, its transport push) from the selected terms,
 /// plus the body and free-surface forces; returns the number of pair interactions evaluated.
-pub fn accelerations<V: Vector>(sel: Selection, c: &Context<V>, acc: &mut [V], shift: &mut [V]) -> u64 {
+///
+/// `names` receives what the loop evaluated: its pair terms, then `body_force` and
+/// `free_surface_tension` where applied, then `transport_velocity` where fused (the trace).
+pub fn accelerations<V: Vector>(
+    sel: Selection,
+    c: &Context<V>,
+    acc: &mut [V],
+    shift: &mut [V],
+    names: &mut Vec<&'static str>,
+) -> u64 {
     // Nests one `match` per optional term, each arm adding its choice to the fused tuple; at the
     // leaf the monomorphised loop runs.
     macro_rules! fuse {
         ($acc:expr;) => {
             if sel.transport {
-                run::<V, _, true>($acc, c, acc, shift)
+                run::<V, _, true>($acc, c, acc, shift, names)
             } else {
-                run::<V, _, false>($acc, c, acc, shift)
+                run::<V, _, false>($acc, c, acc, shift, names)
             }
         };
         ($acc:expr; [$sel:expr => { $($pat:pat => $term:expr),+ $(,)? }] $($rest:tt)*) => {
@@ -108,7 +117,18 @@ fn run<V: Vector, T: PairTerm<V>, const TRANSPORT: bool>(
     c: &Context<V>,
     acc: &mut [V],
     shift: &mut [V],
+    names: &mut Vec<&'static str>,
 ) -> u64 {
+    T::names(names);
+    if !c.body.is_empty() {
+        names.push("body_force");
+    }
+    if !c.surface.is_empty() {
+        names.push("free_surface_tension");
+    }
+    if TRANSPORT {
+        names.push("transport_velocity");
+    }
     let x = &c.inputs;
     acc.par_iter_mut().for_each(|a| *a = V::ZERO);
     // Each pair once: the force on `i` and its exact negative on `j`.

@@ -194,6 +194,9 @@ pub struct Simulation<V: Vector> {
     fuse_transport: bool,
     /// Peak fluid speed after the last step.
     vmax: f64,
+    /// What the last step (or the initial evaluation) ran, in order: each pass as it ran, with
+    /// the terms its loop evaluated (see [`Simulation::trace`]).
+    trace: Vec<(&'static str, Vec<&'static str>)>,
     /// Wall-clock seconds spent in each stage of the schedule so far, in its order.
     pub stage_seconds: Vec<f64>,
     /// True when the last drift made the pair lists stale.
@@ -379,6 +382,7 @@ impl<V: Vector> Simulation<V> {
             ),
             vmax,
             stage_seconds: Vec::new(),
+            trace: Vec::new(),
             stale: true,
             rates: Vec::new(),
             energy: None,
@@ -473,6 +477,7 @@ impl<V: Vector> Simulation<V> {
     fn execute(&mut self, dt: f64, initial: bool) {
         // Taken out for the loop, so that each pass may borrow the simulation mutably.
         let stages = std::mem::take(&mut self.schedule.stages);
+        self.trace.clear();
         if self.stage_seconds.len() != stages.len() {
             self.stage_seconds = vec![0.0; stages.len()];
         }
@@ -497,6 +502,25 @@ impl<V: Vector> Simulation<V> {
             self.stage_seconds[k] += t0.elapsed().as_secs_f64();
         }
         self.schedule.stages = stages;
+    }
+
+    /// What the last step ran, in order: each pass as the solver ran it, with the terms its loop
+    /// evaluated, as recorded by the passes themselves (not read off the schedule). A test
+    /// compares it with the schedule's [`Stage::expected_trace`] for every shipped scenario.
+    pub fn trace(&self) -> &[(&'static str, Vec<&'static str>)] {
+        &self.trace
+    }
+
+    /// Records that a pass runs.
+    pub(crate) fn ran(&mut self, stage: &'static str) {
+        self.trace.push((stage, Vec::new()));
+    }
+
+    /// Records that the pass running evaluated a term.
+    pub(crate) fn ran_term(&mut self, term: &'static str) {
+        if let Some(last) = self.trace.last_mut() {
+            last.1.push(term);
+        }
     }
 
     /// The schedule's stages with the seconds spent in each so far.

@@ -218,11 +218,23 @@ fn blocks_of(cells: &CellList, n: usize) -> Vec<std::ops::Range<usize>> {
 pub trait Sink: Sync {
     /// One particle's contribution.
     type Item: Copy + Send;
+    /// `a += b`.
+    fn accumulate(a: &mut Self::Item, b: Self::Item);
     /// `out[i] += v`.
     ///
     /// # Safety
     /// No other task may access slot `i` during the call.
     unsafe fn add(&self, i: usize, v: Self::Item);
+    /// `out[i]`.
+    ///
+    /// # Safety
+    /// As for [`Sink::add`].
+    unsafe fn get(&self, i: usize) -> Self::Item;
+    /// `out[i] = v`.
+    ///
+    /// # Safety
+    /// As for [`Sink::add`].
+    unsafe fn set(&self, i: usize, v: Self::Item);
 }
 
 /// A slice written from several tasks at slots that the caller proves disjoint.
@@ -246,18 +258,46 @@ impl<'a, T> Shared<'a, T> {
 impl<T: Copy + Send + std::ops::AddAssign> Sink for Shared<'_, T> {
     type Item = T;
     #[inline(always)]
+    fn accumulate(a: &mut T, b: T) {
+        *a += b;
+    }
+    #[inline(always)]
     unsafe fn add(&self, i: usize, v: T) {
         assert!(i < self.len);
         *self.ptr.add(i) += v;
+    }
+    #[inline(always)]
+    unsafe fn get(&self, i: usize) -> T {
+        assert!(i < self.len);
+        *self.ptr.add(i)
+    }
+    #[inline(always)]
+    unsafe fn set(&self, i: usize, v: T) {
+        assert!(i < self.len);
+        *self.ptr.add(i) = v;
     }
 }
 
 impl<A: Sink, B: Sink> Sink for (A, B) {
     type Item = (A::Item, B::Item);
     #[inline(always)]
+    fn accumulate(a: &mut Self::Item, b: Self::Item) {
+        A::accumulate(&mut a.0, b.0);
+        B::accumulate(&mut a.1, b.1);
+    }
+    #[inline(always)]
     unsafe fn add(&self, i: usize, v: Self::Item) {
         self.0.add(i, v.0);
         self.1.add(i, v.1);
+    }
+    #[inline(always)]
+    unsafe fn get(&self, i: usize) -> Self::Item {
+        (self.0.get(i), self.1.get(i))
+    }
+    #[inline(always)]
+    unsafe fn set(&self, i: usize, v: Self::Item) {
+        self.0.set(i, v.0);
+        self.1.set(i, v.1);
     }
 }
 
@@ -382,6 +422,42 @@ impl<V: Vector> VerletList<V> {
         self.rebuilds += 1;
     }
 
+    /// One block's rows in ascending order, with their upper partners inside the block or
+    /// (`outside`) those outside it; the number of pairs that contributed. One call site of
+    /// `pair`, so that it is inlined into the loop.
+    fn sweep<S: Sink>(
+        &self,
+        rows: std::ops::Range<usize>,
+        outside: bool,
+        shared: &S,
+        pair: &impl Fn(usize, usize) -> Option<(S::Item, S::Item)>,
+    ) -> u64 {
+        let mut count = 0;
+        for i in rows {
+            let (inner, outer) = self.upper_split(i);
+            let row = if outside { outer } else { inner };
+            if row.is_empty() {
+                continue;
+            }
+            // SAFETY: inside: `i` and its partners lie in this block, which only this task
+            // touches. Outside: the slots one block's task writes, its own rows with partners
+            // outside it and those partners, are written by no other task (see `symmetric`;
+            // `blocks_of` keeps two planes a block). Row `i`'s own sum is kept in a register
+            // while the row is walked: its partners are all above `i`, so nothing else writes
+            // slot `i` meanwhile, and the additions are the same in the same order.
+            let mut own = unsafe { shared.get(i) };
+            for &j in row {
+                if let Some((ci, cj)) = pair(i, j as usize) {
+                    count += 1;
+                    S::accumulate(&mut own, ci);
+                    unsafe { shared.add(j as usize, cj) };
+                }
+            }
+            unsafe { shared.set(i, own) };
+        }
+        count
+    }
+
     /// Row `i`'s upper partners inside its block, then those outside it (both ascending).
     #[inline(always)]
     fn upper_split(&self, i: usize) -> (&[u32], &[u32]) {
@@ -459,52 +535,10 @@ impl<V: Vector> VerletList<V> {
         pair: &(impl Fn(usize, usize) -> Option<(S::Item, S::Item)> + Sync),
     ) -> u64 {
         use rayon::prelude::*;
-        let n = self.count();
         let blocks = &self.blocks;
-        let inside_pairs: u64 = blocks
-            .par_iter()
-            .map(|b| {
-                let mut count = 0;
-                for i in b.clone() {
-                    let (inside, _) = self.upper_split(i);
-                    for &j in inside {
-                        if let Some((ci, cj)) = pair(i, j as usize) {
-                            count += 1;
-                            // SAFETY: `i` and `j` lie in block `b`, which only this task touches.
-                            unsafe {
-                                shared.add(i, ci);
-                                shared.add(j as usize, cj);
-                            }
-                        }
-                    }
-                }
-                count
-            })
-            .sum();
-        let outside_pairs: u64 = blocks
-            .par_iter()
-            .map(|b| {
-                let mut count = 0;
-                for i in b.clone() {
-                    let (_, outside) = self.upper_split(i);
-                    for &j in outside {
-                        if let Some((ci, cj)) = pair(i, j as usize) {
-                            count += 1;
-                            debug_assert!((j as usize) < n);
-                            // SAFETY: the slots one block's task writes here, its own rows with
-                            // partners outside it and those partners, are written by no other
-                            // task (see above; `blocks_of` keeps two planes a block).
-                            unsafe {
-                                shared.add(i, ci);
-                                shared.add(j as usize, cj);
-                            }
-                        }
-                    }
-                }
-                count
-            })
-            .sum();
-        inside_pairs + outside_pairs
+        let inside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), false, &shared, pair)).sum();
+        let outside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), true, &shared, pair)).sum();
+        inside + outside
     }
 }
 

@@ -11,7 +11,7 @@ use crate::math::{conditioned_inverse, Vector};
 use crate::physics::eos;
 use crate::physics::kernels::{Kernel, CHUNK};
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
-use crate::physics::terms::viscous::FourthMoment;
+use crate::physics::terms::viscous::{FourthMoment, MomentEntries};
 use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
 use crate::physics::terms::{colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
 use rayon::prelude::*;
@@ -105,6 +105,7 @@ impl<V: Vector> Simulation<V> {
     /// the skin since they were built. Also sets the end-of-step velocity estimate the
     /// dissipative terms see, `v½ + ½ dt a` (second order).
     pub(super) fn kick_drift(&mut self, dt: f64) {
+        self.ran("kick_drift");
         let s = &mut self.state;
         let walls = &self.walls;
         let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
@@ -158,6 +159,7 @@ impl<V: Vector> Simulation<V> {
     /// Rebuilds the neighbour lists when stale (particles re-sorted by cell). Kernel values are
     /// not stored: each pass computes them where it uses them.
     pub(super) fn neighbour_search(&mut self) {
+        self.ran("neighbour_search");
         if self.stale {
             let support = self.kernel.support();
             let (min, max) = box_arrays(self.domain_min, self.domain_max);
@@ -177,6 +179,10 @@ impl<V: Vector> Simulation<V> {
     /// with the equation of state fused in where it is scheduled next (one pass, see
     /// [`Simulation::equation_of_state`]).
     pub(super) fn density_summation(&mut self) {
+        self.ran("density_summation");
+        if self.fuse_eos {
+            self.ran("equation_of_state");
+        }
         let w0 = self.kernel.w(0.0);
         let fused = self.fuse_eos;
         let (phases, gauge) = (&self.phases, self.gauge);
@@ -206,6 +212,7 @@ impl<V: Vector> Simulation<V> {
     /// last step, then `ρ += dt/2 (dρ/dt_old + dρ/dt_new)` (trapezoidal, second order). Wall
     /// neighbours enter with their own velocity.
     pub(super) fn continuity(&mut self, dt: f64) {
+        self.ran("continuity");
         let walls = &self.walls;
         let st = &self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
@@ -280,6 +287,7 @@ impl<V: Vector> Simulation<V> {
         if self.fuse_eos {
             return;
         }
+        self.ran("equation_of_state");
         let phases = &self.phases;
         let gauge = self.gauge;
         let st = &mut self.state;
@@ -298,8 +306,12 @@ impl<V: Vector> Simulation<V> {
     /// wall's pairs are all with fluid). Walls read only fluid values, so they are computed first
     /// and written after.
     pub(super) fn wall_extrapolation(&mut self, no_slip: NoSlip) {
+        self.ran("wall_extrapolation");
         if no_slip == NoSlip::Linear {
+            self.ran_term("no_slip_linear");
             self.no_slip_scales();
+        } else {
+            self.ran_term("no_slip_adami");
         }
         let (phases, walls) = (&self.phases, &self.walls);
         let st = &mut self.state;
@@ -373,6 +385,7 @@ impl<V: Vector> Simulation<V> {
         if self.fuse_transport {
             return;
         }
+        self.ran("transport_velocity");
         let phases = &self.phases;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
@@ -393,6 +406,7 @@ impl<V: Vector> Simulation<V> {
     /// Adams 2006; empty space from the deficit of the own colour field), and the interface stress
     /// `Π V²` the CSF pair term reads; towards empty space, the free-surface normal instead.
     pub(super) fn colour_gradient(&mut self) {
+        self.ran("colour_gradient");
         let partners = &self.partners;
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
@@ -442,6 +456,7 @@ impl<V: Vector> Simulation<V> {
     /// mass `-α κ n / ρ`. It needs no negative pressure in the surface layer, which the stress form
     /// would (see `surface_tension_csf::free_surface_stress`).
     pub(super) fn curvature(&mut self) {
+        self.ran("curvature");
         let eps = 0.1 / self.kernel.h;
         let alpha_of: Vec<f64> = self
             .partners
@@ -496,22 +511,41 @@ impl<V: Vector> Simulation<V> {
     /// `w_ij = (V_i² + V_j²) / (2 V_i)`. Walls keep the identity: a wall pair takes its fluid
     /// particle's tensor.
     pub(super) fn viscous_renormalisation(&mut self) {
+        self.ran("viscous_tensor");
+        if V::DIM == 2 {
+            self.renormalisation_tensors::<6>();
+        } else {
+            self.renormalisation_tensors::<21>();
+        }
+    }
+
+    /// [`Simulation::viscous_renormalisation`] with the moments' `M` entries per particle.
+    fn renormalisation_tensors<const M: usize>(&mut self) {
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let (kind, v2) = (&st.particles.kind, &st.v2);
-        st.renormalisation.par_iter_mut().enumerate().for_each(|(i, a)| {
-            if kind[i] != Kind::Fluid {
-                *a = V::MAT_IDENTITY;
-                return;
+        let mut moments = vec![MomentEntries::<M>::default(); kind.len()];
+        // Each pair once: `r ⊗ r ⊗ r ⊗ r` is the same from both sides, the weights differ by
+        // each side's `1 / (2 V)`.
+        let none = MomentEntries::<M>::default();
+        pairs.symmetric(Shared::new(&mut moments), |i, j, d, _, dwr| {
+            if dwr == 0.0 {
+                return (none, none);
             }
-            let half_over_vi = 0.5 / v2[i].sqrt();
-            let mut m = FourthMoment::default();
-            pairs.each(i, |j, d, _, dwr| {
-                if dwr != 0.0 {
-                    m.add(d, (v2[i] + v2[j]) * half_over_vi * dwr);
-                }
-            });
-            *a = m.tensor::<V>();
+            let mi = if kind[i] == Kind::Fluid {
+                FourthMoment::contribution::<V, M>(d, (v2[i] + v2[j]) * (0.5 / v2[i].sqrt()) * dwr)
+            } else {
+                none
+            };
+            let mj = if kind[j] == Kind::Fluid {
+                FourthMoment::contribution::<V, M>(-d, (v2[j] + v2[i]) * (0.5 / v2[j].sqrt()) * dwr)
+            } else {
+                none
+            };
+            (mi, mj)
+        });
+        st.renormalisation.par_iter_mut().zip(moments.par_iter()).enumerate().for_each(|(i, (a, m))| {
+            *a = if kind[i] == Kind::Fluid { FourthMoment::from_entries(&m.0).tensor::<V>() } else { V::MAT_IDENTITY };
         });
     }
 
@@ -545,11 +579,21 @@ impl<V: Vector> Simulation<V> {
             surface,
             background: &background,
         };
-        self.pairs = forces::accelerations(sel, &c, &mut st.acc, &mut st.shift);
+        let mut names = Vec::new();
+        self.pairs = forces::accelerations(sel, &c, &mut st.acc, &mut st.shift, &mut names);
+        self.ran("forces");
+        for t in names {
+            if t == "transport_velocity" {
+                self.ran(t);
+            } else {
+                self.ran_term(t);
+            }
+        }
     }
 
     /// Second half kick; the peak speed is kept for the next step's acoustic limit.
     pub(super) fn kick(&mut self, half_dt: f64) {
+        self.ran("kick");
         let st = &mut self.state;
         let kind = &st.particles.kind;
         self.vmax = st

@@ -39,6 +39,14 @@ pub struct Inputs<'a, V: Vector> {
 pub trait PairTerm<V: Vector>: Copy + Send + Sync {
     /// False only for [`Absent`]: a fused tuple then skips its (zero) contribution at compile time.
     const PRESENT: bool = true;
+    /// The term's name in the execution trace (the schedule's name for it).
+    const NAME: &'static str;
+    /// The names of the terms this (fused) term evaluates, in order.
+    fn names(out: &mut Vec<&'static str>) {
+        if Self::PRESENT {
+            out.push(Self::NAME);
+        }
+    }
     /// The values of one particle the pair function reads.
     type Packed: Copy + Send + Sync;
     /// Packs particle `i`.
@@ -50,6 +58,11 @@ pub trait PairTerm<V: Vector>: Copy + Send + Sync {
 
 /// Two terms fused: their packed values side by side, their pair forces summed.
 impl<V: Vector, A: PairTerm<V>, B: PairTerm<V>> PairTerm<V> for (A, B) {
+    const NAME: &'static str = "";
+    fn names(out: &mut Vec<&'static str>) {
+        A::names(out);
+        B::names(out);
+    }
     type Packed = (A::Packed, B::Packed);
     #[inline(always)]
     fn pack(&self, x: &Inputs<V>, i: usize) -> Self::Packed {
@@ -72,6 +85,7 @@ pub struct Absent;
 
 impl<V: Vector> PairTerm<V> for Absent {
     const PRESENT: bool = false;
+    const NAME: &'static str = "";
     type Packed = ();
     #[inline(always)]
     fn pack(&self, _: &Inputs<V>, _: usize) {}

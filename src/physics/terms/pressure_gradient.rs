@@ -17,6 +17,7 @@ pub fn pair<V: Vector>(pi_vi2: f64, pj_vj2: f64, dw_over_r: f64, dr: V) -> V {
 pub struct PressureGradient;
 
 impl<V: Vector> PairTerm<V> for PressureGradient {
+    const NAME: &'static str = "pressure_gradient";
     type Packed = f64;
     #[inline(always)]
     fn pack(&self, x: &Inputs<V>, i: usize) -> f64 {

@@ -48,6 +48,7 @@ fn stress_with_trace<V: Vector>(alpha: f64, g: V, min_gradient: f64, trace: f64)
 pub struct CsfSurfaceTension;
 
 impl<V: Vector> PairTerm<V> for CsfSurfaceTension {
+    const NAME: &'static str = "surface_tension";
     type Packed = V::Mat;
     #[inline(always)]
     fn pack(&self, x: &Inputs<V>, i: usize) -> V::Mat {

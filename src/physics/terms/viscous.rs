@@ -41,7 +41,7 @@ fn voigt(dim: usize) -> &'static [(usize, usize)] {
 /// The fourth moment `K_pq = Σ_j w_ij (W'/r) r_a r_b r_c r_d / r²` of one particle's neighbours
 /// (`p = (a, b)`, `q = (c, d)`, off-diagonal `q` counted twice), from which its renormalisation
 /// tensor is solved.
-#[derive(Clone, Debug)]
+#[derive(Copy, Clone, Debug)]
 pub struct FourthMoment {
     /// The upper triangle of `Σ w (W'/r) q_p q_q / r²`, `q` the Voigt products `r_a r_b`.
     m: [f64; 21],
@@ -53,7 +53,60 @@ impl Default for FourthMoment {
     }
 }
 
+/// The first `M` entries of a [`FourthMoment`] (6 in 2D, 21 in 3D), for a pass that sums the
+/// moments of many particles at once.
+#[derive(Copy, Clone, Debug)]
+pub struct MomentEntries<const M: usize>(pub [f64; M]);
+
+impl<const M: usize> Default for MomentEntries<M> {
+    fn default() -> Self {
+        MomentEntries([0.0; M])
+    }
+}
+
+impl<const M: usize> std::ops::AddAssign for MomentEntries<M> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        for (a, b) in self.0.iter_mut().zip(o.0) {
+            *a += b;
+        }
+    }
+}
+
 impl FourthMoment {
+    /// The moment whose upper triangle starts with `e`.
+    pub fn from_entries(e: &[f64]) -> Self {
+        let mut m = [0.0; 21];
+        m[..e.len()].copy_from_slice(e);
+        FourthMoment { m }
+    }
+
+    /// The entries [`FourthMoment::add`] would add for neighbour `d` with `weight` (`M` = 6 in
+    /// 2D, 21 in 3D), the same products in the same order.
+    #[inline(always)]
+    pub fn contribution<V: Vector, const M: usize>(d: V, weight: f64) -> MomentEntries<M> {
+        let s = weight / d.length_squared();
+        let mut out = [0.0; M];
+        let (q, n) = if V::DIM == 2 {
+            let (x, y) = (d.get(0), d.get(1));
+            ([x * x, y * y, x * y, 0.0, 0.0, 0.0], 3)
+        } else {
+            let (x, y, z) = (d.get(0), d.get(1), d.get(2));
+            ([x * x, y * y, z * z, y * z, x * z, x * y], 6)
+        };
+        let mut k = 0;
+        for a in 0..n {
+            let sa = s * q[a];
+            for &qb in &q[a..n] {
+                if k < M {
+                    out[k] = sa * qb;
+                }
+                k += 1;
+            }
+        }
+        MomentEntries(out)
+    }
+
     /// Adds neighbour `j` at `d = r_i - r_j` with `weight = w_ij W'_ij / r_ij`.
     #[inline(always)]
     pub fn add<V: Vector>(&mut self, d: V, weight: f64) {
@@ -182,6 +235,7 @@ pub struct ViscousValues<V> {
 pub struct Viscous;
 
 impl<V: Vector> PairTerm<V> for Viscous {
+    const NAME: &'static str = "viscous";
     type Packed = ViscousValues<V>;
     #[inline(always)]
     fn pack(&self, x: &Inputs<V>, i: usize) -> ViscousValues<V> {
@@ -223,6 +277,7 @@ pub struct RenormalisedValues<V: Vector> {
 pub struct RenormalisedViscous;
 
 impl<V: Vector> PairTerm<V> for RenormalisedViscous {
+    const NAME: &'static str = "viscous_renormalised";
     type Packed = RenormalisedValues<V>;
     #[inline(always)]
     fn pack(&self, x: &Inputs<V>, i: usize) -> RenormalisedValues<V> {
