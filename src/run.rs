@@ -75,11 +75,15 @@ fn checkpoint_error(
         .with_help("resume a run in the folder it wrote, of the same scenario and `--set` values; or run it again without `--resume`")
 }
 
+/// Streams the checkpoint into a temporary file, then renames it: no copy of the serialised
+/// state is held in memory (it would be the run's largest allocation at every output).
 fn write_checkpoint(path: &std::path::Path, c: &Checkpoint<&Accumulated>) -> std::io::Result<()> {
-    let mut bytes = CHECKPOINT_MAGIC.to_vec();
-    bincode::serialize_into(&mut bytes, c).map_err(std::io::Error::other)?;
+    use std::io::Write;
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+    w.write_all(CHECKPOINT_MAGIC)?;
+    bincode::serialize_into(&mut w, c).map_err(std::io::Error::other)?;
+    w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     std::fs::rename(&tmp, path)
 }
 

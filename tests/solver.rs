@@ -178,3 +178,32 @@ fn fluid_driven_through_a_wall_is_caught() {
     assert_eq!(d.code.as_str(), "sdpd::run::wall_penetration", "{}", d.message);
     assert!(d.message.contains("inside wall `bottom`"), "{}", d.message);
 }
+
+/// The symmetric passes split the particles into blocks of cell planes and sum each pair's two
+/// contributions in an order fixed by the list: on 1, 2 and 3 threads the positions and velocities
+/// are the same bits, in scenes whose lists have several blocks (the shipped Poiseuille with its
+/// three long-run options, a two-phase drop, the noisy channel with its implicit step, a 3D
+/// channel).
+#[test]
+fn runs_are_bit_identical_on_one_two_and_three_threads() {
+    fn check<V: sdpd::math::Vector>(l: &sdpd::lower::Lowered<V>, steps: usize, what: &str) {
+        let sim = Simulation::new(l).unwrap();
+        assert!(sim.list.blocks.len() > 1, "{what}: one block only, nothing to compare");
+        let one = common::fingerprint_after(l, steps, 1);
+        assert_eq!(one, common::fingerprint_after(l, steps, 2), "{what}: 1 vs 2 threads");
+        assert_eq!(one, common::fingerprint_after(l, steps, 3), "{what}: 1 vs 3 threads");
+    }
+    for (path, steps) in [
+        ("scenarios/poiseuille.sdpd", 60),
+        ("scenarios/square_drop.sdpd", 20),
+        ("scenarios/stress/strong_noise.sdpd", 30),
+    ] {
+        check(&lowered(path, &[]), steps, path);
+    }
+    let s = Scenario::load(std::path::Path::new("benches/scenes/poiseuille_3d.sdpd"))
+        .unwrap()
+        .set("spacing", "L / 12")
+        .unwrap();
+    let AnyLowered::D3(l) = s.check().unwrap().lower().unwrap() else { panic!("3d expected") };
+    check(&l, 10, "3D channel at L/12");
+}

@@ -1,5 +1,6 @@
 //! `sdpd bench`: particle-steps per second and pair interactions per second, per thread count and
-//! resolution, with bytes per particle.
+//! resolution, with bytes per particle; without a file, the benchmark suite (the cases of
+//! `docs/performance.md`), with LAMMPS's figures beside sdpd's where a LAMMPS binary is given.
 
 use super::pipeline;
 use crate::solver::Simulation;
@@ -95,4 +96,161 @@ fn measure<V: crate::math::Vector>(l: &crate::lower::Lowered<V>, steps: u64) -> 
         }
     }
     Some((n, n as f64 * steps as f64 / el, pairs as f64 / el, sim.bytes_per_particle()))
+}
+
+/// One case of the suite: a scene, the `let` values it runs at, its steps, and the LAMMPS input
+/// (with its variables) that runs the same lattice.
+struct Case {
+    name: &'static str,
+    file: &'static str,
+    sets: &'static [(&'static str, &'static str)],
+    steps: u64,
+    lammps: Option<(&'static str, &'static [(&'static str, &'static str)])>,
+}
+
+/// The suite: the seed Poiseuille as shipped and plain at two resolutions, the long strip for
+/// thread scaling, a two-phase drop, a thermal box and the 3D channel.
+const SUITE: &[Case] = &[
+    Case { name: "poiseuille_2d", file: "scenarios/poiseuille.sdpd", sets: &[], steps: 3000, lammps: None },
+    Case {
+        name: "poiseuille_2d_plain",
+        file: "benches/scenes/poiseuille_plain.sdpd",
+        sets: &[],
+        steps: 6000,
+        lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "40"), ("nx", "20"), ("steps", "6000")])),
+    },
+    Case {
+        name: "poiseuille_2d_plain",
+        file: "benches/scenes/poiseuille_plain.sdpd",
+        sets: &[("spacing", "L / 80")],
+        steps: 3000,
+        lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "80"), ("nx", "20"), ("steps", "3000")])),
+    },
+    Case {
+        name: "poiseuille_2d_long",
+        file: "benches/scenes/poiseuille_long.sdpd",
+        sets: &[],
+        steps: 150,
+        lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "80"), ("nx", "400"), ("steps", "150")])),
+    },
+    Case { name: "square_drop_2d", file: "scenarios/square_drop.sdpd", sets: &[], steps: 400, lammps: None },
+    Case { name: "thermal_box_2d", file: "scenarios/thermal_box.sdpd", sets: &[], steps: 1000, lammps: None },
+    Case { name: "thermal_box_2d_off", file: "scenarios/thermal_box.sdpd", sets: &[], steps: 1000, lammps: None },
+    Case {
+        name: "poiseuille_3d",
+        file: "benches/scenes/poiseuille_3d.sdpd",
+        sets: &[],
+        steps: 20,
+        lammps: Some(("benches/lammps/poiseuille_3d.in", &[("N", "40"), ("nx", "40"), ("steps", "20")])),
+    },
+];
+
+/// Runs the suite on each thread count; with `lammps`, the same cases in LAMMPS on as many MPI
+/// ranks (ranks above one need an `mpiexec` beside the LAMMPS binary).
+pub(super) fn suite(
+    threads: &str,
+    lammps: Option<&Path>,
+    opts: &LowerOptions,
+    report: &dyn Fn(&Diagnostics),
+) -> ExitCode {
+    let threads: Vec<usize> = threads.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+    outln!(
+        "{:<20} {:>9} {:>7} {:>6} {:>16} {:>11} {:>8} {:>10} {:>16} {:>7}",
+        "case",
+        "particles",
+        "threads",
+        "steps",
+        "particle-steps/s",
+        "per thread",
+        "speedup",
+        "B/particle",
+        "LAMMPS /s",
+        "ratio"
+    );
+    for case in SUITE {
+        let lowered = match lower_case(case, opts) {
+            Ok(l) => l,
+            Err(d) => {
+                report(&d);
+                return ExitCode::from(1);
+            }
+        };
+        let mut base = None;
+        for &t in &threads {
+            let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build() else {
+                eprintln!("error: cannot start {t} threads");
+                return ExitCode::from(2);
+            };
+            let r = pool.install(|| match &lowered {
+                AnyLowered::D2(l) => measure(l, case.steps),
+                AnyLowered::D3(l) => measure(l, case.steps),
+            });
+            let Some((n, rate, _, bytes)) = r else {
+                eprintln!("error: {} did not run", case.name);
+                return ExitCode::from(1);
+            };
+            let speedup = base.map(|b: f64| format!("{:.2}x", rate / b)).unwrap_or_default();
+            base.get_or_insert(rate);
+            let peer = lammps.zip(case.lammps).and_then(|(bin, (input, vars))| run_lammps(bin, input, vars, t));
+            outln!(
+                "{:<20} {:>9} {:>7} {:>6} {:>16.3e} {:>11.3e} {:>8} {:>10} {:>16} {:>7}",
+                case.name,
+                n,
+                t,
+                case.steps,
+                rate,
+                rate / t as f64,
+                speedup,
+                bytes,
+                peer.map(|p| format!("{p:.3e}")).unwrap_or_else(|| "-".into()),
+                peer.map(|p| format!("{:.2}", rate / p)).unwrap_or_else(|| "-".into())
+            );
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// A case's scene through the pipeline; `_off` cases without their `thermal` block (the
+/// deterministic step the noisy one is compared with, with the schedule the lowering picks
+/// for it).
+fn lower_case(case: &Case, opts: &LowerOptions) -> Result<AnyLowered, Diagnostics> {
+    let mut sc = crate::Scenario::load(Path::new(case.file))?;
+    for (k, v) in case.sets {
+        sc = sc.set(k, v)?;
+    }
+    let mut checked = sc.check()?;
+    if case.name.ends_with("_off") {
+        checked.scene.thermal = None;
+        checked.scene.references.retain(|r| r.kind.name() != "equipartition");
+    }
+    let sources = checked.scene.sources.clone();
+    checked.lower_with(opts).map(|(l, _)| l).map_err(|d| Diagnostics::new(d.items, sources))
+}
+
+/// LAMMPS's particle-steps per second on `input` with `vars`, on `ranks` MPI ranks, from the
+/// `Loop time of T on P procs for S steps with N atoms` line of its output.
+fn run_lammps(bin: &Path, input: &str, vars: &[(&str, &str)], ranks: usize) -> Option<f64> {
+    let mut cmd = if ranks > 1 {
+        let mpiexec = bin.parent()?.join("mpiexec");
+        if !mpiexec.exists() {
+            return None;
+        }
+        let mut c = std::process::Command::new(mpiexec);
+        c.arg("-np").arg(ranks.to_string()).arg(bin);
+        c
+    } else {
+        std::process::Command::new(bin)
+    };
+    cmd.arg("-in").arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(input)).args(["-log", "none"]);
+    for (k, v) in vars {
+        cmd.args(["-var", k, v]);
+    }
+    let out = cmd.current_dir(std::env::temp_dir()).output().ok()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.starts_with("Loop time of "))?;
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let seconds: f64 = words.get(3)?.parse().ok()?;
+    let steps: f64 = words.get(8)?.parse().ok()?;
+    let atoms: f64 = words.get(11)?.parse().ok()?;
+    (seconds > 0.0).then(|| atoms * steps / seconds)
 }

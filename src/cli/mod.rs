@@ -137,9 +137,13 @@ pub enum Command {
     },
     /// Measure particle-steps per second and pair interactions per second on the Poiseuille scene.
     Bench {
-        /// Scenario file.
-        #[arg(default_value = "scenarios/poiseuille.sdpd")]
-        file: PathBuf,
+        /// Scenario file; without one, the benchmark suite of `docs/performance.md`.
+        file: Option<PathBuf>,
+        /// A LAMMPS binary (with the SPH package): the suite runs the same cases in it and prints
+        /// its particle-steps per second beside sdpd's (more ranks than one need an `mpiexec`
+        /// beside it).
+        #[arg(long)]
+        lammps: Option<PathBuf>,
         /// Steps per measurement.
         #[arg(long, default_value_t = 2000)]
         steps: u64,
@@ -276,9 +280,10 @@ pub fn main() -> ExitCode {
             };
             crate::cli::sweep::sweep(&o, &sets, &opts, &report)
         }
-        Command::Bench { file, steps, spacings, threads } => {
-            crate::cli::bench::bench(file, *steps, spacings, threads, &sets, &opts, &report)
-        }
+        Command::Bench { file, lammps, steps, spacings, threads } => match file {
+            Some(file) => crate::cli::bench::bench(file, *steps, spacings, threads, &sets, &opts, &report),
+            None => crate::cli::bench::suite(threads, lammps.as_deref(), &opts, &report),
+        },
         Command::Lower { file } => match pipeline(file, &sets, &opts) {
             Ok((lowered, warnings)) => {
                 if !warnings.items.is_empty() {

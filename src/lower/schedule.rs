@@ -52,24 +52,24 @@ impl Field {
     /// Bytes per particle in dimension `dim` with about `neighbours` list entries per particle.
     pub fn bytes(self, dim: usize, neighbours: usize) -> usize {
         match self {
-            // Per unordered pair: the pair (2 u32), its lower-slot index (u32), (W, W'/r) and the
-            // pair force; each particle holds half of its `neighbours` entries' pairs.
-            // Per particle: the positions at the last build, list offsets, and the packed values
-            // the pair-force pass reads.
-            Field::NeighbourList => (28 + 8 * dim) * neighbours / 2 + 24 * dim + 32,
+            // One u32 slot per neighbour (rows of both halves of every pair); per particle the
+            // row's offset, upper-half and outside-block starts (3 u32), the positions at the
+            // last build, the wall flag and the cell key of the build.
+            Field::NeighbourList => 4 * neighbours + 12 + 8 * dim + 1 + 4,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
             Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
             Field::ColourGradient => 8 * dim,
-            Field::InterfaceStress => 16 * dim * dim,
+            Field::InterfaceStress => 8 * dim * dim,
             Field::SurfaceForce => 8 * dim,
             Field::CellIndex => 8,
-            // γ per pair, and per particle its partners with their γ (both sides of each pair).
-            Field::PairFriction => 8 * neighbours / 2 + 16 * neighbours + 8,
+            // γ and W per list entry; per particle the diagonal and the step's summed impulse.
+            Field::PairFriction => 16 * neighbours + 8 + 8 * dim,
             // r, z, p, q, and the walls' extrapolation sums.
             Field::SolverVectors => 32 * dim + 8 + 8 * dim,
             Field::TransportShift => 8 * dim,
             Field::BicgstabVectors => 32 * dim,
-            Field::ViscousRenormalisation => 16 * dim * dim,
+            // The tensor, and the fourth moment it is solved from (6 entries in 2D, 21 in 3D).
+            Field::ViscousRenormalisation => 8 * dim * dim + if dim == 2 { 48 } else { 168 },
             Field::NoSlipScale => 16 + 8 * dim,
         }
     }

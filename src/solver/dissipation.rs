@@ -17,7 +17,7 @@
 //! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath; with noise, each fluid
 //! particle sees `ṽ_w` extrapolated from its other neighbours only.
 
-use super::neighbours::{for_each_row, for_each_row2};
+use super::neighbours::{for_each_row, for_each_row2, Shared};
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
@@ -33,6 +33,10 @@ const MAX_ITERATIONS: u32 = 200;
 const MAX_ITERATIONS_WALLS: u32 = 2000;
 /// Particles per partial sum of a dot product.
 const CHUNK: usize = 2048;
+/// The fewest particles a task of the iterations' vector updates takes: each update is a few
+/// flops a particle, and below this the fork-join costs more than the work (a 1024-particle
+/// thermal box spent more time splitting than computing).
+const MIN_LEN: usize = 4096;
 
 /// The noise of a thermal scene.
 #[derive(Copy, Clone, Debug)]
@@ -53,6 +57,8 @@ pub struct Dissipation<V: Vector> {
     pub implicit_walls: bool,
     /// The implicit weight θ: `(M + θ dt L) v⁺ = (M - (1 - θ) dt L) v + ξ`.
     pub theta: f64,
+    /// Each particle's summed random impulse of the step (with noise).
+    xi: Vec<V>,
     /// Per list entry: the pair friction `γ_ij`, and `W_ij`.
     gamma: Vec<f64>,
     w: Vec<f64>,
@@ -90,6 +96,7 @@ impl<V: Vector> Dissipation<V> {
     pub fn bytes(&self, n: usize) -> usize {
         (self.gamma.capacity() * 8
             + self.w.capacity() * 8
+            + self.xi.capacity() * 8 * V::DIM
             + self.exclusion.capacity() * 8
             + self.diagonal.capacity() * 8
             + self.wall_sums.capacity() * (8 + 8 * V::DIM)
@@ -284,21 +291,28 @@ impl<V: Vector> Simulation<V> {
             }
             _ => V::ZERO,
         };
+        // ξ: each pair's random impulse drawn once, on both particles.
+        d.xi.clear();
+        if noisy {
+            d.xi.resize(n, V::ZERO);
+            list.symmetric(Shared::new(&mut d.xi), &|i, j, k| {
+                let f = impulse(i, j, k);
+                Some((f, -f))
+            });
+        }
+        let xi = &d.xi;
         // r₀ = b - A v = -dt L v (walls at ṽ) + ξ.
         d.r.par_iter_mut().enumerate().for_each(|(i, r)| {
             *r = V::ZERO;
             if kind[i] != Kind::Fluid {
                 return;
             }
-            let (mut xi, mut friction) = (V::ZERO, V::ZERO);
+            let mut friction = V::ZERO;
             for (j, u) in list.partners(i) {
-                if noisy {
-                    xi += impulse(i, j, u);
-                }
                 let other = if kind[j] == Kind::Fluid { vel[j] } else { wall_seen(j, i, u) };
                 friction += (vel[i] - other) * gamma[u];
             }
-            *r = xi - friction * dt;
+            *r = if noisy { xi[i] } else { V::ZERO } - friction * dt;
         });
         let theta = d.theta;
         let cap = d.cap;
@@ -318,7 +332,7 @@ impl<V: Vector> Simulation<V> {
             ctx.bicgstab(&mut st.particles.vel, bufs, cap.unwrap_or(MAX_ITERATIONS_WALLS))
         } else {
             let precondition = |r: &[V], z: &mut [V]| {
-                z.par_iter_mut().enumerate().for_each(|(i, z)| {
+                z.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, z)| {
                     *z = if kind[i] == Kind::Fluid { r[i] / mass[i] } else { V::ZERO };
                 });
             };
@@ -333,23 +347,25 @@ impl<V: Vector> Simulation<V> {
                 iterations += 1;
                 let p = &d.p;
                 // q = A p = M p + θ dt L p (wall rows and entries zero).
-                d.q.par_iter_mut().enumerate().for_each(|(i, q)| {
+                d.q.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, q)| {
                     *q = if kind[i] == Kind::Fluid { p[i] * mass[i] + laplacian(p, i) * (theta * dt) } else { V::ZERO };
                 });
                 let q = &d.q;
                 let pq = chunked_sum(n, |i| cmul(p[i], q[i]));
                 let alpha = cratio(rho, pq);
-                st.particles.vel.par_iter_mut().zip(d.r.par_iter_mut()).enumerate().for_each(|(i, (v, r))| {
-                    if kind[i] == Kind::Fluid {
-                        *v += cmul(alpha, p[i]);
-                        *r -= cmul(alpha, q[i]);
-                    }
-                });
+                st.particles.vel.par_iter_mut().zip(d.r.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
+                    |(i, (v, r))| {
+                        if kind[i] == Kind::Fluid {
+                            *v += cmul(alpha, p[i]);
+                            *r -= cmul(alpha, q[i]);
+                        }
+                    },
+                );
                 precondition(&d.r, &mut d.z);
                 let (r, z) = (&d.r, &d.z);
                 let next = chunked_sum(n, |i| cmul(r[i], z[i]));
                 let beta = cratio(next, rho);
-                d.p.par_iter_mut().zip(z.par_iter()).for_each(|(p, z)| *p = *z + cmul(beta, *p));
+                d.p.par_iter_mut().zip(z.par_iter()).with_min_len(MIN_LEN).for_each(|(p, z)| *p = *z + cmul(beta, *p));
                 rho = next;
             }
             (iterations, converged(rho), relative(rho, rho0))
@@ -405,7 +421,7 @@ impl<V: Vector> System<'_, V> {
     /// Jacobi: `K⁻¹ r`, zero on walls.
     fn precondition(&self, r: &[V], z: &mut [V]) {
         let scale = self.theta * self.dt;
-        z.par_iter_mut().enumerate().for_each(|(i, z)| {
+        z.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, z)| {
             *z = if self.kind[i] == Kind::Fluid { r[i] / (self.mass[i] + scale * self.diagonal[i]) } else { V::ZERO };
         });
     }
@@ -414,7 +430,7 @@ impl<V: Vector> System<'_, V> {
     /// `-β Σ_f W x_f / Σ_f W`.
     fn fill_walls(&self, x: &mut [V], fill: &mut [V]) {
         let (kind, list, wd, sums) = (self.kind, self.list, self.wd, self.wall_sums);
-        fill.par_iter_mut().enumerate().for_each(|(w, f)| {
+        fill.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(w, f)| {
             *f = V::ZERO;
             if kind[w] == Kind::Wall && sums[w].0 > 0.0 {
                 let mut s = V::ZERO;
@@ -424,7 +440,7 @@ impl<V: Vector> System<'_, V> {
                 *f = -s / sums[w].0 * scale_of(self.scale, w);
             }
         });
-        x.par_iter_mut().zip(fill.par_iter()).enumerate().for_each(|(i, (x, f))| {
+        x.par_iter_mut().zip(fill.par_iter()).enumerate().with_min_len(MIN_LEN).for_each(|(i, (x, f))| {
             if kind[i] == Kind::Wall {
                 *x = *f;
             }
@@ -436,7 +452,7 @@ impl<V: Vector> System<'_, V> {
         self.fill_walls(x, fill);
         let x = &*x;
         let scale = self.theta * self.dt;
-        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+        out.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, o)| {
             *o = V::ZERO;
             if self.kind[i] == Kind::Fluid {
                 let (row, range) = (self.list.row(i), self.list.range(i));
@@ -478,7 +494,7 @@ impl<V: Vector> System<'_, V> {
             let rho = chunked_sum(n, |i| cmul(rhat[i], r[i]));
             let beta = cmul(cdiv(rho, rho_old), cdiv(alpha, omega));
             let v = &*b.v;
-            b.p.par_iter_mut().enumerate().for_each(|(i, p)| {
+            b.p.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, p)| {
                 *p = if fluid(i) { r[i] + cmul(beta, *p - cmul(omega, v[i])) } else { V::ZERO };
             });
             self.precondition(b.p, b.y);
@@ -486,18 +502,18 @@ impl<V: Vector> System<'_, V> {
             let v = &*b.v;
             alpha = cdiv(rho, chunked_sum(n, |i| cmul(rhat[i], v[i])));
             // s = r - α v, kept in r.
-            b.r.par_iter_mut().zip(v.par_iter()).for_each(|(r, v)| *r -= cmul(alpha, *v));
+            b.r.par_iter_mut().zip(v.par_iter()).with_min_len(MIN_LEN).for_each(|(r, v)| *r -= cmul(alpha, *v));
             self.precondition(b.r, b.z);
             self.apply(b.z, b.fill, b.t);
             let (s, t) = (&*b.r, &*b.t);
             omega = cdiv(chunked_sum(n, |i| cmul(t[i], s[i])), chunked_sum(n, |i| cmul(t[i], t[i])));
             let (y, z) = (&*b.y, &*b.z);
-            x.par_iter_mut().enumerate().for_each(|(i, x)| {
+            x.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, x)| {
                 if fluid(i) {
                     *x += cmul(alpha, y[i]) + cmul(omega, z[i]);
                 }
             });
-            b.r.par_iter_mut().zip(t.par_iter()).for_each(|(r, t)| *r -= cmul(omega, *t));
+            b.r.par_iter_mut().zip(t.par_iter()).with_min_len(MIN_LEN).for_each(|(r, t)| *r -= cmul(omega, *t));
             self.precondition(b.r, b.z);
             last = norm(b.r, b.z);
             if converged(last) {

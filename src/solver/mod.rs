@@ -545,18 +545,39 @@ impl<V: Vector> Simulation<V> {
             .sum()
     }
 
-    /// Bytes per particle held by the state arrays and the neighbour lists.
+    /// Bytes per particle held by the particle state, the fields the schedule allocated, the
+    /// neighbour lists and the implicit step's buffers (capacities, not lengths).
     pub fn bytes_per_particle(&self) -> usize {
         let n = self.state.len().max(1);
-        let d = V::DIM;
         let s = &self.state;
-        let optional = s.drho.capacity() * 8
-            + (s.stress_v2.capacity() + s.renormalisation.capacity()) * std::mem::size_of::<V::Mat>()
-            + (s.colour.capacity() + s.surface_normal.capacity() + s.surface_acc.capacity()) * 8 * d;
-        let state = 4 + 1 + 2 + 2 + 8 * d * 4 + 8 * 6 + 8;
-        let lists =
-            (self.list.bytes() + optional + self.solid.capacity() + self.cells.bytes()) / n + self.dissipation.bytes(n);
-        state + lists
+        let v = std::mem::size_of::<V>();
+        let m = std::mem::size_of::<V::Mat>();
+        let p = &s.particles;
+        let particles = p.id.capacity() * 4
+            + p.kind.capacity() * std::mem::size_of::<Kind>()
+            + (p.group.capacity() + p.eos_phase.capacity()) * 2
+            + (p.pos.capacity() + p.vel.capacity()) * v
+            + p.mass.capacity() * 8;
+        let scalars = [&s.sigma, &s.rho, &s.p, &s.v2, &s.pv2, &s.eta, &s.drho, &s.no_slip_scale]
+            .iter()
+            .map(|x| x.capacity() * 8)
+            .sum::<usize>();
+        let vectors = [&s.acc, &s.vdis, &s.colour, &s.surface_normal, &s.surface_acc, &s.shift]
+            .iter()
+            .map(|x| x.capacity() * v)
+            .sum::<usize>();
+        let tensors = (s.stress_v2.capacity() + s.renormalisation.capacity()) * m;
+        let walls = self.wall_frame.capacity() * std::mem::size_of::<(f64, glam::DVec3)>();
+        (particles
+            + scalars
+            + vectors
+            + tensors
+            + walls
+            + self.list.bytes()
+            + self.solid.capacity()
+            + self.cells.bytes())
+            / n
+            + self.dissipation.bytes(n)
     }
 
     /// True when the schedule has an implicit dissipative step (the viscous term is not in the

@@ -430,13 +430,13 @@ impl<V: Vector> VerletList<V> {
         rows: std::ops::Range<usize>,
         outside: bool,
         shared: &S,
-        pair: &impl Fn(usize, usize) -> Option<(S::Item, S::Item)>,
+        pair: &impl Fn(usize, usize, usize) -> Option<(S::Item, S::Item)>,
     ) -> u64 {
         let mut count = 0;
         for i in rows {
-            let (inner, outer) = self.upper_split(i);
-            let row = if outside { outer } else { inner };
-            if row.is_empty() {
+            let (a, m, b) = (self.upper[i] as usize, self.outside[i] as usize, self.offsets[i + 1] as usize);
+            let range = if outside { m..b } else { a..m };
+            if range.is_empty() {
                 continue;
             }
             // SAFETY: inside: `i` and its partners lie in this block, which only this task
@@ -446,8 +446,9 @@ impl<V: Vector> VerletList<V> {
             // while the row is walked: its partners are all above `i`, so nothing else writes
             // slot `i` meanwhile, and the additions are the same in the same order.
             let mut own = unsafe { shared.get(i) };
-            for &j in row {
-                if let Some((ci, cj)) = pair(i, j as usize) {
+            for k in range {
+                let j = self.entries[k];
+                if let Some((ci, cj)) = pair(i, j as usize, k) {
                     count += 1;
                     S::accumulate(&mut own, ci);
                     unsafe { shared.add(j as usize, cj) };
@@ -456,13 +457,6 @@ impl<V: Vector> VerletList<V> {
             unsafe { shared.set(i, own) };
         }
         count
-    }
-
-    /// Row `i`'s upper partners inside its block, then those outside it (both ascending).
-    #[inline(always)]
-    fn upper_split(&self, i: usize) -> (&[u32], &[u32]) {
-        let (a, m, b) = (self.upper[i] as usize, self.outside[i] as usize, self.offsets[i + 1] as usize);
-        (&self.entries[a..m], &self.entries[m..b])
     }
 
     /// Number of rows (particles).
@@ -518,7 +512,8 @@ impl<V: Vector> VerletList<V> {
             + self.built.capacity() * std::mem::size_of::<V>()
     }
 
-    /// A symmetric pass: `pair(i, j)` is evaluated once for each pair `i < j` and returns the
+    /// A symmetric pass: `pair(i, j, k)` (`k` the pair's entry in row `i`) is evaluated once for
+    /// each pair `i < j` and returns the
     /// contributions `(to_i, to_j)`, added to `out[i]` and `out[j]` (which start as they are).
     ///
     /// Each particle's sum is made in an order that depends on the list alone, never on the thread
@@ -532,7 +527,7 @@ impl<V: Vector> VerletList<V> {
     pub fn symmetric<S: Sink>(
         &self,
         shared: S,
-        pair: &(impl Fn(usize, usize) -> Option<(S::Item, S::Item)> + Sync),
+        pair: &(impl Fn(usize, usize, usize) -> Option<(S::Item, S::Item)> + Sync),
     ) -> u64 {
         use rayon::prelude::*;
         let blocks = &self.blocks;

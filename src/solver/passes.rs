@@ -44,7 +44,7 @@ impl<'a, V: Vector> Pairs<'a, V> {
         f: impl Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) + Sync,
     ) -> u64 {
         let (pos, cells, kernel, s2) = (self.pos, self.cells, self.kernel, self.support2);
-        self.list.symmetric(sink, &|i, j| {
+        self.list.symmetric(sink, &|i, j, _| {
             let d = cells.delta(pos[i], pos[j]);
             let r2 = d.length_squared();
             (r2 < s2).then(|| {
