@@ -137,7 +137,7 @@ impl<V: Vector> State<V> {
 }
 
 /// For each phase, the other sides it has surface tension with (`None`: empty space) and α.
-type Partners = Vec<Vec<(Option<u16>, f64)>>;
+pub(crate) type Partners = Vec<Vec<(Option<u16>, f64)>>;
 
 /// A running simulation of one lowered scene.
 pub struct Simulation<V: Vector> {

@@ -3,7 +3,7 @@
 
 use super::forces;
 use super::neighbours::{CellList, Shared, Sink, VerletList};
-use super::{box_arrays, Simulation};
+use super::{box_arrays, Partners, Simulation};
 use crate::lower::particles::Kind;
 use crate::lower::schedule::ForceTerm;
 use crate::lower::schedule::NoSlip;
@@ -33,8 +33,6 @@ impl<'a, V: Vector> Pairs<'a, V> {
         Pairs { list, cells, pos, kernel, support2: kernel.support() * kernel.support() }
     }
 
-    /// Calls `f(j, r_i - r_j, W_ij, W'_ij / r_ij)` for each neighbour `j` of `i` within the
-    /// support (list entries in the skin are skipped: their terms are exactly zero).
     /// A symmetric pass over the pairs within the support (see [`VerletList::symmetric`]):
     /// `f(i, j, r_i - r_j, W, W'/r)` returns the contributions to `i` and to `j`.
     #[inline(always)]
@@ -43,8 +41,8 @@ impl<'a, V: Vector> Pairs<'a, V> {
         sink: S,
         f: impl Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) + Sync,
     ) -> u64 {
-        let (pos, cells, kernel, s2) = (self.pos, self.cells, self.kernel, self.support2);
-        self.list.symmetric(sink, &|i, j, _| {
+        let (pos, cells, kernel, s2, list) = (self.pos, self.cells, self.kernel, self.support2, self.list);
+        list.symmetric(sink, &|i, j, _| {
             let d = cells.delta(pos[i], pos[j]);
             let r2 = d.length_squared();
             (r2 < s2).then(|| {
@@ -87,6 +85,48 @@ impl<'a, V: Vector> Pairs<'a, V> {
             }
         }
     }
+}
+
+/// Per-side sums of the colour gradient (at most `K` sides a phase).
+#[derive(Copy, Clone)]
+struct Sides<V, const K: usize>([V; K]);
+
+impl<V: Vector, const K: usize> std::ops::AddAssign for Sides<V, K> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        for (a, b) in self.0.iter_mut().zip(o.0) {
+            *a += b;
+        }
+    }
+}
+
+/// A fluid particle's `(Π V², interface normal, free-surface normal)` from its summed colour
+/// gradient towards each of its phase's `sides` (`g[k]`: `Σ_j ±V_j² ... ∇W`).
+fn colour_finish<V: Vector>(
+    sides: &[(Option<u16>, f64)],
+    g: &[V],
+    sigma: f64,
+    v2: f64,
+    min_gradient: f64,
+) -> (V::Mat, V, V) {
+    let (mut pi, mut normal, mut free) = (V::MAT_ZERO, V::ZERO, V::ZERO);
+    for (&(side, alpha), &g) in sides.iter().zip(g) {
+        match side {
+            Some(_) => {
+                let g = g * sigma;
+                pi = pi + stress(alpha, g, min_gradient);
+                normal += g;
+            }
+            None => {
+                // Only the fluid's half of the transition exists: it carries the whole unit jump
+                // of the colour (see `colour_gradient`).
+                let g = g * (2.0 * sigma);
+                free += g;
+                normal += g;
+            }
+        }
+    }
+    (pi * v2, normal, free)
 }
 
 /// A fluid particle's `(p, V², (p - p_b) V²)` from its density and number density (`p_b` only
@@ -407,6 +447,68 @@ impl<V: Vector> Simulation<V> {
     /// `Π V²` the CSF pair term reads; towards empty space, the free-surface normal instead.
     pub(super) fn colour_gradient(&mut self) {
         self.ran("colour_gradient");
+        // Each pair once, with every side of both particles; the gather where a phase has more
+        // sides than the symmetric pass carries.
+        match self.partners.iter().map(Vec::len).max().unwrap_or(0) {
+            0 | 1 => self.colour_gradient_symmetric::<1>(),
+            2 => self.colour_gradient_symmetric::<2>(),
+            3 | 4 => self.colour_gradient_symmetric::<4>(),
+            _ => self.colour_gradient_gather(),
+        }
+    }
+
+    /// [`Simulation::colour_gradient`] as a symmetric pass: each pair's terms for the (at most
+    /// `K`) sides of both its particles, `±V_j² ...` summed per side.
+    fn colour_gradient_symmetric<const K: usize>(&mut self) {
+        let partners = &self.partners;
+        let min_gradient = MIN_GRADIENT_H / self.kernel.h;
+        let st = &mut self.state;
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
+        let n = st.len();
+        // Particle `a`'s terms from `b` at `d = r_a - r_b`, one per side of `a`'s phase.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn side_terms<V: Vector, const K: usize>(
+            partners: &Partners,
+            kind: &[Kind],
+            group: &[u16],
+            sigma: &[f64],
+            a: usize,
+            b: usize,
+            d: V,
+            dwr: f64,
+        ) -> Sides<V, K> {
+            let mut out = Sides([V::ZERO; K]);
+            if kind[a] != Kind::Fluid {
+                return out;
+            }
+            for (slot, &(side, _)) in out.0.iter_mut().zip(&partners[group[a] as usize]) {
+                match side {
+                    Some(l) if kind[b] == Kind::Fluid && group[b] == l => {
+                        *slot = colour_gradient::term(sigma[b], dwr, d)
+                    }
+                    Some(_) => {}
+                    None => *slot = -colour_gradient::term(sigma[b], dwr, d),
+                }
+            }
+            out
+        }
+        let terms = |a: usize, b: usize, d: V, dwr: f64| side_terms::<V, K>(partners, kind, group, sigma, a, b, d, dwr);
+        let mut sums = vec![Sides([V::ZERO; K]); n];
+        pairs.symmetric(Shared::new(&mut sums), |i, j, d, _, dwr| (terms(i, j, d, dwr), terms(j, i, -d, dwr)));
+        let one = |i: usize| colour_finish(&partners[group[i] as usize], &sums[i].0, sigma[i], v2[i], min_gradient);
+        let out: Vec<(V::Mat, V, V)> = (0..n)
+            .into_par_iter()
+            .map(|i| if kind[i] == Kind::Fluid { one(i) } else { (V::MAT_ZERO, V::ZERO, V::ZERO) })
+            .collect();
+        st.stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
+        st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
+        st.surface_normal.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
+    }
+
+    /// [`Simulation::colour_gradient`] as a gather over each particle's row, one side at a time.
+    fn colour_gradient_gather(&mut self) {
         let partners = &self.partners;
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
@@ -414,33 +516,25 @@ impl<V: Vector> Simulation<V> {
         let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
         let n = st.len();
         let one = |i: usize| {
-            let (mut pi, mut normal, mut free) = (V::MAT_ZERO, V::ZERO, V::ZERO);
             if kind[i] != Kind::Fluid {
-                return (pi, normal, free);
+                return (V::MAT_ZERO, V::ZERO, V::ZERO);
             }
-            for &(side, alpha) in &partners[group[i] as usize] {
-                let mut g = V::ZERO;
-                pairs.each(i, |j, d, _, dwr| match side {
-                    Some(l) if kind[j] == Kind::Fluid && group[j] == l => g += colour_gradient::term(sigma[j], dwr, d),
-                    Some(_) => {}
-                    None => g -= colour_gradient::term(sigma[j], dwr, d),
-                });
-                match side {
-                    Some(_) => {
-                        let g = g * sigma[i];
-                        pi = pi + stress(alpha, g, min_gradient);
-                        normal += g;
-                    }
-                    None => {
-                        // Only the fluid's half of the transition exists: it carries the whole
-                        // unit jump of the colour (see `colour_gradient`).
-                        let g = g * (2.0 * sigma[i]);
-                        free += g;
-                        normal += g;
-                    }
-                }
-            }
-            (pi * v2[i], normal, free)
+            let sides = &partners[group[i] as usize];
+            let g: Vec<V> = sides
+                .iter()
+                .map(|&(side, _)| {
+                    let mut g = V::ZERO;
+                    pairs.each(i, |j, d, _, dwr| match side {
+                        Some(l) if kind[j] == Kind::Fluid && group[j] == l => {
+                            g += colour_gradient::term(sigma[j], dwr, d)
+                        }
+                        Some(_) => {}
+                        None => g -= colour_gradient::term(sigma[j], dwr, d),
+                    });
+                    g
+                })
+                .collect();
+            colour_finish(sides, &g, sigma[i], v2[i], min_gradient)
         };
         let out: Vec<(V::Mat, V, V)> = (0..n).into_par_iter().map(one).collect();
         // Each field only where the schedule allocated it (zipping an empty one writes nothing).
