@@ -42,7 +42,7 @@ pub struct RunOptions {
 /// written from a borrowed [`Accumulated`], read back as an owned one).
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint<A> {
-    /// The lowered scene's checksum: a checkpoint continues only the scene it was taken from.
+    /// The lowered scene's fingerprint: a checkpoint continues only the scene it was taken from.
     checksum: u64,
     /// The output index reached.
     k: u64,
@@ -184,7 +184,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     #[cfg_attr(not(feature = "hdf5"), allow(unused_mut))]
     let mut outputs: Vec<String> = Vec::new();
     let checkpoint_path = out.join("checkpoint.bin");
-    let checksum = crate::lower::summary::checksum(l);
+    let checksum = crate::lower::summary::fingerprint(l);
     let resumed = if opts.resume {
         let c = read_checkpoint(&checkpoint_path).map_err(|e| checkpoint_error(&checkpoint_path, e, l.run.origin))?;
         if c.checksum != checksum {
@@ -270,6 +270,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         mass0: 0.0,
         stepping: 0.0,
         waited: 0.0,
+        startup: 0.0,
         errors: Vec::new(),
         interface: Vec::new(),
         energy: Vec::new(),
@@ -438,6 +439,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         k += 1;
         let next = (k as f64 * every).min(until);
         let t0 = Instant::now();
+        if acc.tally.startup <= 0.0 {
+            acc.tally.startup = began.elapsed().as_secs_f64();
+        }
         while sim.time < next * (1.0 - 1e-12) {
             if let Err(d) = sim.step_until(next) {
                 failure = Some(d);
@@ -665,6 +669,8 @@ struct Tally {
     stepping: f64,
     /// Wall time the user has waited, over every invocation of a resumed run, s.
     waited: f64,
+    /// From the command's start to the first step, s.
+    startup: f64,
     errors: Vec<ErrorPoint>,
     interface: Vec<measure::DropShape>,
     energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -713,6 +719,7 @@ impl Tally {
             },
             wall_time_s: self.waited.max(stepping),
             step_loop_s: stepping,
+            startup_s: self.startup,
             particle_steps_per_s: if stepping > 0.0 { total as f64 * sim.steps as f64 / stepping } else { 0.0 },
             reference: l.references.first().map(|r| r.kind.name().to_string()),
             final_error: self.errors.last().cloned(),

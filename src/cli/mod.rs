@@ -321,12 +321,13 @@ fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
         })
         .unwrap_or_default();
     outln!(
-        "{}: {} after {} steps to t = {:.4e} s in {:.2} s ({:.2} s in the step loop, {:.3e} particle-steps/s, {} threads){}",
+        "{}: {} after {} steps to t = {:.4e} s in {:.2} s (first step after {:.2} s; {:.2} s in the step loop, {:.3e} particle-steps/s, {} threads){}",
         r.scenario,
         r.status,
         r.steps,
         r.simulated_time,
         r.wall_time_s,
+        r.startup_s,
         r.step_loop_s,
         r.particle_steps_per_s,
         r.threads,

@@ -18,7 +18,8 @@ fn close(x: f64, y: f64, rtol: f64, atol: f64) -> bool {
 }
 
 /// Fields that measure the machine, not the simulation.
-const VOLATILE: &[&str] = &["wall_time_s", "step_loop_s", "particle_steps_per_s", "wall_s", "threads", "file"];
+const VOLATILE: &[&str] =
+    &["wall_time_s", "step_loop_s", "startup_s", "particle_steps_per_s", "wall_s", "threads", "file"];
 
 fn compare_json(a: &Path, b: &Path, rtol: f64, atol: f64, limit: usize) -> Result<Vec<String>, String> {
     let read = |p: &Path| -> Result<serde_json::Value, String> {

@@ -114,6 +114,10 @@ pub struct Report {
     /// The step loop's share of it (start-up and outputs excluded), s.
     #[serde(default)]
     pub step_loop_s: f64,
+    /// From the command's start to the first step: reading, lowering, the neighbour lists and
+    /// the outputs at t = 0, s.
+    #[serde(default)]
+    pub startup_s: f64,
     /// particles × steps / step-loop time.
     pub particle_steps_per_s: f64,
     /// The reference measured against, if any.

@@ -53,6 +53,29 @@ pub(crate) fn checksum<V: Vector>(l: &Lowered<V>) -> u64 {
     h
 }
 
+/// FNV-1a over the particle data's bits (ids, kinds, groups, masses, positions, velocities): what a
+/// checkpoint is matched against, a thousand times cheaper than [`checksum`]'s formatting (a
+/// second at 10^6 particles), and exact, where the printed checksum is portable.
+pub(crate) fn fingerprint<V: Vector>(l: &Lowered<V>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut feed = |x: u64| {
+        for b in x.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    let p = &l.particles;
+    for i in 0..p.len() {
+        feed(u64::from(p.id[i]) | (p.kind[i] as u64) << 32 | u64::from(p.group[i]) << 40);
+        feed(p.mass[i].to_bits());
+        for a in 0..V::DIM {
+            feed(p.pos[i].get(a).to_bits());
+            feed(p.vel[i].get(a).to_bits());
+        }
+    }
+    h
+}
+
 /// The summary text.
 pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
     let dim = V::DIM;
