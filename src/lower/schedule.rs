@@ -31,7 +31,7 @@ pub enum Field {
     SurfaceForce,
     /// Cell index and sort permutation for the neighbour search (2 u32).
     CellIndex,
-    /// Verlet pair list with its per-pair buffers, and the positions at the last build.
+    /// Verlet neighbour rows (a slot per neighbour), and the positions at the last build.
     NeighbourList,
     /// Pair friction γ of the implicit dissipative step (f64 per pair), and each particle's row of
     /// partners and frictions.
@@ -165,8 +165,8 @@ pub enum Stage {
     /// First half kick of the fluid, drift of every particle (walls with their velocity), periodic
     /// wrap.
     KickDrift(Integrator),
-    /// Verlet pair lists (rebuilt, particles re-sorted by cell, once some particle moved half the
-    /// skin) and the kernel values of every pair.
+    /// Verlet neighbour lists (rebuilt, particles re-sorted by cell, once some particle moved half
+    /// the skin).
     NeighbourSearch,
     /// `σ_i = Σ_j W_ij`, `ρ_i = m_i σ_i` (Hu & Adams 2006).
     DensitySummation,

@@ -3,9 +3,9 @@
 //! A step is exactly the schedule's list of passes, in its order (`sdpd lower` prints the same
 //! list): for velocity-Verlet, kick and drift, neighbour search, density (summation or continuity),
 //! equation of state, wall extrapolation, colour gradient and interface stress, the fused pair loop
-//! of the scheduled force terms, kick. Every per-particle sum is a gather over that particle's own
-//! neighbours in a fixed order (no atomics, no order dependence), so a run is bit-identical for any
-//! thread count.
+//! of the scheduled force terms, kick. Every per-particle sum is made in an order fixed by the
+//! neighbour list alone (symmetric passes in blocks of cell planes, gathers over each particle's
+//! row; no atomics), so a run is bit-identical for any thread count.
 
 mod dissipation;
 pub mod energy;

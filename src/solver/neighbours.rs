@@ -175,11 +175,11 @@ impl CellList {
 /// `support + skin` (itself and wall-wall pairs left out: they never interact), by ascending slot,
 /// rebuilt with a re-sort by cell only once some particle has moved more than half the skin.
 ///
-/// Every pass is a gather: particle `i` sums over its own row, computing the kernel where it is
-/// used, so there is no per-pair buffer and no scatter. A pair is evaluated from both sides; the
-/// pair terms are written so that the two evaluations are exact negatives (`r_j - r_i` is the
-/// exact negative of `r_i - r_j`), and each row is walked in one fixed order: the result does not
-/// depend on the thread count, and momentum is conserved to round-off.
+/// Kernel values are computed where they are used, so there is no per-pair buffer. The hot passes
+/// are symmetric ([`VerletList::symmetric`]: each pair once, its two contributions added to both
+/// particles in an order fixed by the list); the others gather over each particle's row in its
+/// fixed order. Either way the result does not depend on the thread count, and momentum is
+/// conserved to round-off (a pair's two contributions are exact negatives).
 #[derive(Clone, Debug, Default)]
 pub struct VerletList<V: Vector> {
     /// `entries[offsets[i]..offsets[i + 1]]` is particle `i`'s row.

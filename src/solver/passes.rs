@@ -52,18 +52,6 @@ impl<'a, V: Vector> Pairs<'a, V> {
         })
     }
 
-    /// `Σ_j W_ij` over particle `i`'s row, in its order (entries in the skin add exact zeros).
-    #[inline(always)]
-    pub fn sum_w(&self, i: usize) -> f64 {
-        let pi = self.pos[i];
-        let mut sum = 0.0;
-        for &j in self.list.row(i) {
-            let d = self.cells.delta(pi, self.pos[j as usize]);
-            sum += self.kernel.w_and_dw_over_r(d.length_squared().sqrt()).0;
-        }
-        sum
-    }
-
     #[inline(always)]
     pub fn each(&self, i: usize, mut f: impl FnMut(usize, V, f64, f64)) {
         let pi = self.pos[i];
@@ -643,9 +631,9 @@ impl<V: Vector> Simulation<V> {
         });
     }
 
-    /// The scheduled pair terms, fused into one gather over each fluid particle's neighbours
-    /// (the transport velocity's push with them where it is scheduled next), with the body and
-    /// free-surface forces.
+    /// The scheduled pair terms, fused into one symmetric pass over the pairs (the transport
+    /// velocity's push with them where it is scheduled next), with the body and free-surface
+    /// forces.
     pub(super) fn forces(&mut self, terms: &[ForceTerm]) {
         let sel = forces::Selection::of(terms, self.fuse_transport);
         let body: Vec<V> =
