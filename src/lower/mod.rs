@@ -312,7 +312,9 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     let k = 1.1 * pp.support() / dx;
     let neighbours = if dim == 2 { std::f64::consts::PI * k * k } else { 4.0 / 3.0 * std::f64::consts::PI * k * k * k };
     let field_bytes: usize = schedule.fields().iter().map(|f| f.bytes(dim, neighbours.ceil() as usize)).sum();
-    let bpp = core_bytes + field_bytes;
+    // The lowered particle set stays alive beside the solver's own copy of it (a run reads the
+    // lowered scene for its outputs), hence the core arrays twice.
+    let bpp = 2 * core_bytes + field_bytes;
     let memory = MemoryEstimate { bytes_per_particle: bpp, total: (total as u64) * bpp as u64, cap: opts.max_memory };
     if total > opts.max_particles || memory.total > opts.max_memory {
         diags.push(too_many(scene, total as f64, opts, bpp));
