@@ -18,7 +18,7 @@ pub(super) fn bench(
     opts: &LowerOptions,
     report: &dyn Fn(&Diagnostics),
 ) -> ExitCode {
-    let threads: Vec<usize> = threads.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+    let threads = thread_counts(threads);
     outln!(
         "{:<10} {:>8} {:>8} {:>7} {:>14} {:>12} {:>13} {:>10}",
         "spacing",
@@ -42,17 +42,9 @@ pub(super) fn bench(
         };
         let mut base = None;
         for &t in &threads {
-            let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build() else {
-                eprintln!("error: cannot start {t} threads");
-                return ExitCode::from(2);
-            };
-            let r = pool.install(|| match &lowered {
-                AnyLowered::D2(l) => measure(l, steps),
-                AnyLowered::D3(l) => measure(l, steps),
-            });
-            let Some((n, rate, pairs, bytes)) = r else {
-                eprintln!("error: the bench scene did not run");
-                return ExitCode::from(1);
+            let (n, rate, pairs, bytes) = match measure_on(&lowered, t, steps, "the bench scene") {
+                Ok(m) => m,
+                Err(code) => return code,
             };
             let speedup = base.map(|b: f64| format!("  ({:.2}x)", rate / b)).unwrap_or_default();
             base.get_or_insert(rate);
@@ -73,9 +65,33 @@ pub(super) fn bench(
     ExitCode::SUCCESS
 }
 
+/// The thread counts of a `--threads` list.
+fn thread_counts(list: &str) -> Vec<usize> {
+    list.split(',').filter_map(|t| t.trim().parse().ok()).collect()
+}
+
+/// [`measure`] on `threads` threads; the exit code on failure (`what` names the scene).
+fn measure_on(lowered: &AnyLowered, threads: usize, steps: u64, what: &str) -> Result<Measured, ExitCode> {
+    let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build() else {
+        eprintln!("error: cannot start {threads} threads");
+        return Err(ExitCode::from(2));
+    };
+    pool.install(|| match lowered {
+        AnyLowered::D2(l) => measure(l, steps),
+        AnyLowered::D3(l) => measure(l, steps),
+    })
+    .ok_or_else(|| {
+        eprintln!("error: {what} did not run");
+        ExitCode::from(1)
+    })
+}
+
+/// Particles, particle-steps/s, pair interactions/s, bytes per particle.
+type Measured = (usize, f64, f64, usize);
+
 /// Particles, particle-steps/s, pair interactions/s (each pair from both sides, density and force
 /// passes), bytes per particle (state and neighbour lists).
-fn measure<V: crate::math::Vector>(l: &crate::lower::Lowered<V>, steps: u64) -> Option<(usize, f64, f64, usize)> {
+fn measure<V: crate::math::Vector>(l: &crate::lower::Lowered<V>, steps: u64) -> Option<Measured> {
     let mut sim = Simulation::new(l).ok()?;
     // Warm up (first list build, caches) before timing.
     for _ in 0..20 {
@@ -105,18 +121,28 @@ struct Case {
     file: &'static str,
     sets: &'static [(&'static str, &'static str)],
     steps: u64,
+    /// Lowered without its `thermal` block: the deterministic step a noisy case is compared with.
+    without_noise: bool,
     lammps: Option<(&'static str, &'static [(&'static str, &'static str)])>,
 }
 
 /// The suite: the seed Poiseuille as shipped and plain at two resolutions, the long strip for
 /// thread scaling, a two-phase drop, a thermal box and the 3D channel.
 const SUITE: &[Case] = &[
-    Case { name: "poiseuille_2d", file: "scenarios/poiseuille.sdpd", sets: &[], steps: 3000, lammps: None },
+    Case {
+        name: "poiseuille_2d",
+        file: "scenarios/poiseuille.sdpd",
+        sets: &[],
+        steps: 3000,
+        without_noise: false,
+        lammps: None,
+    },
     Case {
         name: "poiseuille_2d_plain",
         file: "benches/scenes/poiseuille_plain.sdpd",
         sets: &[],
         steps: 6000,
+        without_noise: false,
         lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "40"), ("nx", "20"), ("steps", "6000")])),
     },
     Case {
@@ -124,6 +150,7 @@ const SUITE: &[Case] = &[
         file: "benches/scenes/poiseuille_plain.sdpd",
         sets: &[("spacing", "L / 80")],
         steps: 3000,
+        without_noise: false,
         lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "80"), ("nx", "20"), ("steps", "3000")])),
     },
     Case {
@@ -131,16 +158,39 @@ const SUITE: &[Case] = &[
         file: "benches/scenes/poiseuille_long.sdpd",
         sets: &[],
         steps: 150,
+        without_noise: false,
         lammps: Some(("benches/lammps/poiseuille_2d.in", &[("N", "80"), ("nx", "400"), ("steps", "150")])),
     },
-    Case { name: "square_drop_2d", file: "scenarios/square_drop.sdpd", sets: &[], steps: 400, lammps: None },
-    Case { name: "thermal_box_2d", file: "scenarios/thermal_box.sdpd", sets: &[], steps: 1000, lammps: None },
-    Case { name: "thermal_box_2d_off", file: "scenarios/thermal_box.sdpd", sets: &[], steps: 1000, lammps: None },
+    Case {
+        name: "square_drop_2d",
+        file: "scenarios/square_drop.sdpd",
+        sets: &[],
+        steps: 400,
+        without_noise: false,
+        lammps: None,
+    },
+    Case {
+        name: "thermal_box_2d",
+        file: "scenarios/thermal_box.sdpd",
+        sets: &[],
+        steps: 1000,
+        without_noise: false,
+        lammps: None,
+    },
+    Case {
+        name: "thermal_box_2d_off",
+        file: "scenarios/thermal_box.sdpd",
+        sets: &[],
+        steps: 1000,
+        without_noise: true,
+        lammps: None,
+    },
     Case {
         name: "poiseuille_3d",
         file: "benches/scenes/poiseuille_3d.sdpd",
         sets: &[],
         steps: 20,
+        without_noise: false,
         lammps: Some(("benches/lammps/poiseuille_3d.in", &[("N", "40"), ("nx", "40"), ("steps", "20")])),
     },
 ];
@@ -153,7 +203,7 @@ pub(super) fn suite(
     opts: &LowerOptions,
     report: &dyn Fn(&Diagnostics),
 ) -> ExitCode {
-    let threads: Vec<usize> = threads.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+    let threads = thread_counts(threads);
     outln!(
         "{:<20} {:>9} {:>7} {:>6} {:>16} {:>11} {:>8} {:>10} {:>16} {:>7}",
         "case",
@@ -177,17 +227,9 @@ pub(super) fn suite(
         };
         let mut base = None;
         for &t in &threads {
-            let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build() else {
-                eprintln!("error: cannot start {t} threads");
-                return ExitCode::from(2);
-            };
-            let r = pool.install(|| match &lowered {
-                AnyLowered::D2(l) => measure(l, case.steps),
-                AnyLowered::D3(l) => measure(l, case.steps),
-            });
-            let Some((n, rate, _, bytes)) = r else {
-                eprintln!("error: {} did not run", case.name);
-                return ExitCode::from(1);
+            let (n, rate, _, bytes) = match measure_on(&lowered, t, case.steps, case.name) {
+                Ok(m) => m,
+                Err(code) => return code,
             };
             let speedup = base.map(|b: f64| format!("{:.2}x", rate / b)).unwrap_or_default();
             base.get_or_insert(rate);
@@ -210,21 +252,17 @@ pub(super) fn suite(
     ExitCode::SUCCESS
 }
 
-/// A case's scene through the pipeline; `_off` cases without their `thermal` block (the
-/// deterministic step the noisy one is compared with, with the schedule the lowering picks
-/// for it).
+/// A case's scene through the pipeline, without its `thermal` block (and the equipartition
+/// reference that needs it) where the case says so, with the schedule the lowering picks then.
 fn lower_case(case: &Case, opts: &LowerOptions) -> Result<AnyLowered, Diagnostics> {
-    let mut sc = crate::Scenario::load(Path::new(case.file))?;
-    for (k, v) in case.sets {
-        sc = sc.set(k, v)?;
-    }
-    let mut checked = sc.check()?;
-    if case.name.ends_with("_off") {
-        checked.scene.thermal = None;
-        checked.scene.references.retain(|r| r.kind.name() != "equipartition");
-    }
-    let sources = checked.scene.sources.clone();
-    checked.lower_with(opts).map(|(l, _)| l).map_err(|d| Diagnostics::new(d.items, sources))
+    let sets: Vec<(String, String)> = case.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    let edit = |scene: &mut crate::lang::scene::Scene| {
+        if case.without_noise {
+            scene.thermal = None;
+            scene.references.retain(|r| r.kind.name() != "equipartition");
+        }
+    };
+    super::pipeline_editing(Path::new(case.file), &sets, opts, edit).map(|(l, _)| l)
 }
 
 /// LAMMPS's particle-steps per second on `input` with `vars`, on `ranks` MPI ranks, from the

@@ -363,11 +363,23 @@ pub fn pipeline(
     sets: &[(String, String)],
     opts: &LowerOptions,
 ) -> Result<(crate::AnyLowered, Diagnostics), Diagnostics> {
+    pipeline_editing(file, sets, opts, |_| {})
+}
+
+/// [`pipeline`] with `edit` applied to the checked scene before it is lowered (the benchmark's
+/// noise-free variant of a thermal scene).
+pub(crate) fn pipeline_editing(
+    file: &std::path::Path,
+    sets: &[(String, String)],
+    opts: &LowerOptions,
+    edit: impl FnOnce(&mut crate::lang::scene::Scene),
+) -> Result<(crate::AnyLowered, Diagnostics), Diagnostics> {
     let mut sc = Scenario::load(file)?;
     for (n, v) in sets {
         sc = sc.set(n, v)?;
     }
-    let checked = sc.check()?;
+    let mut checked = sc.check()?;
+    edit(&mut checked.scene);
     let sources = checked.scene.sources.clone();
     let (lowered, warnings) = checked.lower_with(opts)?;
     Ok((lowered, Diagnostics::new(warnings, sources)))

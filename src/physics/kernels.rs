@@ -198,81 +198,64 @@ impl Kernel {
     /// neighbour-list entry outside it contributes exactly zero. `r` must be positive.
     #[inline(always)]
     pub fn w_and_dw_over_r(&self, r: f64) -> (f64, f64) {
-        let q = r * self.inv_h;
         match self.kind {
-            KernelKind::Quintic => {
-                let t3 = ramp(3.0 - q);
-                let t2 = ramp(2.0 - q);
-                let t1 = ramp(1.0 - q);
-                let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
-                let w = self.norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
-                let dw = -5.0 * self.norm * self.inv_h * (a3 - 6.0 * a2 + 15.0 * a1);
-                (w, dw / r)
+            KernelKind::Quintic => self.quintic(r),
+            KernelKind::WendlandC2 => self.wendland_c2(r),
+            KernelKind::CubicSpline => self.cubic_spline(r),
+        }
+    }
+
+    #[inline(always)]
+    fn quintic(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        let t3 = ramp(3.0 - q);
+        let t2 = ramp(2.0 - q);
+        let t1 = ramp(1.0 - q);
+        let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
+        let w = self.norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
+        let dw = -5.0 * self.norm * self.inv_h * (a3 - 6.0 * a2 + 15.0 * a1);
+        (w, dw / r)
+    }
+
+    #[inline(always)]
+    fn wendland_c2(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        let t = ramp(1.0 - 0.5 * q);
+        let t3 = t * t * t;
+        // dW/dr / r = -5 q t³ / (h r) = -5 t³ / h²: no division by r.
+        (self.norm * t3 * t * (2.0 * q + 1.0), -5.0 * self.norm * t3 * self.inv_h * self.inv_h)
+    }
+
+    #[inline(always)]
+    fn cubic_spline(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        let t2 = ramp(2.0 - q);
+        let t1 = ramp(1.0 - q);
+        let w = self.norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
+        let dwdq = self.norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
+        (w, dwdq * self.inv_h / r)
+    }
+
+    /// `(W, W'/r)` of `CHUNK` squared distances at once, each exactly as
+    /// [`Kernel::w_and_dw_over_r`], with the kernel's kind chosen once for the chunk: the element
+    /// loop has no branch and the compiler vectorises it.
+    #[inline(always)]
+    pub fn chunk(&self, r2: &[f64; CHUNK], w: &mut [f64; CHUNK], dwr: &mut [f64; CHUNK]) {
+        let each = |f: fn(&Kernel, f64) -> (f64, f64), w: &mut [f64; CHUNK], dwr: &mut [f64; CHUNK]| {
+            for k in 0..CHUNK {
+                (w[k], dwr[k]) = f(self, r2[k].sqrt());
             }
-            KernelKind::WendlandC2 => {
-                let t = ramp(1.0 - 0.5 * q);
-                let t3 = t * t * t;
-                // dW/dr / r = -5 q t³ / (h r) = -5 t³ / h²: no division by r.
-                (self.norm * t3 * t * (2.0 * q + 1.0), -5.0 * self.norm * t3 * self.inv_h * self.inv_h)
-            }
-            KernelKind::CubicSpline => {
-                let t2 = ramp(2.0 - q);
-                let t1 = ramp(1.0 - q);
-                let w = self.norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
-                let dwdq = self.norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
-                (w, dwdq * self.inv_h / r)
-            }
+        };
+        match self.kind {
+            KernelKind::Quintic => each(Kernel::quintic, w, dwr),
+            KernelKind::WendlandC2 => each(Kernel::wendland_c2, w, dwr),
+            KernelKind::CubicSpline => each(Kernel::cubic_spline, w, dwr),
         }
     }
 }
 
 /// Entries per chunk of [`Kernel::chunk`]: a few SIMD registers' worth.
 pub const CHUNK: usize = 8;
-
-impl Kernel {
-    /// `(W, W'/r)` of `CHUNK` squared distances at once, element by element exactly as
-    /// [`Kernel::w_and_dw_over_r`] (the same operations in the same order, so the same bits), with
-    /// the kernel's kind chosen once for the chunk: the element loops have no branch and the
-    /// compiler vectorises them. Entries past `len` are computed on their (harmless) contents.
-    #[inline(always)]
-    pub fn chunk(&self, r2: &[f64; CHUNK], w: &mut [f64; CHUNK], dwr: &mut [f64; CHUNK]) {
-        let (norm, inv_h) = (self.norm, self.inv_h);
-        match self.kind {
-            KernelKind::Quintic => {
-                for k in 0..CHUNK {
-                    let r = r2[k].sqrt();
-                    let q = r * inv_h;
-                    let t3 = ramp(3.0 - q);
-                    let t2 = ramp(2.0 - q);
-                    let t1 = ramp(1.0 - q);
-                    let (a3, a2, a1) = (t3 * t3 * t3 * t3, t2 * t2 * t2 * t2, t1 * t1 * t1 * t1);
-                    w[k] = norm * (a3 * t3 - 6.0 * a2 * t2 + 15.0 * a1 * t1);
-                    dwr[k] = -5.0 * norm * inv_h * (a3 - 6.0 * a2 + 15.0 * a1) / r;
-                }
-            }
-            KernelKind::WendlandC2 => {
-                for k in 0..CHUNK {
-                    let q = r2[k].sqrt() * inv_h;
-                    let t = ramp(1.0 - 0.5 * q);
-                    let t3 = t * t * t;
-                    w[k] = norm * t3 * t * (2.0 * q + 1.0);
-                    dwr[k] = -5.0 * norm * t3 * inv_h * inv_h;
-                }
-            }
-            KernelKind::CubicSpline => {
-                for k in 0..CHUNK {
-                    let r = r2[k].sqrt();
-                    let q = r * inv_h;
-                    let t2 = ramp(2.0 - q);
-                    let t1 = ramp(1.0 - q);
-                    w[k] = norm * (0.25 * t2 * t2 * t2 - t1 * t1 * t1);
-                    let dwdq = norm * (-0.75 * t2 * t2 + 3.0 * t1 * t1);
-                    dwr[k] = dwdq * inv_h / r;
-                }
-            }
-        }
-    }
-}
 
 #[cfg(test)]
 mod tests {

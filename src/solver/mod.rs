@@ -189,9 +189,6 @@ pub struct Simulation<V: Vector> {
     /// The density summation computes the equation of state in its own pass (the schedule runs
     /// the equation of state right after it).
     fuse_eos: bool,
-    /// The force pass computes the transport velocity's push in its own loop (the schedule runs
-    /// the transport velocity right after the forces).
-    fuse_transport: bool,
     /// Peak fluid speed after the last step.
     vmax: f64,
     /// What the last step (or the initial evaluation) ran, in order: each pass as it ran, with
@@ -207,8 +204,10 @@ pub struct Simulation<V: Vector> {
     energy: Option<energy::EnergyTally>,
     /// The implicit dissipative step's solver, where scheduled.
     dissipation: dissipation::Dissipation<V>,
-    /// The pressure term reads `p - p_b` (transport velocity).
-    gauge: bool,
+    /// The schedule holds the transport velocity: the pressure term reads `p - p_b`, and the
+    /// force pass computes the background pressure's push in its own loop (the trace test checks
+    /// that it runs in the schedule's place, right after the forces).
+    transport: bool,
     /// Per particle id, a wall particle's depth below its wall's surface and its position at the
     /// start, in the frame of its wall's shape, fixed since walls move rigidly (linear no-slip only;
     /// depth 0 where the shape has no surface: Adami's reflection there).
@@ -375,18 +374,13 @@ impl<V: Vector> Simulation<V> {
             list: VerletList::new(skin),
             solid: Vec::new(),
             fuse_eos: follows(&l.schedule.stages, |s| *s == Stage::DensitySummation, |s| *s == Stage::EquationOfState),
-            fuse_transport: follows(
-                &l.schedule.stages,
-                |s| matches!(s, Stage::Forces(_)),
-                |s| *s == Stage::TransportVelocity,
-            ),
             vmax,
             stage_seconds: Vec::new(),
             trace: Vec::new(),
             stale: true,
             rates: Vec::new(),
             energy: None,
-            gauge: transport,
+            transport,
             wall_frame,
             dissipation: dissipation::Dissipation::new(
                 noise,

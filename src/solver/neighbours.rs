@@ -313,18 +313,9 @@ pub fn for_each_row<T: Send>(
     range: std::ops::Range<usize>,
     fill: &(impl Fn(usize, &mut [T]) + Sync),
 ) {
-    if range.len() <= ROWS_PER_TASK {
-        let mut rest = entries;
-        for i in range {
-            let (row, tail) = rest.split_at_mut(offsets[i + 1] as usize - offsets[i] as usize);
-            fill(i, row);
-            rest = tail;
-        }
-        return;
-    }
-    let mid = range.start + range.len() / 2;
-    let (a, b) = entries.split_at_mut(offsets[mid] as usize - offsets[range.start] as usize);
-    rayon::join(|| for_each_row(a, offsets, range.start..mid, fill), || for_each_row(b, offsets, mid..range.end, fill));
+    // A zero-sized second buffer: no allocation, and one splitting routine for both.
+    let mut none = vec![(); entries.len()];
+    for_each_row2(entries, &mut none, offsets, range, &|i, row: &mut [T], _: &mut [()]| fill(i, row));
 }
 
 /// [`for_each_row`] over two per-entry buffers at once: `fill(i, row_a, row_b)`.
@@ -459,11 +450,6 @@ impl<V: Vector> VerletList<V> {
         count
     }
 
-    /// Number of rows (particles).
-    pub fn count(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
     /// Positions at the last build.
     pub fn built(&self) -> &[V] {
         &self.built
@@ -497,12 +483,6 @@ impl<V: Vector> VerletList<V> {
     pub fn partners(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
         let r = self.range(i);
         self.entries[r.clone()].iter().zip(r).map(|(&j, k)| (j as usize, k))
-    }
-
-    /// The number of particle `i`'s neighbours.
-    #[inline(always)]
-    pub fn count_of(&self, i: usize) -> usize {
-        (self.offsets[i + 1] - self.offsets[i]) as usize
     }
 
     /// Bytes held (rows, offsets and the positions at the last build).

@@ -13,7 +13,7 @@ use crate::physics::kernels::{Kernel, CHUNK};
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::{FourthMoment, MomentEntries};
 use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
-use crate::physics::terms::{colour_gradient, continuity, density_summation, pressure_gradient, Inputs};
+use crate::physics::terms::{colour_gradient, continuity, density_summation, Inputs};
 use rayon::prelude::*;
 
 /// Particle `i`'s neighbours with the kernel computed where it is used: `each(i, f)` calls
@@ -86,6 +86,25 @@ impl<V: Vector, const K: usize> std::ops::AddAssign for Sides<V, K> {
             *a += b;
         }
     }
+}
+
+/// Neighbour `b`'s term (at `d = r_a - r_b`) in the colour gradient towards `side`: `b`'s phase,
+/// or, towards empty space (`None`), minus every neighbour's (the deficit of the own colour).
+#[inline(always)]
+fn side_term<V: Vector>(side: Option<u16>, kind: &[Kind], group: &[u16], sigma: &[f64], b: usize, d: V, dwr: f64) -> V {
+    match side {
+        Some(l) if kind[b] == Kind::Fluid && group[b] == l => colour_gradient::term(sigma[b], dwr, d),
+        Some(_) => V::ZERO,
+        None => -colour_gradient::term(sigma[b], dwr, d),
+    }
+}
+
+/// Writes the colour gradient's results, each field only where the schedule allocated it (zipping
+/// an empty one writes nothing).
+fn store_colour<V: Vector>(st: &mut super::State<V>, out: &[(V::Mat, V, V)]) {
+    st.stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
+    st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
+    st.surface_normal.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
 }
 
 /// A fluid particle's `(Π V², interface normal, free-surface normal)` from its summed colour
@@ -213,7 +232,7 @@ impl<V: Vector> Simulation<V> {
         }
         let w0 = self.kernel.w(0.0);
         let fused = self.fuse_eos;
-        let (phases, gauge) = (&self.phases, self.gauge);
+        let (phases, gauge) = (&self.phases, self.transport);
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         st.sigma.par_iter_mut().for_each(|s| *s = w0);
@@ -317,7 +336,7 @@ impl<V: Vector> Simulation<V> {
         }
         self.ran("equation_of_state");
         let phases = &self.phases;
-        let gauge = self.gauge;
+        let gauge = self.transport;
         let st = &mut self.state;
         let (kind, eos_phase, sigma, rho) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.rho);
         st.p.par_iter_mut().zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut())).enumerate().for_each(
@@ -362,7 +381,7 @@ impl<V: Vector> Simulation<V> {
             })
             .collect();
         for (w, p, rho, v) in out {
-            let pb = if self.gauge { phases[eos_phase[w] as usize].eos.background_pressure } else { 0.0 };
+            let pb = if self.transport { phases[eos_phase[w] as usize].eos.background_pressure } else { 0.0 };
             st.p[w] = p;
             st.rho[w] = rho;
             st.sigma[w] = rho / st.particles.mass[w];
@@ -408,26 +427,12 @@ impl<V: Vector> Simulation<V> {
 
     /// The transport velocity's background-pressure acceleration `-(p_b/m_i) Σ (V_i² + V_j²) W' e_ij`
     /// (Adami, Hu & Adams 2013): zero on a uniform arrangement, it pushes particles apart where
-    /// they crowd, so it keeps the distribution regular through the drift alone.
+    /// they crowd, so it keeps the distribution regular through the drift alone. It reads the
+    /// pairs and volumes the pair forces read, so the force pass computes it in the same loop
+    /// (`forces::accelerations`, which records this stage in the trace); nothing is left to do
+    /// here.
     pub(super) fn transport_velocity(&mut self) {
-        if self.fuse_transport {
-            return;
-        }
-        self.ran("transport_velocity");
-        let phases = &self.phases;
-        let st = &mut self.state;
-        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        let (kind, eos_phase, mass, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.particles.mass, &st.v2);
-        st.shift.par_iter_mut().enumerate().for_each(|(i, a)| {
-            *a = V::ZERO;
-            if kind[i] != Kind::Fluid {
-                return;
-            }
-            let pb = phases[eos_phase[i] as usize].eos.background_pressure;
-            let mut s = V::ZERO;
-            pairs.each(i, |j, d, _, dwr| s += pressure_gradient::pair(pb * v2[i], pb * v2[j], dwr, d));
-            *a = s / mass[i];
-        });
+        debug_assert!(self.transport);
     }
 
     /// Colour gradient of every fluid particle towards each side it has surface tension with (Hu &
@@ -454,45 +459,38 @@ impl<V: Vector> Simulation<V> {
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
         let n = st.len();
-        // Particle `a`'s terms from `b` at `d = r_a - r_b`, one per side of `a`'s phase.
+        // Particle `a`'s terms from `b` at `d = r_a - r_b`, one per side of `a`'s phase (a named
+        // inline fn: a closure called twice a pair was not inlined into the sweep).
         #[inline(always)]
-        #[allow(clippy::too_many_arguments)]
-        fn side_terms<V: Vector, const K: usize>(
-            partners: &Partners,
-            kind: &[Kind],
-            group: &[u16],
-            sigma: &[f64],
+        fn terms<V: Vector, const K: usize>(
+            x: (&Partners, &[Kind], &[u16], &[f64]),
             a: usize,
             b: usize,
             d: V,
             dwr: f64,
         ) -> Sides<V, K> {
+            let (partners, kind, group, sigma) = x;
             let mut out = Sides([V::ZERO; K]);
-            if kind[a] != Kind::Fluid {
-                return out;
-            }
-            for (slot, &(side, _)) in out.0.iter_mut().zip(&partners[group[a] as usize]) {
-                match side {
-                    Some(l) if kind[b] == Kind::Fluid && group[b] == l => {
-                        *slot = colour_gradient::term(sigma[b], dwr, d)
-                    }
-                    Some(_) => {}
-                    None => *slot = -colour_gradient::term(sigma[b], dwr, d),
+            if kind[a] == Kind::Fluid {
+                for (slot, &(side, _)) in out.0.iter_mut().zip(&partners[group[a] as usize]) {
+                    *slot = side_term(side, kind, group, sigma, b, d, dwr);
                 }
             }
             out
         }
-        let terms = |a: usize, b: usize, d: V, dwr: f64| side_terms::<V, K>(partners, kind, group, sigma, a, b, d, dwr);
+        let x = (partners, kind.as_slice(), group.as_slice(), sigma.as_slice());
         let mut sums = vec![Sides([V::ZERO; K]); n];
-        pairs.symmetric(Shared::new(&mut sums), |i, j, d, _, dwr| (terms(i, j, d, dwr), terms(j, i, -d, dwr)));
-        let one = |i: usize| colour_finish(&partners[group[i] as usize], &sums[i].0, sigma[i], v2[i], min_gradient);
+        pairs.symmetric(Shared::new(&mut sums), |i, j, d, _, dwr| (terms(x, i, j, d, dwr), terms(x, j, i, -d, dwr)));
         let out: Vec<(V::Mat, V, V)> = (0..n)
             .into_par_iter()
-            .map(|i| if kind[i] == Kind::Fluid { one(i) } else { (V::MAT_ZERO, V::ZERO, V::ZERO) })
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return (V::MAT_ZERO, V::ZERO, V::ZERO);
+                }
+                colour_finish(&partners[group[i] as usize], &sums[i].0, sigma[i], v2[i], min_gradient)
+            })
             .collect();
-        st.stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
-        st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
-        st.surface_normal.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
+        store_colour(st, &out);
     }
 
     /// [`Simulation::colour_gradient`] as a gather over each particle's row, one side at a time.
@@ -512,23 +510,14 @@ impl<V: Vector> Simulation<V> {
                 .iter()
                 .map(|&(side, _)| {
                     let mut g = V::ZERO;
-                    pairs.each(i, |j, d, _, dwr| match side {
-                        Some(l) if kind[j] == Kind::Fluid && group[j] == l => {
-                            g += colour_gradient::term(sigma[j], dwr, d)
-                        }
-                        Some(_) => {}
-                        None => g -= colour_gradient::term(sigma[j], dwr, d),
-                    });
+                    pairs.each(i, |j, d, _, dwr| g += side_term(side, kind, group, sigma, j, d, dwr));
                     g
                 })
                 .collect();
             colour_finish(sides, &g, sigma[i], v2[i], min_gradient)
         };
         let out: Vec<(V::Mat, V, V)> = (0..n).into_par_iter().map(one).collect();
-        // Each field only where the schedule allocated it (zipping an empty one writes nothing).
-        st.stress_v2.par_iter_mut().zip(out.par_iter()).for_each(|(s, o)| *s = o.0);
-        st.colour.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.1);
-        st.surface_normal.par_iter_mut().zip(out.par_iter()).for_each(|(c, o)| *c = o.2);
+        store_colour(st, &out);
     }
 
     /// Free surfaces (CSF in force form; Brackbill, Kothe & Zemach 1992, Morris 2000): unit normals
@@ -635,7 +624,7 @@ impl<V: Vector> Simulation<V> {
     /// velocity's push with them where it is scheduled next), with the body and free-surface
     /// forces.
     pub(super) fn forces(&mut self, terms: &[ForceTerm]) {
-        let sel = forces::Selection::of(terms, self.fuse_transport);
+        let sel = forces::Selection::of(terms, self.transport);
         let body: Vec<V> =
             if terms.contains(&ForceTerm::BodyForce) { self.phases.iter().map(|p| p.g).collect() } else { Vec::new() };
         let background: Vec<f64> =
