@@ -232,10 +232,9 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         crate::physics::reference::ReferenceKind::Equipartition { temperature } => Some(temperature),
         _ => None,
     });
-    let thermometer = l
-        .thermal
-        .as_ref()
-        .map(|t| crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(t.temperature), until));
+    let thermometer = l.schedule.dissipative_step().and_then(|d| d.bath).map(|bath| {
+        crate::solver::fluctuations::Thermometer::new(&sim, equipartition.unwrap_or(bath.temperature), until)
+    });
     // A noisy flow is compared averaged over time (see `AveragedProfileError`), after the
     // thermometer's warm-up.
     let averaged = match (&thermometer, reference) {

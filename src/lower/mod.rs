@@ -115,14 +115,14 @@ pub struct Lowered<V: Vector> {
     pub periodic: [bool; 3],
     /// Surface tension α per pair (a, b, α) where it is scheduled; `b = None` is empty space.
     pub surface_tension: Vec<(usize, Option<usize>, f64)>,
-    /// Thermal fluctuations, if scheduled.
-    pub thermal: Option<Thermal>,
     /// The stages of one step.
     pub schedule: Schedule,
     /// Time-step limits.
     pub time_step: TimeStepPlan,
     /// Memory estimate.
     pub memory: MemoryEstimate,
+    /// The guard's bound on a fluid particle's density deviation (fraction of the rest density).
+    pub density_tolerance: f64,
     /// The run.
     pub run: Run,
     /// The output plan.
@@ -430,7 +430,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         domain_max: V::from_dvec3(sp.max),
         periodic: sp.periodic,
         surface_tension,
-        thermal: scene.thermal.clone(),
+        density_tolerance: scene.run.density_tolerance,
         schedule,
         time_step,
         memory,

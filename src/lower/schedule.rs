@@ -195,7 +195,28 @@ pub enum Stage {
     /// The dissipative pair terms listed (viscous friction, and the random pair forces with
     /// `thermal`) over the whole step, implicit: Crank-Nicolson in the velocities, solved by
     /// conjugate gradients. It keeps the Maxwell-Boltzmann distribution exactly for any step.
-    Dissipation(Vec<ForceTerm>),
+    Dissipation(DissipativeStep),
+}
+
+/// The implicit dissipative step's payload: its terms, how it integrates and solves, and the
+/// heat bath its random forces draw from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DissipativeStep {
+    /// The viscous friction, and [`ForceTerm::ThermalNoise`] exactly where `bath` is set.
+    pub terms: Vec<ForceTerm>,
+    /// Integration and solver.
+    pub method: ImplicitMethod,
+    /// Temperature and stream of the random pair forces.
+    pub bath: Option<Bath>,
+}
+
+/// The heat bath of the random pair forces.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Bath {
+    /// Temperature, K.
+    pub temperature: f64,
+    /// Seed of the counter-based noise stream.
+    pub seed: u64,
 }
 
 impl Stage {
@@ -222,7 +243,9 @@ impl Stage {
     /// the terms (or the no-slip rule) it evaluates.
     pub fn expected_trace(&self) -> (&'static str, Vec<&'static str>) {
         let terms = match self {
-            Stage::Forces(ts) | Stage::Dissipation(ts) => ts.iter().map(|t| t.trace_name()).collect(),
+            Stage::Forces(ts) | Stage::Dissipation(DissipativeStep { terms: ts, .. }) => {
+                ts.iter().map(|t| t.trace_name()).collect()
+            }
             Stage::WallExtrapolation(NoSlip::Adami) => vec!["no_slip_adami"],
             Stage::WallExtrapolation(NoSlip::Linear) => vec!["no_slip_linear"],
             _ => Vec::new(),
@@ -322,23 +345,36 @@ impl Schedule {
         }
         stages.push(Stage::Kick(scene.run.integrator));
         if implicit {
-            let mut dissipative = vec![viscous];
-            if rule_thermal_noise(scene) {
-                dissipative.push(ForceTerm::ThermalNoise);
-            }
-            stages.push(Stage::Dissipation(dissipative));
+            let mut terms = vec![viscous];
+            let bath = scene.thermal.as_ref().filter(|_| rule_thermal_noise(scene)).map(|t| {
+                terms.push(ForceTerm::ThermalNoise);
+                Bath { temperature: t.temperature, seed: t.seed }
+            });
+            let method = ImplicitMethod::new(scene.run.integrator, bath.is_some());
+            stages.push(Stage::Dissipation(DissipativeStep { terms, method, bath }));
         }
         Schedule { stages }
     }
 
     /// True if a force term is scheduled (explicit or in the dissipative step).
     pub fn has_term(&self, t: ForceTerm) -> bool {
-        self.stages.iter().any(|s| matches!(s, Stage::Forces(ts) | Stage::Dissipation(ts) if ts.contains(&t)))
+        self.stages.iter().any(|s| match s {
+            Stage::Forces(ts) | Stage::Dissipation(DissipativeStep { terms: ts, .. }) => ts.contains(&t),
+            _ => false,
+        })
     }
 
     /// True when the viscous term is integrated implicitly (its stability limit does not apply).
     pub fn implicit_dissipation(&self) -> bool {
-        self.stages.iter().any(|s| matches!(s, Stage::Dissipation(_)))
+        self.dissipative_step().is_some()
+    }
+
+    /// The implicit dissipative step, where one is scheduled.
+    pub fn dissipative_step(&self) -> Option<&DissipativeStep> {
+        self.stages.iter().find_map(|s| match s {
+            Stage::Dissipation(d) => Some(d),
+            _ => None,
+        })
     }
 
     /// True if a stage of this kind is scheduled.

@@ -2,7 +2,7 @@
 //! Numbers are printed at fixed significant digits so the text only changes when the scene does.
 
 use super::particles::Kind;
-use super::schedule::{ForceTerm, Stage, ViscousOperator};
+use super::schedule::{Bath, ForceTerm, Stage, ViscousOperator};
 use super::timestep::Limit;
 use super::Lowered;
 use crate::lang::scene::{EosKind, ReferenceKind};
@@ -18,9 +18,9 @@ fn e(v: f64) -> String {
     }
 }
 
-/// A force term as the summary lists it (the noise with its temperature and seed).
-fn term_name<V: Vector>(l: &Lowered<V>, t: ForceTerm) -> String {
-    match (t, &l.thermal) {
+/// A force term as the summary lists it (the noise with its bath's temperature and seed).
+fn term_name(t: ForceTerm, bath: Option<&Bath>) -> String {
+    match (t, bath) {
         (ForceTerm::ThermalNoise, Some(th)) => format!("thermal_noise (T {} K, seed {})", e(th.temperature), th.seed),
         (ForceTerm::Viscous(ViscousOperator::Renormalised), _) => "viscous (renormalised)".to_string(),
         _ => t.name().to_string(),
@@ -193,7 +193,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 "fluid <- fluid, walls  (free surface: n̂, κ = ∇·n̂, force -α κ n / ρ; Morris 2000)".to_string()
             }
             Stage::Forces(terms) => {
-                let t: Vec<String> = terms.iter().map(|t| term_name(l, *t)).collect();
+                let t: Vec<String> = terms.iter().map(|t| term_name(*t, None)).collect();
                 format!("fluid <- {sources}: {}", t.join(", "))
             }
             Stage::KickDrift(i) => {
@@ -214,10 +214,9 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 "fluid <- {sources}: A_i with Σ_j w (W'/r) (e·A_i·e) r⊗r = -I, the viscous pair weights scaled by e·(A_i + A_j)·e/2 (faded out beyond |A - I| = {})",
                 crate::physics::terms::viscous::RENORMALISATION_FULL
             ),
-            Stage::Dissipation(terms) => {
-                let t: Vec<String> = terms.iter().map(|t| term_name(l, *t)).collect();
-                let method = crate::lower::schedule::ImplicitMethod::new(l.run.integrator, l.thermal.is_some());
-                format!("fluid <- {sources}: {}  ({})", t.join(", "), method.describe())
+            Stage::Dissipation(d) => {
+                let t: Vec<String> = d.terms.iter().map(|t| term_name(*t, d.bath.as_ref())).collect();
+                format!("fluid <- {sources}: {}  ({})", t.join(", "), d.method.describe())
             }
         };
         let _ = writeln!(o, "  {} {:<20} {}", n + 1, st.name(), detail);

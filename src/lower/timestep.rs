@@ -1,6 +1,7 @@
 //! The time-step limits of physics.md, evaluated on the scene as lowered.
 
 use crate::lang::scene::{Integrator, Scene, TimeStep};
+use crate::lang::source::Span;
 use std::f64::consts::PI;
 
 /// Boltzmann's constant, J/K.
@@ -44,6 +45,8 @@ pub struct TimeStepPlan {
     pub dt: f64,
     /// True when the scene fixes the step.
     pub fixed: bool,
+    /// Where the step was chosen: the fixed value's span, or the `run` block's (for diagnostics).
+    pub origin: Span,
     /// The speed used in the acoustic limit, m/s.
     pub v_max: f64,
     /// False where the viscous limit does not apply (see [`viscous_limit_binds`]).
@@ -100,9 +103,9 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
         .iter()
         .filter(|(l, _)| viscous_binds || *l != Limit::Viscous)
         .fold((Limit::Acoustic, f64::INFINITY), |acc, &(l, v)| if v < acc.1 { (l, v) } else { acc });
-    let (dt, fixed) = match scene.run.time_step {
-        TimeStep::Auto => (stable, false),
-        TimeStep::Fixed(v, _) => (v, true),
+    let (dt, fixed, origin) = match scene.run.time_step {
+        TimeStep::Auto => (stable, false, scene.run.origin),
+        TimeStep::Fixed(v, span) => (v, true, span),
     };
-    TimeStepPlan { limits, binding, stable, dt, fixed, v_max, viscous_binds }
+    TimeStepPlan { limits, binding, stable, dt, fixed, origin, v_max, viscous_binds }
 }

@@ -87,9 +87,11 @@ pub struct Dissipation<V: Vector> {
 }
 
 impl<V: Vector> Dissipation<V> {
-    /// A solver for `noise` (none: friction only) by `method`.
-    pub fn new(noise: Option<Noise>, method: crate::lower::schedule::ImplicitMethod) -> Self {
-        Dissipation { noise, implicit_walls: method.walls_inside, theta: method.theta, ..Default::default() }
+    /// A solver for `noise` (none: friction only) by `method` (none: no dissipative step is
+    /// scheduled, and this one stays empty).
+    pub fn new(noise: Option<Noise>, method: Option<crate::lower::schedule::ImplicitMethod>) -> Self {
+        let (implicit_walls, theta) = method.map_or((false, 1.0), |m| (m.walls_inside, m.theta));
+        Dissipation { noise, implicit_walls, theta, ..Default::default() }
     }
 
     /// Bytes per particle held, over `n` particles.

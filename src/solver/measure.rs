@@ -2,10 +2,10 @@
 //! flow velocity against a channel solution, evaluated at the particle positions.
 
 use super::Simulation;
-use crate::lang::scene::ReferenceKind;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::physics::reference;
+use crate::physics::reference::ReferenceKind;
 use serde::Serialize;
 
 /// Error of the flow velocity against an exact profile at one time.

@@ -24,7 +24,7 @@ use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
 use crate::lower::schedule::{ForceTerm, NoSlip, Schedule, Stage};
 use crate::lower::timestep::{Limit, K_B};
-use crate::lower::{Lowered, TimeStep};
+use crate::lower::Lowered;
 use crate::math::Vector;
 use crate::physics::eos::Eos;
 use crate::physics::kernels::Kernel;
@@ -254,9 +254,10 @@ impl<V: Vector> Simulation<V> {
                 _ => None,
             })
             .unwrap_or(&[]);
-        let noise = l.thermal.as_ref().map(|t| dissipation::Noise {
-            kt: K_B * t.temperature / if V::DIM == 2 { l.thickness } else { 1.0 },
-            seed: t.seed,
+        let step = l.schedule.dissipative_step();
+        let noise = step.and_then(|d| d.bath).map(|bath| dissipation::Noise {
+            kt: K_B * bath.temperature / if V::DIM == 2 { l.thickness } else { 1.0 },
+            seed: bath.seed,
         });
         let p = &l.particles;
         let n = p.len();
@@ -337,10 +338,7 @@ impl<V: Vector> Simulation<V> {
             .copied()
             .filter(|(k, _)| *k != Limit::Acoustic && (*k != Limit::Viscous || l.time_step.viscous_binds))
             .collect();
-        let (fixed_dt, run_origin) = match l.run.time_step {
-            TimeStep::Fixed(v, span) => (Some(v), span),
-            TimeStep::Auto => (None, l.run.origin),
-        };
+        let (fixed_dt, run_origin) = (l.time_step.fixed.then_some(l.time_step.dt), l.time_step.origin);
         let (min, max) = box_arrays(l.domain_min, l.domain_max);
         let skin = SKIN * l.kernel.support();
         let cells = CellList::new(V::DIM, l.kernel.support() + skin, min, max, l.periodic);
@@ -362,7 +360,7 @@ impl<V: Vector> Simulation<V> {
             periodic: l.periodic,
             thickness: l.thickness,
             spacing: l.spacing,
-            density_tolerance: l.run.density_tolerance,
+            density_tolerance: l.density_tolerance,
             momentum0,
             run_origin,
             fixed_dt,
@@ -382,10 +380,7 @@ impl<V: Vector> Simulation<V> {
             energy: None,
             transport,
             wall_frame,
-            dissipation: dissipation::Dissipation::new(
-                noise,
-                crate::lower::schedule::ImplicitMethod::new(l.run.integrator, l.thermal.is_some()),
-            ),
+            dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),
         };
         sim.execute(0.0, true);
         Ok(sim)
