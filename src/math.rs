@@ -98,6 +98,21 @@ pub fn conditioned_inverse<V: Vector>(m: V::Mat) -> Option<V::Mat> {
 /// Solves the `n × n` system `k x = b` (`n <= 6`) by Gaussian elimination with partial pivoting;
 /// `None` where a pivot falls below 1e-12 of the largest entry (singular).
 pub fn solve_small(k: &mut [[f64; 6]; 6], b: &mut [f64; 6], n: usize) -> Option<[f64; 6]> {
+    // The sizes the renormalisation solves (2D, 3D) unrolled; the same operations in the same order.
+    match n {
+        3 => solve_n::<3>(k, b),
+        6 => solve_n::<6>(k, b),
+        _ => solve_dyn(k, b, n),
+    }
+}
+
+#[inline(always)]
+fn solve_n<const N: usize>(k: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> Option<[f64; 6]> {
+    solve_dyn(k, b, N)
+}
+
+#[inline(always)]
+fn solve_dyn(k: &mut [[f64; 6]; 6], b: &mut [f64; 6], n: usize) -> Option<[f64; 6]> {
     let scale = k.iter().take(n).flat_map(|r| r.iter().take(n)).fold(0.0_f64, |m, v| m.max(v.abs()));
     if scale == 0.0 {
         return None;

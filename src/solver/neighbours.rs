@@ -414,15 +414,8 @@ impl<V: Vector> VerletList<V> {
     }
 
     /// One block's rows in ascending order, with their upper partners inside the block or
-    /// (`outside`) those outside it; the number of pairs that contributed. One call site of
-    /// `pair`, so that it is inlined into the loop.
-    fn sweep<S: Sink>(
-        &self,
-        rows: std::ops::Range<usize>,
-        outside: bool,
-        shared: &S,
-        pair: &impl Fn(usize, usize, usize) -> Option<(S::Item, S::Item)>,
-    ) -> u64 {
+    /// (`outside`) those outside it; the number of pairs that contributed.
+    fn sweep<S: Sink, R: Rows<S>>(&self, rows: std::ops::Range<usize>, outside: bool, shared: &S, visit: &R) -> u64 {
         let mut count = 0;
         for i in rows {
             let (a, m, b) = (self.upper[i] as usize, self.outside[i] as usize, self.offsets[i + 1] as usize);
@@ -437,14 +430,7 @@ impl<V: Vector> VerletList<V> {
             // while the row is walked: its partners are all above `i`, so nothing else writes
             // slot `i` meanwhile, and the additions are the same in the same order.
             let mut own = unsafe { shared.get(i) };
-            for k in range {
-                let j = self.entries[k];
-                if let Some((ci, cj)) = pair(i, j as usize, k) {
-                    count += 1;
-                    S::accumulate(&mut own, ci);
-                    unsafe { shared.add(j as usize, cj) };
-                }
-            }
+            count += unsafe { visit.row(i, range.start, &self.entries[range], &mut own, shared) };
             unsafe { shared.set(i, own) };
         }
         count
@@ -509,11 +495,47 @@ impl<V: Vector> VerletList<V> {
         shared: S,
         pair: &(impl Fn(usize, usize, usize) -> Option<(S::Item, S::Item)> + Sync),
     ) -> u64 {
+        self.symmetric_rows(shared, &EachPair(pair))
+    }
+
+    /// [`VerletList::symmetric`] with the rows handed whole to `visit` (which may, say, compute
+    /// a chunk of kernel values at once), in the same order.
+    pub fn symmetric_rows<S: Sink, R: Rows<S>>(&self, shared: S, visit: &R) -> u64 {
         use rayon::prelude::*;
         let blocks = &self.blocks;
-        let inside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), false, &shared, pair)).sum();
-        let outside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), true, &shared, pair)).sum();
+        let inside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), false, &shared, visit)).sum();
+        let outside: u64 = blocks.par_iter().map(|b| self.sweep(b.clone(), true, &shared, visit)).sum();
         inside + outside
+    }
+}
+
+/// What a symmetric pass does with a row's upper partners (see [`VerletList::symmetric_rows`]).
+pub trait Rows<S: Sink>: Sync {
+    /// Adds the contributions of the pairs of `i` with `partners` (its row's entries from
+    /// `first` on, in order) to `own` (row `i`'s sum) and, through `shared`, to each partner's;
+    /// returns how many pairs contributed.
+    ///
+    /// # Safety
+    /// The caller guarantees that no other task touches `i` or `partners` during the call; the
+    /// implementation writes `shared` at `partners` only.
+    unsafe fn row(&self, i: usize, first: usize, partners: &[u32], own: &mut S::Item, shared: &S) -> u64;
+}
+
+/// A row visitor from a per-pair function `pair(i, j, k)`, `k` the pair's entry.
+struct EachPair<'f, F>(&'f F);
+
+impl<S: Sink, F: Fn(usize, usize, usize) -> Option<(S::Item, S::Item)> + Sync> Rows<S> for EachPair<'_, F> {
+    #[inline(always)]
+    unsafe fn row(&self, i: usize, first: usize, partners: &[u32], own: &mut S::Item, shared: &S) -> u64 {
+        let mut count = 0;
+        for (k, &j) in (first..).zip(partners) {
+            if let Some((ci, cj)) = (self.0)(i, j as usize, k) {
+                count += 1;
+                S::accumulate(own, ci);
+                shared.add(j as usize, cj);
+            }
+        }
+        count
     }
 }
 

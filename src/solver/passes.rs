@@ -2,7 +2,7 @@
 //! schedule decides which run and in what order (see `Simulation::execute`).
 
 use super::forces;
-use super::neighbours::{CellList, Shared, Sink, VerletList};
+use super::neighbours::{CellList, Rows, Shared, Sink, VerletList};
 use super::{box_arrays, Partners, Simulation};
 use crate::lower::particles::Kind;
 use crate::lower::schedule::ForceTerm;
@@ -41,15 +41,7 @@ impl<'a, V: Vector> Pairs<'a, V> {
         sink: S,
         f: impl Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) + Sync,
     ) -> u64 {
-        let (pos, cells, kernel, s2, list) = (self.pos, self.cells, self.kernel, self.support2, self.list);
-        list.symmetric(sink, &|i, j, _| {
-            let d = cells.delta(pos[i], pos[j]);
-            let r2 = d.length_squared();
-            (r2 < s2).then(|| {
-                let (w, dwr) = kernel.w_and_dw_over_r(r2.sqrt());
-                f(i, j, d, w, dwr)
-            })
-        })
+        self.list.symmetric_rows(sink, &KernelRows { pairs: *self, f })
     }
 
     #[inline(always)]
@@ -72,6 +64,44 @@ impl<'a, V: Vector> Pairs<'a, V> {
                 }
             }
         }
+    }
+}
+
+/// The row visitor of [`Pairs::symmetric`]: a row's kernel values a chunk at a time (vectorised),
+/// then the pair terms in the row's order.
+struct KernelRows<'a, V: Vector, F> {
+    pairs: Pairs<'a, V>,
+    f: F,
+}
+
+impl<V: Vector, S: Sink, F: Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) + Sync> Rows<S>
+    for KernelRows<'_, V, F>
+{
+    #[inline(always)]
+    unsafe fn row(&self, i: usize, _: usize, partners: &[u32], own: &mut S::Item, shared: &S) -> u64 {
+        let p = &self.pairs;
+        let pi = p.pos[i];
+        let mut count = 0;
+        for chunk in partners.chunks(CHUNK) {
+            let mut d = [V::ZERO; CHUNK];
+            let mut r2 = [p.support2; CHUNK];
+            for (k, &j) in chunk.iter().enumerate() {
+                d[k] = p.cells.delta(pi, p.pos[j as usize]);
+                r2[k] = d[k].length_squared();
+            }
+            let (mut w, mut dwr) = ([0.0; CHUNK], [0.0; CHUNK]);
+            p.kernel.chunk(&r2, &mut w, &mut dwr);
+            for (k, &j) in chunk.iter().enumerate() {
+                if r2[k] < p.support2 {
+                    let (ci, cj) = (self.f)(i, j as usize, d[k], w[k], dwr[k]);
+                    count += 1;
+                    S::accumulate(own, ci);
+                    // SAFETY: `j` is one of `partners` (the caller's guarantee).
+                    shared.add(j as usize, cj);
+                }
+            }
+        }
+        count
     }
 }
 
@@ -599,17 +629,20 @@ impl<V: Vector> Simulation<V> {
         // Each pair once: `r ⊗ r ⊗ r ⊗ r` is the same from both sides, the weights differ by
         // each side's `1 / (2 V)`.
         let none = MomentEntries::<M>::default();
+        // `1 / (2 V)` once a particle rather than twice a pair (a square root and a division).
+        let half_inv_volume: Vec<f64> = v2.par_iter().map(|&v2| 0.5 / v2.sqrt()).collect();
+        let hv = &half_inv_volume;
         pairs.symmetric(Shared::new(&mut moments), |i, j, d, _, dwr| {
             if dwr == 0.0 {
                 return (none, none);
             }
             let mi = if kind[i] == Kind::Fluid {
-                FourthMoment::contribution::<V, M>(d, (v2[i] + v2[j]) * (0.5 / v2[i].sqrt()) * dwr)
+                FourthMoment::contribution::<V, M>(d, (v2[i] + v2[j]) * hv[i] * dwr)
             } else {
                 none
             };
             let mj = if kind[j] == Kind::Fluid {
-                FourthMoment::contribution::<V, M>(-d, (v2[j] + v2[i]) * (0.5 / v2[j].sqrt()) * dwr)
+                FourthMoment::contribution::<V, M>(-d, (v2[j] + v2[i]) * hv[j] * dwr)
             } else {
                 none
             };
