@@ -75,6 +75,7 @@ fn the_printed_schedule_is_the_executed_order() {
             "equation_of_state",
             "wall_extrapolation",
             "forces",
+            "transport_velocity",
             "kick"
         ]
     );

@@ -208,6 +208,6 @@ fn linear_no_slip_removes_most_of_the_couette_error() {
         let l = splitting("scenarios/couette.sdpd", extra, &[]);
         run_to(&l, &[1.0]).0[0].l2_rel.unwrap()
     };
-    let (adami, linear) = (error(""), error("no_slip linear"));
+    let (adami, linear) = (error("no_slip adami"), error("no_slip linear"));
     assert!(linear <= 0.8 * adami, "linear {linear}, Adami {adami}");
 }

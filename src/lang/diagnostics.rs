@@ -72,6 +72,7 @@ catalogue! {
     LowBackgroundPressure => "sdpd::check::low_background_pressure", "Warning: the background pressure is below the interface stress of a surface tension.";
     NarrowFreeSurfaceKernel => "sdpd::check::narrow_free_surface_kernel", "Warning: surface tension on a free surface with a kernel too narrow to keep a finely resolved drop stable.";
     ReferenceMismatch => "sdpd::check::reference_mismatch", "Warning: a reference's parameter differs from the scene's own.";
+    OptionAgainstRule => "sdpd::lower::option_against_rule", "Warning: a long-run option is turned off where the lowering's rule would turn it on.";
     NoFluid => "sdpd::lower::no_fluid", "No fluid particle is left: walls cover all fluid, or nothing is filled.";
     EmptyFill => "sdpd::lower::empty_fill", "Warning: a fill places no particle (overridden, carved out or too small).";
     PeriodicMismatch => "sdpd::lower::periodic_mismatch", "A periodic length is not a whole number of spacings.";

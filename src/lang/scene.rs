@@ -96,6 +96,15 @@ pub struct Thermal {
     pub origin: Span,
 }
 
+/// A run option the file sets itself: on (the second of its two words) or off, and where.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct Explicit {
+    /// `on` (`renormalised`, `linear`) rather than `off` (`standard`, `adami`).
+    pub on: bool,
+    /// The setting.
+    pub origin: Span,
+}
+
 /// Time-step choice.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub enum TimeStep {
@@ -167,14 +176,16 @@ pub struct Run {
     /// Allowed relative density deviation from ρ0 before the run stops (default 5%).
     pub density_tolerance: f64,
     /// Transport-velocity formulation (Adami, Hu & Adams 2013): the background pressure moves
-    /// the particles instead of entering the momentum equation.
-    pub transport_velocity: bool,
+    /// the particles instead of entering the momentum equation. Unset, the lowering's rule decides.
+    pub transport_velocity: Option<Explicit>,
     /// Renormalised viscous operator (`viscous_operator renormalised`): exact for quadratic
-    /// velocity fields on any particle arrangement with a full support (physics.md).
-    pub renormalised_viscosity: bool,
+    /// velocity fields on any particle arrangement with a full support (physics.md). Unset, the
+    /// lowering's rule decides.
+    pub renormalised_viscosity: Option<Explicit>,
     /// Linear no-slip extrapolation (`no_slip linear`): a wall particle's velocity is the fluid's
-    /// extrapolated linearly through the wall surface to its depth (physics.md).
-    pub linear_no_slip: bool,
+    /// extrapolated linearly through the wall surface to its depth (physics.md). Unset, the
+    /// lowering's rule decides.
+    pub linear_no_slip: Option<Explicit>,
     /// Stop conditions.
     pub stop_if: Vec<StopIf>,
     /// The statement.

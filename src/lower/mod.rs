@@ -302,6 +302,19 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     }
     let fluid_phases: Vec<bool> = fluid_count.iter().map(|&n| n > 0).collect();
     let schedule = Schedule::for_scene(scene, &fluid_phases);
+    for c in &schedule.choices {
+        if let (Some(span), Some(cost)) = (c.explicit, &c.against_rule) {
+            diags.push(
+                Diagnostic::warning(
+                    Code::OptionAgainstRule,
+                    span,
+                    format!("`{} {}` where the scene needs it on: {cost}", c.option, c.value),
+                    "off against the rule",
+                )
+                .with_help(format!("leave `{}` out and the lowering chooses it ({})", c.option, c.why)),
+            );
+        }
+    }
     let st_scheduled = schedule.has_term(ForceTerm::SurfaceTension) || schedule.has_term(ForceTerm::FreeSurfaceTension);
     if st_scheduled {
         phases_meet(scene, &sampled, &mut diags);

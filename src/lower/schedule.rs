@@ -4,7 +4,9 @@
 //! simply absent, and so are the per-particle fields only it would use. The solver derives its loop
 //! from this list, so a term that is not here costs nothing at run time.
 
-use crate::lang::scene::{DensityMethod, Integrator, Scene};
+use crate::geometry::Shape;
+use crate::lang::scene::{DensityMethod, Explicit, Integrator, Scene};
+use crate::lang::source::Span;
 
 /// A per-particle field a stage needs, with its size.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -291,6 +293,26 @@ impl Stage {
 pub struct Schedule {
     /// In execution order.
     pub stages: Vec<Stage>,
+    /// The long-run options, each as set or as its rule chose, with the reason.
+    pub choices: Vec<Choice>,
+}
+
+/// A long-run option of the `run` block as the schedule holds it: set in the file, or chosen by
+/// its rule (`sdpd lower` prints both, with the reason).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Choice {
+    /// The setting's name (`transport_velocity`).
+    pub option: &'static str,
+    /// On (`on`, `renormalised`, `linear`).
+    pub on: bool,
+    /// The word for the value.
+    pub value: &'static str,
+    /// Set in the file (with where), rather than chosen by the rule.
+    pub explicit: Option<Span>,
+    /// What the rule found: the reason for its choice, or what it would have chosen.
+    pub why: String,
+    /// Where the file turns the option off against the rule: the expected consequence.
+    pub against_rule: Option<String>,
 }
 
 impl Schedule {
@@ -302,12 +324,11 @@ impl Schedule {
             DensityMethod::Continuity => Stage::Continuity,
         });
         stages.push(Stage::EquationOfState);
+        let transport = rule_transport_velocity(scene, fluid_phases);
+        let renormalised = rule_viscous_renormalisation(scene);
+        let no_slip = rule_no_slip(scene, fluid_phases);
         if rule_walls(scene) {
-            stages.push(Stage::WallExtrapolation(if scene.run.linear_no_slip {
-                NoSlip::Linear
-            } else {
-                NoSlip::Adami
-            }));
+            stages.push(Stage::WallExtrapolation(if no_slip.on { NoSlip::Linear } else { NoSlip::Adami }));
         }
         let surface_tension = rule_surface_tension(scene, fluid_phases);
         let free_surface = rule_free_surface_tension(scene, fluid_phases);
@@ -318,11 +339,8 @@ impl Schedule {
             stages.push(Stage::Curvature);
         }
         let implicit = rule_implicit_dissipation(scene);
-        let viscous = ForceTerm::Viscous(if rule_viscous_renormalisation(scene) {
-            ViscousOperator::Renormalised
-        } else {
-            ViscousOperator::Standard
-        });
+        let viscous =
+            ForceTerm::Viscous(if renormalised.on { ViscousOperator::Renormalised } else { ViscousOperator::Standard });
         let mut terms = vec![ForceTerm::PressureGradient];
         if !implicit {
             terms.push(viscous);
@@ -336,11 +354,11 @@ impl Schedule {
         if rule_body_force(scene) {
             terms.push(ForceTerm::BodyForce);
         }
-        if rule_viscous_renormalisation(scene) {
+        if renormalised.on {
             stages.push(Stage::ViscousRenormalisation);
         }
         stages.push(Stage::Forces(terms));
-        if rule_transport_velocity(scene) {
+        if transport.on {
             stages.push(Stage::TransportVelocity);
         }
         stages.push(Stage::Kick(scene.run.integrator));
@@ -353,7 +371,11 @@ impl Schedule {
             let method = ImplicitMethod::new(scene.run.integrator, bath.is_some());
             stages.push(Stage::Dissipation(DissipativeStep { terms, method, bath }));
         }
-        Schedule { stages }
+        let mut choices = vec![transport, renormalised];
+        if rule_walls(scene) {
+            choices.push(no_slip);
+        }
+        Schedule { stages, choices }
     }
 
     /// True if a force term is scheduled (explicit or in the dissipative step).
@@ -455,14 +477,122 @@ impl ImplicitMethod {
     }
 }
 
-/// The transport velocity where the run asks for it.
-fn rule_transport_velocity(scene: &Scene) -> bool {
-    scene.run.transport_velocity
+/// The drift the background pressure adds to a shear flow per unit of its ratio to the driving
+/// stress (`p_b / S`): measured on the Mach 0.01 channel (docs/validation.md §9d, L/40, 4 s), 0.18%
+/// at `p_b = 0`, 0.21%, 0.55% and 4.4% at ratios 0.31, 3.1 and 31: about 0.13% a unit.
+pub const BACKGROUND_DRIFT_PER_RATIO: f64 = 0.0013;
+
+/// The ratio `p_b / S` above which the transport velocity is chosen: where the drift it removes
+/// would be about 0.01% (the channels' error floor is 0.02-0.1%).
+pub const TRANSPORT_VELOCITY_RATIO: f64 = 0.1;
+
+/// Where a file sets an option to `off` against its rule, the consequence to name.
+fn decide(
+    option: &'static str,
+    words: [&'static str; 2],
+    set: Option<Explicit>,
+    rule: bool,
+    why: String,
+    off_costs: impl FnOnce() -> String,
+) -> Choice {
+    let on = set.map_or(rule, |e| e.on);
+    let against_rule = (set.is_some_and(|e| !e.on) && rule).then(off_costs);
+    Choice { option, on, value: words[usize::from(on)], explicit: set.map(|e| e.origin), why, against_rule }
 }
 
-/// The renormalised viscous operator where the run asks for it.
-fn rule_viscous_renormalisation(scene: &Scene) -> bool {
-    scene.run.renormalised_viscosity
+/// The stress that drives the flow, Pa: the largest of the body force's `ρ g ℓ`, the viscous
+/// `η U / ℓ` and the dynamic `ρ U²`, with `ℓ` the box's smallest extent across the flow (along the
+/// axes that are not periodic, the walls' gap; all periodic, the smallest) and `U` the walls' and
+/// the references' speeds.
+pub fn driving_stress(scene: &Scene) -> f64 {
+    let sp = &scene.space;
+    let extent = |a: usize| sp.max[a] - sp.min[a];
+    let across = (0..sp.dim).filter(|&a| !sp.periodic[a]).map(extent).fold(f64::INFINITY, f64::min);
+    let ell = if across.is_finite() { across } else { (0..sp.dim).map(extent).fold(f64::INFINITY, f64::min) };
+    let mut u: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+    for r in &scene.references {
+        u = u.max(r.kind.peak_speed().unwrap_or(0.0));
+    }
+    (0..scene.phases.len())
+        .map(|p| {
+            let ph = &scene.phases[p];
+            let g = scene.body_force_on(p).length();
+            (ph.density * g * ell).max(ph.viscosity * u / ell).max(ph.density * u * u)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The transport velocity (Adami, Hu & Adams 2013) where the background pressure is more than
+/// [`TRANSPORT_VELOCITY_RATIO`] of the driving stress, in the scenes it was measured on: filled
+/// (no free surface), without interface stress or thermal noise. Its measured effect there: the
+/// Mach 0.01 channel 4.4% -> 0.18% at 3 s, the cylinder array at 1000 times the flow speed 3.2x
+/// -> 1% of Sangani & Acrivos's flux, the seed channel's drift 0.21% -> 0.18%.
+fn rule_transport_velocity(scene: &Scene, fluid_phases: &[bool]) -> Choice {
+    let pb = scene.phases.iter().map(|p| p.eos.background_pressure).fold(0.0, f64::max);
+    let stress = driving_stress(scene);
+    let ratio = if stress > 0.0 { pb / stress } else { f64::INFINITY };
+    let outside = if scene.run.density == DensityMethod::Continuity {
+        Some("a free surface")
+    } else if rule_surface_tension(scene, fluid_phases) || rule_free_surface_tension(scene, fluid_phases) {
+        Some("surface tension")
+    } else if scene.thermal.is_some() {
+        Some("thermal noise")
+    } else {
+        None
+    };
+    let (rule, why) = match outside {
+        Some(what) => (false, format!("not measured with {what}")),
+        None if pb <= 0.0 => (false, "no background pressure".to_string()),
+        None if stress == 0.0 => (false, "no driving stress to compare the background pressure with".to_string()),
+        None => (
+            ratio > TRANSPORT_VELOCITY_RATIO,
+            format!(
+                "background pressure {pb:.3e} Pa is {ratio:.3} x the driving stress {stress:.3e} Pa (rule: on above {TRANSPORT_VELOCITY_RATIO})"
+            ),
+        ),
+    };
+    decide("transport_velocity", ["off", "on"], scene.run.transport_velocity, rule, why, || {
+        format!(
+            "the background pressure, {ratio:.3} x the driving stress, makes sliding layers drift by about {:.2}% (0.13% a unit of the ratio, docs/validation.md §9d)",
+            100.0 * BACKGROUND_DRIFT_PER_RATIO * ratio
+        )
+    })
+}
+
+/// The renormalised viscous operator stays opt-in: it costs 2-2.6x a plain step (a third pair loop),
+/// and the drift it removes is small (the seed channel, with the other two options, 0.057-0.136% ->
+/// 0.100-0.113% from 1 s to 12 s at L/40: a narrower band, not a smaller error).
+fn rule_viscous_renormalisation(scene: &Scene) -> Choice {
+    decide(
+        "viscous_operator",
+        ["standard", "renormalised"],
+        scene.run.renormalised_viscosity,
+        false,
+        "opt-in: 2-2.6x a step for a narrower long-run band (docs/validation.md §9d)".to_string(),
+        String::new,
+    )
+}
+
+/// The linear no-slip extrapolation where every wall is flat (a half-space or a box), in filled
+/// scenes without interface stress or thermal noise (where it was measured): Couette 0.0113% ->
+/// 0.0068%, two-layer Poiseuille 0.194% -> 0.149%, the seed channel 0.101-0.182% -> 0.057-0.136%.
+/// Not on curved walls: round a cylinder of five spacings' radius it left a small reverse flow.
+fn rule_no_slip(scene: &Scene, fluid_phases: &[bool]) -> Choice {
+    let flat = scene.walls.iter().all(|w| matches!(w.shape, Shape::HalfSpace { .. } | Shape::Box { .. }));
+    let (rule, why) = if scene.run.density == DensityMethod::Continuity {
+        (false, "not measured with a free surface".to_string())
+    } else if rule_surface_tension(scene, fluid_phases) || rule_free_surface_tension(scene, fluid_phases) {
+        (false, "not measured with surface tension".to_string())
+    } else if scene.thermal.is_some() {
+        (false, "not measured with thermal noise".to_string())
+    } else if !flat {
+        (false, "a curved wall (rule: linear where every wall is flat)".to_string())
+    } else {
+        (true, "every wall is flat (rule: linear where every wall is flat)".to_string())
+    };
+    decide("no_slip", ["adami", "linear"], scene.run.linear_no_slip, rule, why, || {
+        "Adami's reflection leaves the walls' slip (Couette 0.0113% against 0.0068%, two-layer Poiseuille 0.194% against 0.149%)".to_string()
+    })
 }
 
 /// Noise only with `thermal`.

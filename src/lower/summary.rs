@@ -221,6 +221,10 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         };
         let _ = writeln!(o, "  {} {:<20} {}", n + 1, st.name(), detail);
     }
+    for c in &l.schedule.choices {
+        let how = if c.explicit.is_some() { "set in the file" } else { "chosen" };
+        let _ = writeln!(o, "option {} {}  ({how}: {})", c.option, c.value, c.why);
+    }
     let fields: Vec<&str> = l.schedule.fields().iter().map(|f| f.name()).collect();
     let _ = writeln!(o, "fields {}", fields.join(", "));
 

@@ -80,7 +80,7 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
     let nu_ratio = scene.phases.iter().map(|p| p.density / p.viscosity).fold(f64::INFINITY, f64::min);
     if nu_ratio.is_finite() {
         // The renormalised operator scales pair weights by up to its largest factor.
-        let stiffer = if scene.run.renormalised_viscosity {
+        let stiffer = if scene.run.renormalised_viscosity.is_some_and(|e| e.on) {
             crate::physics::terms::viscous::RENORMALISATION_MAX_FACTOR
         } else {
             1.0

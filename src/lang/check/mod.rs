@@ -266,11 +266,13 @@ impl Cx {
         Some(DVec3::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0)))
     }
 
-    /// A setting with two choices, the first the default: true where the block picks the second.
-    fn either(&mut self, b: &Block<'_>, key: &str, choices: [&str; 2]) -> Option<bool> {
+    /// An option set to one of two words, or left to the lowering's rule (`Some(None)`).
+    fn explicit(&mut self, b: &Block<'_>, key: &str, choices: [&str; 2]) -> Option<Option<Explicit>> {
         match b.get(key) {
-            Some(s) => self.word(key, &s.value, &choices, Code::UnknownChoice).map(|i| i == 1),
-            None => Some(false),
+            Some(s) => self
+                .word(key, &s.value, &choices, Code::UnknownChoice)
+                .map(|i| Some(Explicit { on: i == 1, origin: s.value.span })),
+            None => Some(None),
         }
     }
 
@@ -1249,9 +1251,9 @@ impl Cx {
             Some(s) => self.positive("density_tolerance", &s.value, Dim::NONE),
             None => Some(0.05),
         };
-        let transport_velocity = self.either(&b, "transport_velocity", ["off", "on"]);
-        let renormalised_viscosity = self.either(&b, "viscous_operator", ["standard", "renormalised"]);
-        let linear_no_slip = self.either(&b, "no_slip", ["adami", "linear"]);
+        let transport_velocity = self.explicit(&b, "transport_velocity", ["off", "on"]);
+        let renormalised_viscosity = self.explicit(&b, "viscous_operator", ["standard", "renormalised"]);
+        let linear_no_slip = self.explicit(&b, "no_slip", ["adami", "linear"]);
         Some(Run {
             until: until?,
             time_step: time_step?,
