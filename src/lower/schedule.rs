@@ -522,6 +522,20 @@ pub fn driving_stress(scene: &Scene) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// What puts a scene outside the family the transport-velocity and no-slip rules were measured on
+/// (filled scenes without interface stress or thermal noise).
+fn unmeasured(scene: &Scene, fluid_phases: &[bool]) -> Option<&'static str> {
+    if scene.run.density == DensityMethod::Continuity {
+        Some("a free surface")
+    } else if rule_surface_tension(scene, fluid_phases) || rule_free_surface_tension(scene, fluid_phases) {
+        Some("surface tension")
+    } else if scene.thermal.is_some() {
+        Some("thermal noise")
+    } else {
+        None
+    }
+}
+
 /// The transport velocity (Adami, Hu & Adams 2013) where the background pressure is more than
 /// [`TRANSPORT_VELOCITY_RATIO`] of the driving stress, in the scenes it was measured on: filled
 /// (no free surface), without interface stress or thermal noise. Its measured effect there: the
@@ -531,16 +545,7 @@ fn rule_transport_velocity(scene: &Scene, fluid_phases: &[bool]) -> Choice {
     let pb = scene.phases.iter().map(|p| p.eos.background_pressure).fold(0.0, f64::max);
     let stress = driving_stress(scene);
     let ratio = if stress > 0.0 { pb / stress } else { f64::INFINITY };
-    let outside = if scene.run.density == DensityMethod::Continuity {
-        Some("a free surface")
-    } else if rule_surface_tension(scene, fluid_phases) || rule_free_surface_tension(scene, fluid_phases) {
-        Some("surface tension")
-    } else if scene.thermal.is_some() {
-        Some("thermal noise")
-    } else {
-        None
-    };
-    let (rule, why) = match outside {
+    let (rule, why) = match unmeasured(scene, fluid_phases) {
         Some(what) => (false, format!("not measured with {what}")),
         None if pb <= 0.0 => (false, "no background pressure".to_string()),
         None if stress == 0.0 => (false, "no driving stress to compare the background pressure with".to_string()),
@@ -579,12 +584,8 @@ fn rule_viscous_renormalisation(scene: &Scene) -> Choice {
 /// Not on curved walls: round a cylinder of five spacings' radius it left a small reverse flow.
 fn rule_no_slip(scene: &Scene, fluid_phases: &[bool]) -> Choice {
     let flat = scene.walls.iter().all(|w| matches!(w.shape, Shape::HalfSpace { .. } | Shape::Box { .. }));
-    let (rule, why) = if scene.run.density == DensityMethod::Continuity {
-        (false, "not measured with a free surface".to_string())
-    } else if rule_surface_tension(scene, fluid_phases) || rule_free_surface_tension(scene, fluid_phases) {
-        (false, "not measured with surface tension".to_string())
-    } else if scene.thermal.is_some() {
-        (false, "not measured with thermal noise".to_string())
+    let (rule, why) = if let Some(what) = unmeasured(scene, fluid_phases) {
+        (false, format!("not measured with {what}"))
     } else if !flat {
         (false, "a curved wall (rule: linear where every wall is flat)".to_string())
     } else {

@@ -45,15 +45,19 @@ impl<'a, V: Vector> Pairs<'a, V> {
     }
 
     #[inline(always)]
-    pub fn each(&self, i: usize, mut f: impl FnMut(usize, V, f64, f64)) {
-        let pi = self.pos[i];
-        // In chunks: the kernel of a whole chunk at once (vectorised), then the terms in the
-        // row's order.
-        for chunk in self.list.row(i).chunks(CHUNK) {
+    pub fn each(&self, i: usize, f: impl FnMut(usize, V, f64, f64)) {
+        self.within(self.pos[i], self.list.row(i), f);
+    }
+
+    /// `f(j, p - r_j, W, W'/r)` for each of `partners` within the support of `p`, in their order:
+    /// the kernel of a chunk at once (vectorised), then the terms.
+    #[inline(always)]
+    fn within(&self, p: V, partners: &[u32], mut f: impl FnMut(usize, V, f64, f64)) {
+        for chunk in partners.chunks(CHUNK) {
             let mut d = [V::ZERO; CHUNK];
             let mut r2 = [self.support2; CHUNK];
             for (k, &j) in chunk.iter().enumerate() {
-                d[k] = self.cells.delta(pi, self.pos[j as usize]);
+                d[k] = self.cells.delta(p, self.pos[j as usize]);
                 r2[k] = d[k].length_squared();
             }
             let (mut w, mut dwr) = ([0.0; CHUNK], [0.0; CHUNK]);
@@ -67,8 +71,7 @@ impl<'a, V: Vector> Pairs<'a, V> {
     }
 }
 
-/// The row visitor of [`Pairs::symmetric`]: a row's kernel values a chunk at a time (vectorised),
-/// then the pair terms in the row's order.
+/// The row visitor of [`Pairs::symmetric`]: [`Pairs::within`] over the row's upper partners.
 struct KernelRows<'a, V: Vector, F> {
     pairs: Pairs<'a, V>,
     f: F,
@@ -79,28 +82,14 @@ impl<V: Vector, S: Sink, F: Fn(usize, usize, V, f64, f64) -> (S::Item, S::Item) 
 {
     #[inline(always)]
     unsafe fn row(&self, i: usize, _: usize, partners: &[u32], own: &mut S::Item, shared: &S) -> u64 {
-        let p = &self.pairs;
-        let pi = p.pos[i];
         let mut count = 0;
-        for chunk in partners.chunks(CHUNK) {
-            let mut d = [V::ZERO; CHUNK];
-            let mut r2 = [p.support2; CHUNK];
-            for (k, &j) in chunk.iter().enumerate() {
-                d[k] = p.cells.delta(pi, p.pos[j as usize]);
-                r2[k] = d[k].length_squared();
-            }
-            let (mut w, mut dwr) = ([0.0; CHUNK], [0.0; CHUNK]);
-            p.kernel.chunk(&r2, &mut w, &mut dwr);
-            for (k, &j) in chunk.iter().enumerate() {
-                if r2[k] < p.support2 {
-                    let (ci, cj) = (self.f)(i, j as usize, d[k], w[k], dwr[k]);
-                    count += 1;
-                    S::accumulate(own, ci);
-                    // SAFETY: `j` is one of `partners` (the caller's guarantee).
-                    shared.add(j as usize, cj);
-                }
-            }
-        }
+        self.pairs.within(self.pairs.pos[i], partners, |j, d, w, dwr| {
+            let (ci, cj) = (self.f)(i, j, d, w, dwr);
+            count += 1;
+            S::accumulate(own, ci);
+            // SAFETY: `j` is one of `partners` (the caller's guarantee).
+            unsafe { shared.add(j, cj) };
+        });
         count
     }
 }
