@@ -20,7 +20,7 @@ use crate::physics::kernels::Kernel;
 use glam::{DVec2, DVec3};
 use particles::{Kind, ParticleSet};
 use sampling::{EMPTY, WALL_BIT};
-use schedule::{ForceTerm, Schedule};
+use schedule::Schedule;
 use std::sync::Arc;
 use timestep::TimeStepPlan;
 
@@ -308,14 +308,14 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
                 Diagnostic::warning(
                     Code::OptionAgainstRule,
                     span,
-                    format!("`{} {}` where the scene needs it on: {cost}", c.option, c.value),
+                    format!("`{} {}` where the scene needs it on: {cost}", c.option, c.value()),
                     "off against the rule",
                 )
                 .with_help(format!("leave `{}` out and the lowering chooses it ({})", c.option, c.why)),
             );
         }
     }
-    let st_scheduled = schedule.has_term(ForceTerm::SurfaceTension) || schedule.has_term(ForceTerm::FreeSurfaceTension);
+    let st_scheduled = schedule.has_surface_tension();
     if st_scheduled {
         phases_meet(scene, &sampled, &mut diags);
     }
@@ -366,7 +366,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     }
 
     let min_real_mass = mass.iter().copied().fold(f64::INFINITY, f64::min) * if dim == 2 { pp.thickness } else { 1.0 };
-    let time_step = timestep::plan(scene, st_scheduled, min_real_mass);
+    let time_step = timestep::plan(scene, &schedule, min_real_mass);
     if let TimeStep::Fixed(v, span) = scene.run.time_step {
         if v > time_step.stable {
             let name = time_step.binding.name();

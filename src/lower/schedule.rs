@@ -305,8 +305,8 @@ pub struct Choice {
     pub option: &'static str,
     /// On (`on`, `renormalised`, `linear`).
     pub on: bool,
-    /// The word for the value.
-    pub value: &'static str,
+    /// The words for off and on.
+    pub words: [&'static str; 2],
     /// Set in the file (with where), rather than chosen by the rule.
     pub explicit: Option<Span>,
     /// What the rule found: the reason for its choice, or what it would have chosen.
@@ -384,6 +384,11 @@ impl Schedule {
             Stage::Forces(ts) | Stage::Dissipation(DissipativeStep { terms: ts, .. }) => ts.contains(&t),
             _ => false,
         })
+    }
+
+    /// True if an interface or free-surface tension is scheduled.
+    pub fn has_surface_tension(&self) -> bool {
+        self.has_term(ForceTerm::SurfaceTension) || self.has_term(ForceTerm::FreeSurfaceTension)
     }
 
     /// True when the viscous term is integrated implicitly (its stability limit does not apply).
@@ -497,7 +502,14 @@ fn decide(
 ) -> Choice {
     let on = set.map_or(rule, |e| e.on);
     let against_rule = (set.is_some_and(|e| !e.on) && rule).then(off_costs);
-    Choice { option, on, value: words[usize::from(on)], explicit: set.map(|e| e.origin), why, against_rule }
+    Choice { option, on, words, explicit: set.map(|e| e.origin), why, against_rule }
+}
+
+impl Choice {
+    /// The word for the value taken.
+    pub fn value(&self) -> &'static str {
+        self.words[usize::from(self.on)]
+    }
 }
 
 /// The stress that drives the flow, Pa: the largest of the body force's `ρ g ℓ`, the viscous

@@ -223,7 +223,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
     }
     for c in &l.schedule.choices {
         let how = if c.explicit.is_some() { "set in the file" } else { "chosen" };
-        let _ = writeln!(o, "option {} {}  ({how}: {})", c.option, c.value, c.why);
+        let _ = writeln!(o, "option {} {}  ({how}: {})", c.option, c.value(), c.why);
     }
     let fields: Vec<&str> = l.schedule.fields().iter().map(|f| f.name()).collect();
     let _ = writeln!(o, "fields {}", fields.join(", "));

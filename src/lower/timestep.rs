@@ -2,6 +2,7 @@
 
 use crate::lang::scene::{Integrator, Scene, TimeStep};
 use crate::lang::source::Span;
+use crate::lower::schedule::{Schedule, Stage};
 use std::f64::consts::PI;
 
 /// Boltzmann's constant, J/K.
@@ -64,7 +65,8 @@ pub fn viscous_limit_binds(scene: &Scene) -> bool {
 
 /// Evaluates the limits. `min_mass` is the smallest real particle mass (kg, depth included in 2D),
 /// used for the thermal speed.
-pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan {
+pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
+    let surface_tension = schedule.has_surface_tension();
     let h = scene.particles.h();
     let mut v_max: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
     for r in &scene.references {
@@ -80,7 +82,7 @@ pub fn plan(scene: &Scene, surface_tension: bool, min_mass: f64) -> TimeStepPlan
     let nu_ratio = scene.phases.iter().map(|p| p.density / p.viscosity).fold(f64::INFINITY, f64::min);
     if nu_ratio.is_finite() {
         // The renormalised operator scales pair weights by up to its largest factor.
-        let stiffer = if scene.run.renormalised_viscosity.is_some_and(|e| e.on) {
+        let stiffer = if schedule.has(Stage::ViscousRenormalisation.name()) {
             crate::physics::terms::viscous::RENORMALISATION_MAX_FACTOR
         } else {
             1.0
