@@ -27,6 +27,7 @@
 //! [`lang::diagnostics`].
 
 pub mod cli;
+pub mod expect;
 pub mod geometry;
 pub mod io;
 pub mod lang;

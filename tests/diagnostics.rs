@@ -41,7 +41,8 @@ fn every_code_in_the_catalogue_has_a_test() {
         }
     }
     // Tested from code: here (not_utf8, too_large, unknown_set, out_of_memory), in tests/solver.rs
-    // (the run guard), in tests/stiff.rs (implicit_unconverged) and in tests/golden.rs (output_failed).
+    // (the run guard), in tests/stiff.rs (implicit_unconverged), in tests/golden.rs (output_failed)
+    // and in tests/expect.rs (expectation_failed).
     for c in [
         "sdpd::parse::not_utf8",
         "sdpd::parse::too_large",
@@ -53,6 +54,7 @@ fn every_code_in_the_catalogue_has_a_test() {
         "sdpd::run::momentum_drift",
         "sdpd::run::implicit_unconverged",
         "sdpd::run::output_failed",
+        "sdpd::run::expectation_failed",
     ] {
         covered.insert(c.to_string());
     }

@@ -161,6 +161,7 @@ fn the_energy_budget_closes_with_the_splitting_integrator() {
         until: Some(15e-3),
         resume: false,
         started: None,
+        quick: false,
     };
     let outcome = sdpd::run::run(&lowered, &opts).unwrap();
     assert!(outcome.failure.is_none(), "{:?}", outcome.failure.map(|d| d.message));

@@ -1,5 +1,5 @@
 //! The command line: a thin layer over the library pipeline. Exit codes: 0 ok, 1 diagnostics,
-//! 2 usage.
+//! 2 usage, 3 an `expect` block's expectation failed (`sdpd run`, `sdpd test`).
 
 /// `print!` that ignores a closed standard output (`sdpd lower FILE | head` must not panic).
 macro_rules! out {
@@ -19,6 +19,7 @@ macro_rules! outln {
 
 mod bench;
 mod sweep;
+mod test;
 
 use crate::{Diagnostics, LowerOptions, Scenario};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -97,6 +98,39 @@ pub enum Command {
         /// for bit as if it had not stopped; with a later `--until`, extend a finished run.
         #[arg(long)]
         resume: bool,
+        /// The coarse run of the `expect` block's `quick { }`: its overrides, `until` and bounds.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Run every scenario with an `expect` block under PATHS (files or folders) and check what
+    /// each must show: one line per scenario, then `N passed, N failed`.
+    Test {
+        /// Scenario files or folders to search (default: `scenarios`).
+        paths: Vec<PathBuf>,
+        /// Each scenario's `quick { }` run: coarse, seconds each.
+        #[arg(long, conflicts_with = "full")]
+        quick: bool,
+        /// Each scenario as written (the default; named for scripts).
+        #[arg(long)]
+        full: bool,
+        /// Store this run's outputs as the files that `matches` compares against.
+        #[arg(long)]
+        bless: bool,
+        /// Write a JUnit XML report here, for CI systems.
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+        /// Print the verdicts as a Markdown table (the validation tables of the docs).
+        #[arg(long)]
+        markdown: bool,
+        /// Output folder (one subfolder per scenario).
+        #[arg(long, default_value = "out/test")]
+        out: PathBuf,
+        /// Scenarios run at once (default: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Print every expectation, not only the failed ones.
+        #[arg(long, short)]
+        verbose: bool,
     },
     /// Compare two outputs (HDF5 snapshot files or report.json files) field by field.
     Compare {
@@ -214,44 +248,85 @@ pub fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         }
-        Command::Run { file, out, threads, until, quiet, resume } => match pipeline(file, &sets, &opts) {
-            Ok((lowered, warnings)) => {
-                if !warnings.items.is_empty() {
-                    report(&warnings);
+        Command::Run { file, out, threads, until, quiet, resume, quick } => {
+            let (sets, quick_until) = match quick_sets(file, &sets, *quick) {
+                Ok(v) => v,
+                Err(d) => {
+                    report(&d);
+                    return ExitCode::from(1);
                 }
-                let ro = crate::run::RunOptions {
-                    out: out.clone(),
-                    threads: *threads,
-                    progress: !quiet,
-                    snapshots: true,
-                    file: file.display().to_string(),
-                    until: *until,
-                    resume: *resume,
-                    started: Some(crate::started()),
-                };
-                let sources = sources_of(&lowered);
-                match crate::run::run(&lowered, &ro) {
-                    Ok(outcome) => {
-                        print_summary(&outcome.report, out);
-                        match outcome.failure {
-                            Some(d) => {
-                                report(&Diagnostics::new(vec![d], sources));
-                                ExitCode::from(1)
+            };
+            match pipeline(file, &sets, &opts) {
+                Ok((lowered, warnings)) => {
+                    if !warnings.items.is_empty() {
+                        report(&warnings);
+                    }
+                    let ro = crate::run::RunOptions {
+                        out: out.clone(),
+                        threads: *threads,
+                        progress: !quiet,
+                        snapshots: true,
+                        file: file.display().to_string(),
+                        until: until.or(quick_until),
+                        resume: *resume,
+                        started: Some(crate::started()),
+                        quick: *quick,
+                    };
+                    let sources = sources_of(&lowered);
+                    match crate::run::run(&lowered, &ro) {
+                        Ok(outcome) => {
+                            print_summary(&outcome.report, out);
+                            let verdicts = &outcome.report.expectations;
+                            // The bounds are stated for the run as written (or its quick run): with
+                            // other values or another end they are shown, not enforced.
+                            let binding = cli.set.is_empty() && until.is_none();
+                            let tag = if binding { "" } else { " (informative: --set/--until changed the run)" };
+                            for v in verdicts {
+                                outln!("expect {}{tag}", v.line());
                             }
-                            None => ExitCode::SUCCESS,
+                            let expected_failure = binding && verdicts.first().is_some_and(|v| v.passed);
+                            if let Some(d) = outcome.failure {
+                                report(&Diagnostics::new(vec![d], sources));
+                                if !expected_failure {
+                                    return ExitCode::from(1);
+                                }
+                            }
+                            if binding && verdicts.iter().any(|v| !v.passed) {
+                                let n = verdicts.iter().filter(|v| !v.passed).count();
+                                eprintln!(
+                                    "error[{}]: {n} expectation(s) failed",
+                                    crate::Code::ExpectationFailed.as_str()
+                                );
+                                ExitCode::from(3)
+                            } else {
+                                ExitCode::SUCCESS
+                            }
+                        }
+                        Err(d) => {
+                            report(&Diagnostics::new(vec![d], sources));
+                            ExitCode::from(1)
                         }
                     }
-                    Err(d) => {
-                        report(&Diagnostics::new(vec![d], sources));
-                        ExitCode::from(1)
-                    }
+                }
+                Err(d) => {
+                    report(&d);
+                    ExitCode::from(1)
                 }
             }
-            Err(d) => {
-                report(&d);
-                ExitCode::from(1)
-            }
-        },
+        }
+        Command::Test { paths, quick, full: _, bless, junit, markdown, out, jobs, verbose } => {
+            let t = crate::cli::test::TestOptions {
+                paths,
+                quick: *quick,
+                bless: *bless,
+                junit: junit.as_deref(),
+                markdown: *markdown,
+                out,
+                jobs: *jobs,
+                verbose: *verbose,
+            };
+            crate::cli::test::test(&t, &sets, &opts, &report)
+        }
         Command::Compare { a, b, rtol, atol } => match crate::io::compare::compare(a, b, *rtol, *atol, 20) {
             Ok(diffs) if diffs.is_empty() => {
                 outln!("{} and {} agree (rtol {rtol}, atol {atol})", a.display(), b.display());
@@ -315,7 +390,11 @@ fn print_summary(r: &crate::io::report::Report, out: &std::path::Path) {
             format!(
                 ", error at t = {:.4e} s: L2 {} max {:.4}%",
                 e.t,
-                e.l2_rel.map(|v| format!("{:.4}%", 100.0 * v)).unwrap_or_else(|| "-".into()),
+                match e.l2_rel {
+                    Some(v) if v.is_finite() => format!("{:.4}%", 100.0 * v),
+                    Some(_) => "not measurable".into(),
+                    None => "-".into(),
+                },
                 100.0 * e.max_rel
             )
         })
@@ -355,6 +434,32 @@ fn summarise_outputs(outputs: &[String]) -> Vec<String> {
         }
     }
     out
+}
+
+/// `--set NAME=VALUE` pairs.
+pub(crate) type Sets = Vec<(String, String)>;
+
+/// The `--set` values of a run: the command line's, then, for `--quick`, the `expect` block's quick
+/// overrides (the command line's win), and the quick `until`.
+pub(crate) fn quick_sets(
+    file: &std::path::Path,
+    sets: &[(String, String)],
+    quick: bool,
+) -> Result<(Sets, Option<f64>), Diagnostics> {
+    let mut all = sets.to_vec();
+    if !quick {
+        return Ok((all, None));
+    }
+    let mut sc = Scenario::load(file)?;
+    for (n, v) in sets {
+        sc = sc.set(n, v)?;
+    }
+    let checked = sc.check()?;
+    let Some(q) = checked.scene.expect.as_ref().and_then(|e| e.quick.as_ref()) else {
+        return Ok((all, None));
+    };
+    all.extend(q.overrides.iter().filter(|(n, _)| !sets.iter().any(|(s, _)| s == n)).cloned());
+    Ok((all, q.until))
 }
 
 /// parse → set → check → lower for one file.

@@ -156,6 +156,7 @@ pub(super) fn sweep(
             until: o.until,
             resume: false,
             started: None,
+            quick: false,
         };
         let outcome = match run(&lowered, &ro) {
             Ok(o) => o,

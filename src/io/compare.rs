@@ -17,9 +17,10 @@ fn close(x: f64, y: f64, rtol: f64, atol: f64) -> bool {
     x == y || (x - y).abs() <= atol + rtol * x.abs().max(y.abs()) || (x.is_nan() && y.is_nan())
 }
 
-/// Fields that measure the machine, not the simulation.
+/// Fields that measure the machine, not the simulation (and the verdicts, which a `matches`
+/// expectation writes after comparing).
 const VOLATILE: &[&str] =
-    &["wall_time_s", "step_loop_s", "startup_s", "particle_steps_per_s", "wall_s", "threads", "file"];
+    &["wall_time_s", "step_loop_s", "startup_s", "particle_steps_per_s", "wall_s", "threads", "file", "expectations"];
 
 fn compare_json(a: &Path, b: &Path, rtol: f64, atol: f64, limit: usize) -> Result<Vec<String>, String> {
     let read = |p: &Path| -> Result<serde_json::Value, String> {

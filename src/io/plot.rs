@@ -134,7 +134,8 @@ pub fn profiles(
     root.present().map_err(|e| e.to_string())
 }
 
-/// A log-log (or log-y) line chart of `(x, y)` points, one series per entry.
+/// A log-log (or log-y) line chart of `(x, y)` points, one series per entry; a y range of less than
+/// a decade is drawn linear.
 pub fn loglog(
     path: &Path,
     title: &str,
@@ -248,7 +249,11 @@ fn loglog_on<DB: DrawingBackend>(
     if yhi <= ylo {
         yhi = ylo * 2.0;
     }
-    let yr = (ylo * 0.7..yhi * 1.4).log_scale();
+    // Less than a decade on a log axis would show one tick label at most (0.08-0.14% reads as a line
+    // at 1e-3): such a range is drawn linear, with labels inside it.
+    let log_y = yhi * 1.4 / (ylo * 0.7) >= 10.0;
+    let yspan = yhi - ylo;
+    let (ylin_lo, ylin_hi) = ((ylo - 0.15 * yspan).max(0.0), yhi + 0.15 * yspan);
     let mut builder = ChartBuilder::on(root);
     builder.caption(title, ("sans-serif", 20)).margin(15).x_label_area_size(45).y_label_area_size(70);
     let xspan = xhi - xlo;
@@ -260,7 +265,7 @@ fn loglog_on<DB: DrawingBackend>(
                 .x_desc(xlabel)
                 .y_desc(ylabel)
                 .x_label_formatter(&|v| if log_x { log_tick(*v) } else { tick(*v, xspan) })
-                .y_label_formatter(&|v| log_tick(*v))
+                .y_label_formatter(&|v| if log_y { log_tick(*v) } else { tick(*v, yspan) })
                 .draw()
                 .map_err(|e| e.to_string())?;
             for (k, (name, s)) in series.iter().enumerate() {
@@ -276,10 +281,13 @@ fn loglog_on<DB: DrawingBackend>(
             draw_legend(&mut chart, legend.clone(), 0.8)?;
         }};
     }
-    if log_x {
-        draw!(builder.build_cartesian_2d((xlo * 0.7..xhi * 1.4).log_scale(), yr));
-    } else {
-        draw!(builder.build_cartesian_2d(xlo..xhi, yr));
+    match (log_x, log_y) {
+        (true, true) => {
+            draw!(builder.build_cartesian_2d((xlo * 0.7..xhi * 1.4).log_scale(), (ylo * 0.7..yhi * 1.4).log_scale()))
+        }
+        (true, false) => draw!(builder.build_cartesian_2d((xlo * 0.7..xhi * 1.4).log_scale(), ylin_lo..ylin_hi)),
+        (false, true) => draw!(builder.build_cartesian_2d(xlo..xhi, (ylo * 0.7..yhi * 1.4).log_scale())),
+        (false, false) => draw!(builder.build_cartesian_2d(xlo..xhi, ylin_lo..ylin_hi)),
     }
     Ok(())
 }

@@ -150,4 +150,7 @@ pub struct Report {
     pub invariants: Invariants,
     /// Files written, relative to the output folder.
     pub outputs: Vec<String>,
+    /// The `expect` block's verdicts, in its order (the outcome first).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub expectations: Vec<crate::expect::Verdict>,
 }

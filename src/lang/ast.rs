@@ -209,6 +209,102 @@ pub enum RunItem {
     },
 }
 
+/// How long a bound must hold.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Window {
+    /// `always`: at every output.
+    Always(Span),
+    /// `from T1 [to T2]`: at every output in the window.
+    From {
+        /// Start.
+        from: Expr,
+        /// End (the run's end when absent).
+        to: Option<Expr>,
+        /// The whole window.
+        span: Span,
+    },
+}
+
+/// `MEASURE CMP VALUE [WINDOW]` in an `expect` block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bound {
+    /// What is measured.
+    pub measure: Ident,
+    /// How it is compared.
+    pub cmp: Cmp,
+    /// The bound.
+    pub value: Expr,
+    /// Where it must hold (the end when absent).
+    pub window: Option<Window>,
+    /// The whole entry.
+    pub span: Span,
+}
+
+/// One entry of an `expect` block.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExpectItem {
+    /// A bound on a measure.
+    Bound(Bound),
+    /// `completes`
+    Completes(Span),
+    /// `stops_with CODE`
+    StopsWith {
+        /// The diagnostic code.
+        code: Ident,
+        /// The whole entry.
+        span: Span,
+    },
+    /// `matches "FILE" [rtol X] [atol Y]`
+    Matches {
+        /// The stored output, relative to the scenario file.
+        file: String,
+        /// Where the file name is written.
+        file_span: Span,
+        /// Relative tolerance.
+        rtol: Option<Expr>,
+        /// Absolute tolerance.
+        atol: Option<Expr>,
+        /// The whole entry.
+        span: Span,
+    },
+    /// `quick { ... }`
+    Quick {
+        /// Its entries.
+        items: Vec<QuickItem>,
+        /// The whole block.
+        span: Span,
+    },
+}
+
+/// One entry of a `quick` block.
+#[derive(Clone, Debug, PartialEq)]
+pub enum QuickItem {
+    /// `NAME = VALUE`: a `let` override.
+    Let {
+        /// The binding.
+        name: Ident,
+        /// Its quick value.
+        value: Expr,
+    },
+    /// `until 0.1 s`.
+    Setting(Setting),
+    /// A bound that replaces the full run's bounds on the same measure.
+    Bound(Bound),
+    /// A stored output of the quick run.
+    Matches {
+        /// The stored output, relative to the scenario file.
+        file: String,
+        /// Where the file name is written.
+        file_span: Span,
+        /// Relative tolerance.
+        rtol: Option<Expr>,
+        /// Absolute tolerance.
+        atol: Option<Expr>,
+        /// The whole entry.
+        span: Span,
+    },
+}
+
 /// One entry of an `output` block.
 #[derive(Clone, Debug, PartialEq)]
 pub enum OutputItem {
@@ -317,6 +413,8 @@ pub enum StatementKind {
         /// Its parameters.
         settings: Vec<Setting>,
     },
+    /// `expect { ... }`
+    Expect(Vec<ExpectItem>),
 }
 
 /// A parsed scenario: its name and its statements, includes spliced in where they stood.

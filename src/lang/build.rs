@@ -126,9 +126,79 @@ impl Builder {
                 let kind = self.ident(it.next().expect("grammar: reference kind"));
                 StatementKind::Reference { kind, settings: it.map(|s| self.setting(s)).collect() }
             }
+            Rule::expect => StatementKind::Expect(it.map(|item| self.expect_item(item)).collect()),
             other => unreachable!("grammar: unexpected statement rule {other:?}"),
         };
         Statement { kind, span }
+    }
+
+    fn expect_item(&self, item: Pair<'_, Rule>) -> ExpectItem {
+        let span = self.span(&item);
+        match item.as_rule() {
+            Rule::completes => ExpectItem::Completes(span),
+            Rule::stops_with => {
+                let code = inner(item).next().expect("grammar: stops_with code");
+                ExpectItem::StopsWith { code: Ident { name: code.as_str().to_string(), span: self.span(&code) }, span }
+            }
+            Rule::matches => {
+                let (mut file, mut rtol, mut atol) = (None, None, None);
+                for p in item.into_inner() {
+                    match p.as_rule() {
+                        Rule::string => {
+                            let text = inner(p.clone()).next().map_or("", |s| s.as_str()).to_string();
+                            file = Some((text, self.span(&p)));
+                        }
+                        Rule::expr if item_prefix(&p) == "rtol" => rtol = Some(self.expr(p)),
+                        Rule::expr => atol = Some(self.expr(p)),
+                        _ => {}
+                    }
+                }
+                let (file, file_span) = file.expect("grammar: matches file");
+                ExpectItem::Matches { file, file_span, rtol, atol, span }
+            }
+            Rule::quick => ExpectItem::Quick {
+                items: inner(item)
+                    .map(|q| match q.as_rule() {
+                        Rule::quick_let => {
+                            let mut it = inner(q);
+                            let name = self.ident(it.next().expect("grammar: quick name"));
+                            QuickItem::Let { name, value: self.expr(it.next().expect("grammar: quick value")) }
+                        }
+                        Rule::setting => QuickItem::Setting(self.setting(q)),
+                        other => match self.expect_item(q) {
+                            ExpectItem::Bound(b) => QuickItem::Bound(b),
+                            ExpectItem::Matches { file, file_span, rtol, atol, span } => {
+                                QuickItem::Matches { file, file_span, rtol, atol, span }
+                            }
+                            _ => unreachable!("grammar: unexpected quick item {other:?}"),
+                        },
+                    })
+                    .collect(),
+                span,
+            },
+            Rule::bound => {
+                let mut it = inner(item);
+                let m = it.next().expect("grammar: bound measure");
+                let measure = Ident { name: m.as_str().to_string(), span: self.span(&m) };
+                let cmp = match it.next().map(|c| c.as_str().to_string()).as_deref() {
+                    Some("<") => Cmp::Lt,
+                    Some("<=") => Cmp::Le,
+                    Some(">") => Cmp::Gt,
+                    _ => Cmp::Ge,
+                };
+                let value = self.expr(it.next().expect("grammar: bound value"));
+                let window = it.next().map(|w| {
+                    let wspan = self.span(&w);
+                    let mut e = inner(w).map(|x| self.expr(x));
+                    match e.next() {
+                        None => Window::Always(wspan),
+                        Some(from) => Window::From { from, to: e.next(), span: wspan },
+                    }
+                });
+                ExpectItem::Bound(Bound { measure, cmp, value, window, span })
+            }
+            other => unreachable!("grammar: unexpected expect item {other:?}"),
+        }
     }
 
     fn region_items<'i>(&self, it: impl Iterator<Item = Pair<'i, Rule>>) -> Vec<WallItem> {
@@ -348,6 +418,15 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::kw_everywhere
             | Rule::kw_union
             | Rule::kw_difference
+            | Rule::kw_expect
+            | Rule::kw_always
+            | Rule::kw_from
+            | Rule::kw_completes
+            | Rule::kw_stops_with
+            | Rule::kw_matches
+            | Rule::kw_rtol
+            | Rule::kw_atol
+            | Rule::kw_quick
     )
 }
 

@@ -72,7 +72,12 @@ catalogue! {
     LowBackgroundPressure => "sdpd::check::low_background_pressure", "Warning: the background pressure is below the interface stress of a surface tension.";
     NarrowFreeSurfaceKernel => "sdpd::check::narrow_free_surface_kernel", "Warning: surface tension on a free surface with a kernel too narrow to keep a finely resolved drop stable.";
     ReferenceMismatch => "sdpd::check::reference_mismatch", "Warning: a reference's parameter differs from the scene's own.";
+    UnknownCode => "sdpd::check::unknown_code", "`stops_with` names a code no diagnostic has.";
+    ExpectUnavailable => "sdpd::check::expect_unavailable", "An `expect` bound on a measure the scene does not take (no reference, no thermal block, no surface tension).";
+    BadWindow => "sdpd::check::bad_window", "An `expect` window that holds no output, or on a measure taken only at the end.";
+    BadMatches => "sdpd::check::bad_matches", "`matches` names a file that is not a snapshot file or report, or snapshots the run does not write.";
     OptionAgainstRule => "sdpd::lower::option_against_rule", "Warning: a long-run option is turned off where the lowering's rule would turn it on.";
+    SplittingWouldSave => "sdpd::lower::splitting_would_save", "Warning: the explicit viscous limit binds far below the others; the splitting integrator would save most of the steps.";
     NoFluid => "sdpd::lower::no_fluid", "No fluid particle is left: walls cover all fluid, or nothing is filled.";
     EmptyFill => "sdpd::lower::empty_fill", "Warning: a fill places no particle (overridden, carved out or too small).";
     PeriodicMismatch => "sdpd::lower::periodic_mismatch", "A periodic length is not a whole number of spacings.";
@@ -89,6 +94,7 @@ catalogue! {
     MomentumDrift => "sdpd::run::momentum_drift", "Total momentum drifted in a closed periodic scene.";
     ImplicitUnconverged => "sdpd::run::implicit_unconverged", "The implicit viscous step's iteration stopped short of its tolerance.";
     OutputFailed => "sdpd::run::output_failed", "An output file could not be written.";
+    ExpectationFailed => "sdpd::run::expectation_failed", "The run does not show what its `expect` block states.";
 }
 
 /// Error or warning.

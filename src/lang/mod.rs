@@ -5,6 +5,7 @@ pub mod ast;
 mod build;
 pub mod check;
 pub mod diagnostics;
+pub mod expect;
 pub mod grammar;
 pub mod parse;
 pub mod scene;

@@ -287,7 +287,17 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         | Rule::thermal
         | Rule::run
         | Rule::output
-        | Rule::reference => "a statement (let, space, particles, phase, fill, wall, body_force, surface_tension, thermal, run, output, reference)",
+        | Rule::reference
+        | Rule::expect => "a statement (let, space, particles, phase, fill, wall, body_force, surface_tension, thermal, run, output, reference, expect)",
+        Rule::bound => "a bound (`error < 0.5 %`)",
+        Rule::measure => "a measure such as `error`",
+        Rule::window => "`always` or `from TIME`",
+        Rule::completes => "`completes`",
+        Rule::stops_with => "`stops_with CODE`",
+        Rule::code => "a diagnostic code such as `sdpd::run::non_finite`",
+        Rule::matches => "`matches \"FILE\"`",
+        Rule::quick => "`quick { ... }`",
+        Rule::quick_let => "`NAME = VALUE`",
         Rule::dimension => "`2d` or `3d`",
         Rule::periodic => "`periodic`",
         Rule::eos => "`eos`",

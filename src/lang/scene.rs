@@ -453,6 +453,8 @@ pub struct Scene {
     pub output: Output,
     /// References.
     pub references: Vec<Reference>,
+    /// What the run must show.
+    pub expect: Option<super::expect::Expect>,
     /// The texts the origins point into.
     pub sources: Arc<Sources>,
 }

@@ -129,6 +129,8 @@ pub struct Lowered<V: Vector> {
     pub output: Output,
     /// References.
     pub references: Vec<Reference>,
+    /// What the run must show.
+    pub expect: Option<crate::lang::expect::Expect>,
     /// The texts the origins point into.
     pub sources: Arc<Sources>,
 }
@@ -388,6 +390,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             );
         }
     }
+    diags.extend(timestep::rule_splitting_would_save(scene, &time_step));
     if diags.iter().any(Diagnostic::is_error) {
         return Err(diags);
     }
@@ -450,6 +453,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         run: scene.run.clone(),
         output: scene.output.clone(),
         references: scene.references.clone(),
+        expect: scene.expect.clone(),
         sources: scene.sources.clone(),
     };
     Ok((lowered, diags))

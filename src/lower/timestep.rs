@@ -111,3 +111,49 @@ pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
     };
     TimeStepPlan { limits, binding, stable, dt, fixed, origin, v_max, viscous_binds }
 }
+
+/// Where Verlet's viscous limit binds this far below the next limit, the splitting integrator
+/// (docs/validation.md §9c) saves most of the steps.
+pub const SPLITTING_RATIO: f64 = 20.0;
+/// ... and only runs this long are worth a warning.
+pub const SPLITTING_STEPS: f64 = 1e6;
+
+/// A warning when the explicit viscous limit makes a Verlet run take more than
+/// [`SPLITTING_STEPS`] steps at [`SPLITTING_RATIO`] or more times below the next limit: it names
+/// the splitting integrator and the steps it would take (a very viscous drop: millions of steps
+/// without a word otherwise).
+pub fn rule_splitting_would_save(scene: &Scene, plan: &TimeStepPlan) -> Option<crate::lang::diagnostics::Diagnostic> {
+    use crate::lang::diagnostics::{Code, Diagnostic};
+    if plan.fixed || !plan.viscous_binds || plan.binding != Limit::Viscous {
+        return None;
+    }
+    let (next, other) = plan
+        .limits
+        .iter()
+        .filter(|(l, _)| *l != Limit::Viscous)
+        .fold((Limit::Acoustic, f64::INFINITY), |acc, &(l, v)| if v < acc.1 { (l, v) } else { acc });
+    let steps = scene.run.until / plan.stable;
+    if other / plan.stable < SPLITTING_RATIO || steps < SPLITTING_STEPS {
+        return None;
+    }
+    let saved = scene.run.until / other;
+    Some(
+        Diagnostic::warning(
+            Code::SplittingWouldSave,
+            scene.run.origin,
+            format!(
+                "the explicit viscous limit {:.3e} s binds, {:.0}× below the {} limit: about {:.2e} Verlet steps",
+                plan.stable,
+                other / plan.stable,
+                next.name(),
+                steps
+            ),
+            "this run",
+        )
+        .with_help(format!(
+            "add `integrator splitting` to `run`: it takes the viscous friction implicitly and steps at the {} limit, about {:.2e} steps to the same steady state (transients keep Verlet's accuracy up to about 20× the viscous limit)",
+            next.name(),
+            saved
+        )),
+    )
+}

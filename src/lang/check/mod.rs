@@ -3,6 +3,7 @@
 //! check fails once, with all of them.
 
 mod eval;
+mod expect;
 
 use crate::geometry::{Aabb, Shape};
 use crate::lang::ast::*;
@@ -547,8 +548,13 @@ impl Cx {
             run,
             output,
             references,
+            expect: None,
             sources,
         };
+        let sources = scene.sources.clone();
+        let expect = self.expect(sts, &scene, &sources);
+        let mut scene = scene;
+        scene.expect = expect;
         self.physics_rules(&scene);
         Some(scene)
     }

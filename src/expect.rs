@@ -1,0 +1,209 @@
+//! Evaluates a scene's `expect` block against its run: each bound on the report's figures (at the
+//! end, or at every output of its window), the run's outcome, and the stored outputs it must
+//! match. One [`Verdict`] per entry, in the report and on the command line.
+
+use crate::io::report::{ErrorPoint, ProfileIntegral, Report};
+use crate::lang::expect::{Bound, Expect, Measure, When};
+use crate::solver::measure::DropShape;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The outcome of one expectation.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Verdict {
+    /// The entry as written (`error < 0.5 % from 0.2 s`, `completes`, `matches "..."`).
+    pub expectation: String,
+    /// Whether the run shows it.
+    pub passed: bool,
+    /// The deciding value (the worst over a window), SI.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured: Option<f64>,
+    /// When it was measured, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at: Option<f64>,
+    /// What was found, in the bound's unit, or why it could not be decided.
+    pub found: String,
+    /// Not evaluated in this run (a window past the end of a quick run).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub skipped: bool,
+}
+
+impl Verdict {
+    /// `ok`/`FAILED`/`skipped` and the finding, for a line of output.
+    pub fn line(&self) -> String {
+        let status = match (self.skipped, self.passed) {
+            (true, _) => "skipped",
+            (false, true) => "ok",
+            (false, false) => "FAILED",
+        };
+        format!("{}: {status} ({})", self.expectation, self.found)
+    }
+}
+
+/// Every expectation of `e` for a run that wrote `report` (and its outputs in `out`); `quick`:
+/// the quick run's bounds and stored outputs.
+pub fn evaluate(e: &Expect, report: &Report, out: &Path, quick: bool) -> Vec<Verdict> {
+    let mut v = vec![outcome(e, report)];
+    for b in e.bounds(quick) {
+        v.push(bound(b, report, quick));
+    }
+    for m in e.matches(quick) {
+        let ours = out.join(m.output());
+        let text = format!("matches \"{}\"", m.written);
+        let verdict = |passed: bool, found: String| Verdict {
+            expectation: text.clone(),
+            passed,
+            measured: None,
+            at: None,
+            found,
+            skipped: false,
+        };
+        v.push(if !m.path.exists() {
+            verdict(false, format!("{} is not stored yet: `sdpd test --bless` stores this run's", m.path.display()))
+        } else {
+            match crate::io::compare::compare(&ours, &m.path, m.rtol, m.atol, 3) {
+                Ok(d) if d.is_empty() => verdict(true, format!("rtol {}, atol {}", m.rtol, m.atol)),
+                Ok(d) => verdict(false, d.join("; ")),
+                Err(err) => verdict(false, err),
+            }
+        });
+    }
+    v
+}
+
+fn outcome(e: &Expect, r: &Report) -> Verdict {
+    let found = match (&r.failure_code, r.status.as_str()) {
+        (Some(c), _) => format!("stopped with {c} at t = {:.4e} s", r.simulated_time),
+        (None, s) => format!("{s} at t = {:.4e} s", r.simulated_time),
+    };
+    let (expectation, passed) = match &e.stops_with {
+        Some((code, _)) => (format!("stops_with {code}"), r.failure_code.as_deref() == Some(code.as_str())),
+        None => ("completes".to_string(), r.status == "completed"),
+    };
+    Verdict { expectation, passed, measured: None, at: Some(r.simulated_time), found, skipped: false }
+}
+
+/// A measure's value at every output, as `(t, value)`, from what the run records.
+pub(crate) fn series(
+    m: Measure,
+    errors: &[ErrorPoint],
+    interface: &[DropShape],
+    integrals: &[ProfileIntegral],
+) -> Vec<(f64, f64)> {
+    let drop = |f: fn(&DropShape) -> f64| interface.iter().map(|s| (s.t, f(s))).collect();
+    match m {
+        Measure::Error => errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect(),
+        Measure::MaxError => errors.iter().map(|e| (e.t, e.max_rel)).collect(),
+        Measure::LaplaceRatio => drop(|s| s.laplace_ratio),
+        Measure::Deformation => drop(|s| s.deformation),
+        Measure::RadiusSpread => drop(|s| s.radius_spread),
+        Measure::SpuriousSpeed => drop(|s| s.spurious_speed),
+        Measure::Drops => drop(|s| s.components as f64),
+        Measure::FluxMismatch => flux_mismatch(integrals),
+        _ => Vec::new(),
+    }
+}
+
+/// At each output time with two or more velocity profiles: the largest relative difference of a
+/// profile's integral (a section flux) from their mean.
+fn flux_mismatch(integrals: &[ProfileIntegral]) -> Vec<(f64, f64)> {
+    let integrals: Vec<&ProfileIntegral> = integrals.iter().filter(|p| p.profile.starts_with("profile_u.")).collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < integrals.len() {
+        let t = integrals[i].t;
+        let j = i + integrals[i..].iter().take_while(|p| p.t == t).count();
+        let group = &integrals[i..j];
+        if group.len() >= 2 {
+            let mean = group.iter().map(|p| p.integral).sum::<f64>() / group.len() as f64;
+            let worst = group.iter().map(|p| (p.integral - mean).abs()).fold(0.0, f64::max);
+            out.push((t, if mean != 0.0 { worst / mean.abs() } else { f64::NAN }));
+        }
+        i = j;
+    }
+    out
+}
+
+fn at_end(m: Measure, r: &Report) -> Option<f64> {
+    let inv = &r.invariants;
+    let thermal = r.thermal.as_ref();
+    match m {
+        Measure::Error => r.final_error.as_ref().and_then(|e| e.l2_rel),
+        Measure::MassChange => Some(inv.mass_change.abs()),
+        Measure::Momentum => Some(inv.momentum.iter().map(|p| p * p).sum::<f64>().sqrt()),
+        Measure::MaxDensityError => Some(inv.max_density_error),
+        Measure::KineticEnergy => Some(inv.kinetic_energy),
+        Measure::EnergyDrift => r.energy_drift,
+        Measure::TKinRatio => thermal.map(|t| t.t_kin_ratio),
+        Measure::ExcessKurtosis => thermal.map(|t| t.excess_kurtosis.iter().map(|k| k.abs()).fold(0.0, f64::max)),
+        Measure::DensityVarianceRatio => thermal.map(|t| t.density_variance_ratio),
+        Measure::Steps => Some(r.steps as f64),
+        Measure::SimulatedTime => Some(r.simulated_time),
+        _ => series(m, &r.errors, &r.interface, &r.profile_integrals).last().map(|p| p.1),
+    }
+}
+
+/// The bound's value in its own unit.
+fn show(b: &Bound, v: f64) -> String {
+    let (factor, unit) = &b.shown;
+    if unit.is_empty() {
+        format!("{v:.4e}")
+    } else {
+        format!("{:.4} {unit}", v / factor)
+    }
+}
+
+/// The worst point of `points` for `b` (NaN first: it never holds).
+pub(crate) fn worst(b: &Bound, points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    points.iter().copied().fold(None, |w: Option<(f64, f64)>, p| match w {
+        Some(w) if w.1.is_nan() => Some(w),
+        _ if p.1.is_nan() => Some(p),
+        None => Some(p),
+        Some(w) => Some(if (b.above && p.1 < w.1) || (!b.above && p.1 > w.1) { p } else { w }),
+    })
+}
+
+fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
+    let mut v = Verdict {
+        expectation: b.text.clone(),
+        passed: false,
+        measured: None,
+        at: None,
+        found: String::new(),
+        skipped: false,
+    };
+    match b.when {
+        When::End => match at_end(b.measure, r) {
+            Some(x) => {
+                v.measured = Some(x);
+                v.at = Some(r.simulated_time);
+                v.passed = b.holds(x);
+                v.found = format!("{} at the end", show(b, x));
+            }
+            None => v.found = "not measured in this run".into(),
+        },
+        When::Window { from, to } => {
+            let eps = 1e-9 * r.simulated_time.max(1e-300);
+            let points: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.profile_integrals)
+                .into_iter()
+                .filter(|p| p.0 >= from - eps && p.0 <= to + eps)
+                .collect();
+            match worst(b, &points) {
+                Some((t, x)) => {
+                    v.measured = Some(x);
+                    v.at = Some(t);
+                    v.passed = b.holds(x);
+                    let which = if b.above { "smallest" } else { "largest" };
+                    v.found = format!("{which} {} at t = {t:.4e} s, over {} outputs", show(b, x), points.len());
+                }
+                None if quick && from > r.simulated_time => {
+                    v.skipped = true;
+                    v.passed = true;
+                    v.found = format!("the quick run ends at t = {:.4e} s, before the window", r.simulated_time);
+                }
+                None => v.found = "no output in the window".into(),
+            }
+        }
+    }
+    v
+}

@@ -1,0 +1,95 @@
+//! The outputs of a run, one file each, and the order the run calls them in.
+
+mod drop_shape;
+mod energy;
+mod error_plot;
+mod expectations;
+mod pictures;
+mod probes;
+mod profiles;
+mod progress;
+mod reference_error;
+mod snapshots;
+mod thermometer;
+
+use super::observer::Observer;
+use super::record::Record;
+use super::RunOptions;
+use crate::lang::diagnostics::Diagnostic;
+use crate::lower::{Lowered, Plot};
+use crate::math::Vector;
+use crate::physics::reference::{peak_speed, ReferenceKind};
+use crate::solver::Simulation;
+
+/// The observers a scene's `output` block, references and schedule ask for, in the order they
+/// run at each output: the files, then the measures (each may set the error shown), then the
+/// progress line, then what is drawn only at the end.
+pub(crate) fn build<V: Vector>(
+    l: &Lowered<V>,
+    sim: &Simulation<V>,
+    opts: &RunOptions,
+    until: f64,
+    record: &mut Record,
+) -> Result<Vec<Box<dyn Observer<V>>>, Diagnostic> {
+    let mut list: Vec<Box<dyn Observer<V>>> = Vec::new();
+    #[cfg(not(feature = "hdf5"))]
+    if l.output.snapshot && opts.snapshots {
+        eprintln!("warning: this sdpd was built without the `hdf5` feature: `snapshot hdf5` writes nothing");
+    }
+    #[cfg(feature = "hdf5")]
+    if l.output.snapshot && opts.snapshots {
+        let names = l.phases.iter().map(|p| p.name.clone()).collect();
+        list.push(Box::new(snapshots::Snapshots::new(names, &mut record.outputs)));
+    }
+    if let Some(by) = l.output.plots.iter().find_map(|p| match p {
+        Plot::Particles(by) => Some(*by),
+        _ => None,
+    }) {
+        list.push(Box::new(pictures::Particles::new(l, &opts.out, by)?));
+    }
+    if l.output.plots.contains(&Plot::Energy) {
+        list.push(Box::new(energy::Energy));
+    }
+    let flow = l.references.iter().find(|r| peak_speed(&r.kind).is_some()).map(|r| r.kind.clone());
+    let equipartition = l.references.iter().find_map(|r| match r.kind {
+        ReferenceKind::Equipartition { temperature } => Some(temperature),
+        _ => None,
+    });
+    let thermometer = l.schedule.dissipative_step().and_then(|d| d.bath).map(|bath| {
+        thermometer::Thermometer::new(sim, equipartition.unwrap_or(bath.temperature), until, equipartition.is_some())
+    });
+    if let Some(kind) = flow.clone() {
+        // A noisy flow is compared averaged over time, after the thermometer's warm-up.
+        list.push(Box::new(reference_error::ReferenceError::new(sim, kind, thermometer.as_ref().map(|t| t.warmup()))));
+    }
+    if let Some(t) = thermometer {
+        list.push(Box::new(t));
+    }
+    let laplace = l.references.iter().find_map(|r| match r.kind {
+        ReferenceKind::Laplace { radius, surface_tension } => Some((radius, surface_tension)),
+        _ => None,
+    });
+    if !l.surface_tension.is_empty() {
+        list.push(Box::new(drop_shape::DropShape { laplace }));
+    }
+    if !l.output.profiles.is_empty() {
+        list.push(Box::new(profiles::Profiles::new(l, flow)));
+    }
+    if !l.output.probes.is_empty() {
+        let mut period = [0.0; 3];
+        for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
+            if l.periodic[a] {
+                *p = l.domain_max.get(a) - l.domain_min.get(a);
+            }
+        }
+        list.push(Box::new(probes::Probes::new(l.output.probes.len(), period)));
+    }
+    if let Some(e) = &l.expect {
+        list.push(Box::new(expectations::Expectations::new(e.bounds(opts.quick))));
+    }
+    if opts.progress {
+        list.push(Box::new(progress::Progress::new(until)));
+    }
+    list.push(Box::new(error_plot::ErrorPlot { laplace: laplace.is_some() }));
+    Ok(list)
+}

@@ -1,0 +1,52 @@
+//! The flow's error against its exact solution at every output: the instantaneous profile, or,
+//! with thermal noise, the rows' time average (see [`measure::AveragedProfileError`]).
+
+use crate::io::Snapshot;
+use crate::lang::diagnostics::Diagnostic;
+use crate::math::Vector;
+use crate::physics::reference::{peak_speed, ReferenceKind};
+use crate::run::observer::{decode, encode, Ctx, Observer};
+use crate::run::record::Record;
+use crate::solver::{measure, Simulation};
+
+/// The error against a reference flow.
+pub(crate) struct ReferenceError {
+    kind: ReferenceKind,
+    averaged: Option<measure::AveragedProfileError>,
+}
+
+impl ReferenceError {
+    /// Against `kind`; averaged over time from `average_from` (s) where the flow is noisy.
+    pub(crate) fn new<V: Vector>(sim: &Simulation<V>, kind: ReferenceKind, average_from: Option<f64>) -> Self {
+        ReferenceError { kind, averaged: average_from.map(|from| measure::AveragedProfileError::new(sim, from)) }
+    }
+}
+
+impl<V: Vector> Observer<V> for ReferenceError {
+    fn on_step(&mut self, sim: &Simulation<V>, _record: &Record, _stepping_s: f64) {
+        if let Some(a) = self.averaged.as_mut() {
+            a.sample(sim, &self.kind);
+        }
+    }
+
+    fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
+        let err = match &self.averaged {
+            // With noise, the rows' time average against the exact flow, once there is one.
+            Some(a) => peak_speed(&self.kind).and_then(|p| a.error(sim.time, p)),
+            None => measure::profile_error(sim, &self.kind),
+        };
+        if let Some(e) = err {
+            cx.record.push_error(e, "not measurable (no fluid near the profile)");
+        }
+        Ok(())
+    }
+
+    fn save(&self) -> Result<Vec<u8>, String> {
+        encode(&self.averaged)
+    }
+
+    fn restore(&mut self, bytes: &[u8]) -> Result<(), String> {
+        self.averaged = decode(bytes)?;
+        Ok(())
+    }
+}
