@@ -144,12 +144,14 @@ fn at_end(m: Measure, r: &Report) -> Option<f64> {
 }
 
 /// The bound's value in its own unit.
-fn show(b: &Bound, v: f64) -> String {
+pub(crate) fn show(b: &Bound, v: f64) -> String {
     let (factor, unit) = &b.shown;
+    let x = v / factor;
+    let number = if x == 0.0 || (1e-3..1e4).contains(&x.abs()) { format!("{x:.4}") } else { format!("{x:.4e}") };
     if unit.is_empty() {
-        format!("{v:.4e}")
+        number
     } else {
-        format!("{:.4} {unit}", v / factor)
+        format!("{number} {unit}")
     }
 }
 

@@ -199,7 +199,7 @@ impl Cx {
             value,
             when,
             text: sources.slice(b.span).split_whitespace().collect::<Vec<_>>().join(" "),
-            shown: shown(&b.value, value, sources),
+            shown: shown(&b.value, value, want, sources),
             origin: b.span,
         })
     }
@@ -385,13 +385,13 @@ fn unavailable(m: Measure, scene: &Scene) -> Option<String> {
     }
 }
 
-/// The unit a bound is written in: `(SI per unit, symbol)`.
-fn shown(e: &Expr, si: f64, sources: &Sources) -> (f64, String) {
+/// The unit a bound is written in: `(SI per unit, symbol)`; SI for an expression.
+fn shown(e: &Expr, si: f64, dim: Dim, sources: &Sources) -> (f64, String) {
     if let ExprKind::Number { value, unit } = &e.kind {
         if let (Some(first), Some(last), true) = (unit.first(), unit.last(), *value != 0.0) {
             let text = sources.slice(Span::new(first.span.file, first.span.start as usize, last.span.end as usize));
             return (si / value, text.trim().to_string());
         }
     }
-    (1.0, String::new())
+    (1.0, if dim.is_none() { String::new() } else { dim.base_units() })
 }

@@ -2,6 +2,7 @@
 //! one says so on stderr at once (the verdicts themselves are taken at the end, from the report).
 
 use crate::expect::{series, worst};
+
 use crate::io::Snapshot;
 use crate::lang::diagnostics::Diagnostic;
 use crate::lang::expect::{Bound, When};
@@ -41,9 +42,7 @@ impl<V: Vector> Observer<V> for Expectations {
                 .collect();
             if let Some((t, v)) = worst(b, &now).filter(|p| !b.holds(p.1)) {
                 *told = true;
-                let (factor, unit) = &b.shown;
-                let shown = if unit.is_empty() { format!("{v:.4e}") } else { format!("{:.4} {unit}", v / factor) };
-                eprintln!("expect: `{}` fails at t = {t:.4e} s ({shown})", b.text);
+                eprintln!("expect: `{}` fails at t = {t:.4e} s ({})", b.text, crate::expect::show(b, v));
             }
         }
         Ok(())

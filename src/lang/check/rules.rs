@@ -1,0 +1,297 @@
+//! The checker's cross-field rules: warnings (and the supersonic wall's error) that need the whole
+//! scene, one function each with its threshold and where it was measured. `physics_rules` runs
+//! them after the blocks are checked.
+
+use super::{fmt_si, Cx};
+use crate::lang::diagnostics::{Code, Diagnostic};
+use crate::lang::scene::*;
+use crate::lang::units::Dim;
+
+impl Cx {
+    /// Every rule, in the order their diagnostics are listed.
+    pub(super) fn physics_rules(&mut self, scene: &Scene) {
+        self.rule_supersonic_wall(scene);
+        self.rule_low_sound_speed(scene);
+        self.rule_low_background_pressure(scene);
+        self.rule_interface_compression(scene);
+        self.rule_free_surface_kernel(scene);
+        if let Some(t) = &scene.thermal {
+            self.rule_thermal_density(scene, t);
+        }
+        self.rule_plots(scene);
+        self.rule_reference_mismatch(scene);
+    }
+
+    /// A wall faster than sound drives a shock through a model that is only weakly compressible:
+    /// an error, not a warning.
+    fn rule_supersonic_wall(&mut self, scene: &Scene) {
+        for w in &scene.walls {
+            let speed = w.velocity.length();
+            if let Some(p) = scene.phases.iter().find(|p| speed > p.eos.sound_speed * (1.0 + 1e-9)) {
+                self.err(
+                    Diagnostic::error(
+                        Code::SupersonicWall,
+                        w.origin,
+                        format!(
+                            "wall `{}` moves at {}, faster than phase `{}`'s sound speed {} (Mach {:.2})",
+                            w.name,
+                            fmt_si(speed, Dim::VELOCITY),
+                            p.name,
+                            fmt_si(p.eos.sound_speed, Dim::VELOCITY),
+                            speed / p.eos.sound_speed
+                        ),
+                        "this wall",
+                    )
+                    .with_label(p.eos_origin, "this equation of state")
+                    .with_help(format!(
+                        "weakly compressible flow needs the sound speed at ten times the fastest speed: raise `sound_speed` to at least {}",
+                        fmt_si(10.0 * speed, Dim::VELOCITY)
+                    )),
+                );
+            }
+        }
+    }
+
+    /// Weak compressibility: the sound speed at ten times the fastest speed the scene names (walls,
+    /// references' peak speeds), so that the density varies by less than 1%.
+    fn rule_low_sound_speed(&mut self, scene: &Scene) {
+        let mut v_ref: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+        for r in &scene.references {
+            v_ref = v_ref.max(r.kind.peak_speed().unwrap_or(0.0));
+        }
+        for p in &scene.phases {
+            if v_ref > 0.0 && p.eos.sound_speed < 10.0 * v_ref * (1.0 - 1e-9) {
+                self.err(
+                    Diagnostic::warning(
+                        Code::LowSoundSpeed,
+                        p.eos_origin,
+                        format!(
+                            "phase `{}`: sound speed {} is below ten times the flow speed {} (Mach {:.2})",
+                            p.name,
+                            fmt_si(p.eos.sound_speed, Dim::VELOCITY),
+                            fmt_si(v_ref, Dim::VELOCITY),
+                            v_ref / p.eos.sound_speed
+                        ),
+                        "this equation of state",
+                    )
+                    .with_help(format!(
+                        "density will vary by more than 1%; raise `sound_speed` to at least {} for weak compressibility",
+                        fmt_si(10.0 * v_ref, Dim::VELOCITY)
+                    )),
+                );
+            }
+        }
+    }
+
+    /// Between two phases the interface stress has an isotropic part that the pressure balances
+    /// inside the interface layer: about (1 - 1/d) α |∇C| with |∇C| up to 1/(2h). Below that
+    /// background pressure the layer is in tension and breaks up (the tensile instability; the
+    /// square drop at 200 Pa decays to 0.59 of its jump at W/128, docs/validation.md §4).
+    fn rule_low_background_pressure(&mut self, scene: &Scene) {
+        let h = scene.particles.h();
+        let d = scene.dim() as f64;
+        for st in &scene.surface_tension {
+            let Some(b) = st.b else { continue };
+            let need = (1.0 - 1.0 / d) * st.alpha / (2.0 * h);
+            for &k in &[st.a, b] {
+                let p = &scene.phases[k];
+                if st.alpha > 0.0 && p.eos.background_pressure < need * (1.0 - 1e-9) {
+                    self.err(
+                        Diagnostic::warning(
+                            Code::LowBackgroundPressure,
+                            p.eos_origin,
+                            format!(
+                                "phase `{}`: background pressure {} is below the interface stress {} of its surface tension",
+                                p.name,
+                                fmt_si(p.eos.background_pressure, Dim::PRESSURE),
+                                fmt_si(need, Dim::PRESSURE)
+                            ),
+                            "this equation of state",
+                        )
+                        .with_help(format!(
+                            "the interface layer would need a negative pressure and break up; set `background_pressure` to at least {} (a few times that, not far more: the pressure term's error grows with it)",
+                            fmt_si(need, Dim::PRESSURE)
+                        )),
+                    );
+                }
+            }
+        }
+    }
+
+    /// The interface stress α/h against the bulk modulus ρ0 c²: beyond it the interface compresses
+    /// the fluid out of the weakly compressible range (the strong-surface-tension scene at 250%
+    /// stops within ten steps; the seed's oil drops at 67% stay within 0.2%).
+    fn rule_interface_compression(&mut self, scene: &Scene) {
+        let h = scene.particles.h();
+        for st in &scene.surface_tension {
+            for k in std::iter::once(st.a).chain(st.b) {
+                let p = &scene.phases[k];
+                let bulk = p.density * p.eos.sound_speed * p.eos.sound_speed;
+                let stress = st.alpha / h;
+                if stress > bulk {
+                    let c = (10.0 * st.alpha / (p.density * h)).sqrt();
+                    self.err(
+                        Diagnostic::warning(
+                            Code::LowSoundSpeed,
+                            p.eos_origin,
+                            format!(
+                                "phase `{}`: the interface stress α/h = {} of its surface tension is {:.0}% of ρ0 c² = {}",
+                                p.name,
+                                fmt_si(stress, Dim::PRESSURE),
+                                100.0 * stress / bulk,
+                                fmt_si(bulk, Dim::PRESSURE)
+                            ),
+                            "this equation of state",
+                        )
+                        .with_help(format!(
+                            "the interface will compress the fluid beyond weak compressibility; raise `sound_speed` to at least {} (c² >= 10 α / (ρ0 h)), or lower the surface tension",
+                            fmt_si(c, Dim::VELOCITY)
+                        )),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Plots the scene cannot draw as asked: the thermal plots need `thermal`, and the energy budget
+    /// of a thermal run does not close (the noise feeds the heat the friction takes).
+    fn rule_plots(&mut self, scene: &Scene) {
+        for (plot, &span) in scene.output.plots.iter().zip(&scene.output.plot_origins) {
+            let (message, help) = match (plot, scene.thermal.is_some()) {
+                (Plot::Temperature | Plot::Velocities, false) => (
+                    format!("`plot {plot}` needs thermal fluctuations: this scene has no `thermal` block"),
+                    "add `thermal { temperature 300 K   seed 1 }`, or drop the plot".to_string(),
+                ),
+                (Plot::Energy, true) => (
+                    "`plot energy` in a thermal scene: the budget does not close".to_string(),
+                    "the noise feeds the energy the friction dissipates: the dissipation column is the implicit step's net loss, noise included; `plot temperature` shows the thermal balance".to_string(),
+                ),
+                _ => continue,
+            };
+            self.err(Diagnostic::warning(Code::PlotMismatch, span, message, "this plot").with_help(help));
+        }
+    }
+
+    /// Surface tension on a free surface needs a kernel wide enough for the curvature of the
+    /// outermost particles (`KernelKind::min_free_surface_smoothing`).
+    fn rule_free_surface_kernel(&mut self, scene: &Scene) {
+        let pp = &scene.particles;
+        let least = pp.kernel.min_free_surface_smoothing();
+        if least.is_some_and(|least| pp.smoothing >= least * (1.0 - 1e-9)) {
+            return;
+        }
+        let help = match least {
+            Some(least) => format!(
+                "set `smoothing {least:.1}` or more in `particles` (1.5 for a drop cut round from the lattice, which deforms up to 1.4)"
+            ),
+            None => format!(
+                "no smoothing of this kernel was measured to hold such a drop: use `kernel quintic   smoothing {:.1}` in `particles`",
+                KernelKind::Quintic.min_free_surface_smoothing().unwrap_or(1.2)
+            ),
+        };
+        for st in scene.surface_tension.iter().filter(|st| st.b.is_none() && st.alpha > 0.0) {
+            self.err(
+                Diagnostic::warning(
+                    Code::NarrowFreeSurfaceKernel,
+                    st.origin,
+                    format!(
+                        "surface tension on the free surface of `{}` with this kernel at smoothing {:.1} (h / spacing): a drop of tens of spacings in radius misreads its curvature and breaks up",
+                        scene.phases[st.a].name,
+                        pp.smoothing
+                    ),
+                    "this surface tension",
+                )
+                .with_label(pp.origin, "this kernel")
+                .with_help(help.clone()),
+            );
+        }
+    }
+
+    /// Thermal density fluctuations per particle (`Kernel::thermal_density_deviation`): a run of
+    /// many steps samples excursions of several standard deviations, so the tolerance must leave
+    /// room for `THERMAL_DENSITY_DEVIATIONS` of them.
+    fn rule_thermal_density(&mut self, scene: &Scene, t: &crate::lang::scene::Thermal) {
+        use crate::physics::kernels::{Kernel, THERMAL_DENSITY_DEVIATIONS as N};
+        let dim = scene.dim();
+        let kernel = Kernel::new(scene.particles.kernel, scene.particles.h(), dim);
+        let depth = if dim == 2 { scene.particles.thickness } else { 1.0 };
+        let kt = crate::lower::timestep::K_B * t.temperature / depth;
+        for p in &scene.phases {
+            let bulk = p.density * p.eos.sound_speed * p.eos.sound_speed;
+            let sigma = kernel.thermal_density_deviation(scene.particles.spacing, kt, bulk);
+            let tolerance = scene.run.density_tolerance;
+            if N * sigma > tolerance {
+                let c = p.eos.sound_speed * N * sigma / tolerance;
+                self.err(
+                    Diagnostic::warning(
+                        Code::ThermalDensityFluctuations,
+                        p.eos_origin,
+                        format!(
+                            "phase `{}`: thermal density fluctuations of {:.2}% per particle reach the density tolerance {}% within seven standard deviations",
+                            p.name,
+                            100.0 * sigma,
+                            100.0 * tolerance
+                        ),
+                        "this equation of state",
+                    )
+                    .with_help(format!(
+                        "a long run will stop on a healthy fluctuation; raise `sound_speed` to at least {} (the fluctuations fall as 1/c), or set `density_tolerance` to at least {:.1} % in `run`",
+                        fmt_si(c, Dim::VELOCITY),
+                        100.0 * N * sigma
+                    )),
+                );
+            }
+        }
+    }
+
+    /// A reference whose parameters disagree with the scene's (width, force, wall speed,
+    /// viscosity) measures another flow than the one simulated.
+    fn rule_reference_mismatch(&mut self, scene: &Scene) {
+        let height = scene.space.max.y - scene.space.min.y;
+        let single = scene.phases.len() == 1;
+        for r in &scene.references {
+            let mut checks: Vec<(&str, f64, f64, Dim)> = Vec::new();
+            match r.kind {
+                ReferenceKind::Poiseuille { width, force, viscosity } => {
+                    checks.push(("width", width, height, Dim::LENGTH));
+                    checks.push(("force", force, scene.body_force.x, Dim::ACCELERATION));
+                    if single {
+                        let p = &scene.phases[0];
+                        checks.push(("viscosity", viscosity, p.viscosity / p.density, Dim::KINEMATIC_VISCOSITY));
+                    }
+                }
+                ReferenceKind::Couette { width, wall_velocity, viscosity } => {
+                    checks.push(("width", width, height, Dim::LENGTH));
+                    let top = scene
+                        .walls
+                        .iter()
+                        .map(|w| w.velocity.x)
+                        .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
+                    checks.push(("wall_velocity", wall_velocity, top, Dim::VELOCITY));
+                    if single {
+                        let p = &scene.phases[0];
+                        checks.push(("viscosity", viscosity, p.viscosity / p.density, Dim::KINEMATIC_VISCOSITY));
+                    }
+                }
+                _ => {}
+            }
+            for (key, given, scene_value, dim) in checks {
+                if (given - scene_value).abs() > 1e-9 * given.abs().max(scene_value.abs()) {
+                    self.err(
+                        Diagnostic::warning(
+                            Code::ReferenceMismatch,
+                            r.origin,
+                            format!(
+                                "the reference's `{key}` is {}, but the scene's is {}",
+                                fmt_si(given, dim),
+                                fmt_si(scene_value, dim)
+                            ),
+                            "this reference",
+                        )
+                        .with_help("the reported error would measure a different flow: make them agree (a `let` shared by both helps)"),
+                    );
+                }
+            }
+        }
+    }
+}
