@@ -115,8 +115,10 @@ fn flux_mismatch(integrals: &[ProfileIntegral]) -> Vec<(f64, f64)> {
         let j = i + integrals[i..].iter().take_while(|p| p.t == t).count();
         let group = &integrals[i..j];
         if group.len() >= 2 {
-            let mean = group.iter().map(|p| p.integral).sum::<f64>() / group.len() as f64;
-            let worst = group.iter().map(|p| (p.integral - mean).abs()).fold(0.0, f64::max);
+            // The kernel-weighted section flux where the profile has one, else the bins' integral.
+            let q = |p: &ProfileIntegral| p.flux.unwrap_or(p.integral);
+            let mean = group.iter().map(|p| q(p)).sum::<f64>() / group.len() as f64;
+            let worst = group.iter().map(|p| (q(p) - mean).abs()).fold(0.0, f64::max);
             out.push((t, if mean != 0.0 { worst / mean.abs() } else { f64::NAN }));
         }
         i = j;

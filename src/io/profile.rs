@@ -141,6 +141,67 @@ pub fn csv(series: &[Binned]) -> String {
     o
 }
 
+/// The volume flux through the section a profile samples (`profile u.x along y at X`: the plane
+/// x = X), kernel-weighted: each fluid particle's volume times its normal velocity times the
+/// kernel integrated over the section, `∫ W dA`, so that a particle counts smoothly as it crosses
+/// instead of entering and leaving a sampling slab. Per unit depth in 2D (m²/s), m³/s in 3D.
+/// `None` unless the profile is of the velocity component normal to its slab.
+pub fn section_flux(
+    s: &Snapshot,
+    spec: &Profile,
+    kernel: &crate::physics::kernels::Kernel,
+    period: [f64; 3],
+) -> Option<f64> {
+    let at = spec.at?;
+    let normal = if spec.along == 0 { 1 } else { 0 };
+    let component = match spec.quantity {
+        Quantity::Ux => 0,
+        Quantity::Uy => 1,
+        Quantity::Uz => 2,
+        _ => return None,
+    };
+    if component != normal {
+        return None;
+    }
+    let support = kernel.support();
+    let mut q = 0.0;
+    for i in 0..s.len() {
+        if s.kind[i] != 0 {
+            continue;
+        }
+        let mut d = s.pos[normal][i] - at;
+        if period[normal] > 0.0 {
+            d -= period[normal] * (d / period[normal]).round();
+        }
+        if d.abs() < support {
+            q += s.mass[i] / s.rho[i] * s.vel[normal][i] * section_weight(kernel, d.abs(), s.dim);
+        }
+    }
+    Some(q)
+}
+
+/// `∫ W(sqrt(d² + ρ²)) dA` over the plane at distance `d` from a particle: a line in 2D, a plane in
+/// 3D (Simpson's rule on 64 intervals; the kernel is smooth inside its support).
+fn section_weight(kernel: &crate::physics::kernels::Kernel, d: f64, dim: usize) -> f64 {
+    let support = kernel.support();
+    let reach = (support * support - d * d).max(0.0).sqrt();
+    const N: usize = 64;
+    let step = reach / N as f64;
+    let f = |t: f64| {
+        let w = kernel.w((d * d + t * t).sqrt());
+        if dim == 2 {
+            2.0 * w
+        } else {
+            2.0 * std::f64::consts::PI * t * w
+        }
+    };
+    let mut sum = f(0.0) + f(reach);
+    for k in 1..N {
+        sum += f(k as f64 * step) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    sum * step / 3.0
+}
+
 /// A probe's value: the kernel-weighted (Shepard) mean of a quantity over the fluid particles within
 /// the kernel support of `at`, with their number; NaN when none is near.
 pub fn probe(
@@ -177,6 +238,57 @@ pub fn probe(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A lattice moving uniformly at `u` through a section of height `H`: the kernel-weighted flux is
+    /// `u H` wherever the section lies between the particles, in 2D and 3D.
+    #[test]
+    fn the_section_flux_of_a_uniform_flow_is_its_speed_times_the_section() {
+        use crate::physics::kernels::{Kernel, KernelKind};
+        for dim in [2usize, 3] {
+            let (dx, n, u) = (1e-5, 16usize, 2e-3);
+            let mut s = Snapshot {
+                time: 0.0,
+                dim,
+                depth: 1.0,
+                pos: vec![Vec::new(); dim],
+                vel: vec![Vec::new(); dim],
+                rho: Vec::new(),
+                p: Vec::new(),
+                mass: Vec::new(),
+                id: Vec::new(),
+                kind: Vec::new(),
+                phase: Vec::new(),
+            };
+            let cells = if dim == 2 { n * n } else { n * n * n };
+            for c in 0..cells {
+                let idx = [c % n, (c / n) % n, c / (n * n)];
+                for a in 0..dim {
+                    s.pos[a].push((idx[a] as f64 + 0.5) * dx);
+                    s.vel[a].push(if a == 0 { u } else { 0.0 });
+                }
+                s.rho.push(1000.0);
+                s.p.push(0.0);
+                s.mass.push(1000.0 * dx.powi(dim as i32));
+                s.id.push(c as i32);
+                s.kind.push(0);
+                s.phase.push(0);
+            }
+            let kernel = Kernel::new(KernelKind::Quintic, dx, dim);
+            let side = n as f64 * dx;
+            let period = [side, side, side];
+            for at in [3.0 * dx, 3.5 * dx, 3.25 * dx] {
+                let spec =
+                    Profile { quantity: Quantity::Ux, along: 1, at: Some(at), bins: None, origin: Default::default() };
+                let q = section_flux(&s, &spec, &kernel, period).unwrap();
+                let exact = u * side.powi(dim as i32 - 1);
+                assert!((q / exact - 1.0).abs() < 2e-3, "{dim}D at {at:e}: {q:e} vs {exact:e}");
+            }
+            // Not a flux: the tangential component, or no section.
+            let along_x =
+                Profile { quantity: Quantity::Ux, along: 0, at: Some(0.0), bins: None, origin: Default::default() };
+            assert!(section_flux(&s, &along_x, &kernel, period).is_none());
+        }
+    }
 
     /// A bin of particles moving together at `u` with `±δ` on top: its temperature is that of the
     /// `±δ` alone.

@@ -24,6 +24,11 @@ pub struct ProfileIntegral {
     pub t: f64,
     /// `∫ mean d(axis)`.
     pub integral: f64,
+    /// The kernel-weighted volume flux through the section, for a profile of the velocity
+    /// component normal to its slab (`io::profile::section_flux`): m²/s per unit depth in 2D,
+    /// m³/s in 3D.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flux: Option<f64>,
 }
 
 /// Particle counts.

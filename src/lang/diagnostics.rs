@@ -70,6 +70,7 @@ catalogue! {
     PlotMismatch => "sdpd::check::plot_mismatch", "Warning: a plot the scene cannot draw as asked.";
     ThermalDensityFluctuations => "sdpd::check::thermal_density_fluctuations", "Warning: thermal density fluctuations reach the density tolerance.";
     LowBackgroundPressure => "sdpd::check::low_background_pressure", "Warning: the background pressure is below the interface stress of a surface tension.";
+    HighBackgroundPressure => "sdpd::check::high_background_pressure", "Warning: the background pressure is far above a drop's Laplace pressure, which its error then swamps.";
     NarrowFreeSurfaceKernel => "sdpd::check::narrow_free_surface_kernel", "Warning: surface tension on a free surface with a kernel too narrow to keep a finely resolved drop stable.";
     ReferenceMismatch => "sdpd::check::reference_mismatch", "Warning: a reference's parameter differs from the scene's own.";
     UnknownCode => "sdpd::check::unknown_code", "`stops_with` names a code no diagnostic has.";

@@ -7,6 +7,10 @@ use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::scene::*;
 use crate::lang::units::Dim;
 
+/// `p_b / (α/R)` above which a capillary scene is warned (`rule_capillary_background_pressure`):
+/// between the 8 that holds the square drop within 0.3% and the 50 that leaves it 2-5% off.
+pub const CAPILLARY_PRESSURE_RATIO: f64 = 30.0;
+
 impl Cx {
     /// Every rule, in the order their diagnostics are listed.
     pub(super) fn physics_rules(&mut self, scene: &Scene) {
@@ -14,6 +18,7 @@ impl Cx {
         self.rule_low_sound_speed(scene);
         self.rule_low_background_pressure(scene);
         self.rule_interface_compression(scene);
+        self.rule_capillary_background_pressure(scene);
         self.rule_free_surface_kernel(scene);
         if let Some(t) = &scene.thermal {
             self.rule_thermal_density(scene, t);
@@ -150,6 +155,67 @@ impl Cx {
                     );
                 }
             }
+        }
+    }
+
+    /// A background pressure far above a drop's Laplace pressure: the pressure term's zeroth-order
+    /// error grows with it, whatever the options. The square oil drop at W/32 (docs/validation.md
+    /// §4), `Δp/(α/R)` at 3 ms against `p_b / (α/R)`: 0.29% at 8, 2.3% at 50 (5.2% at worst over
+    /// the second half), 8.1% at 200, 13.8% at 400, 25% at 1600 (the linear default `c²ρ0`).
+    /// Warned above [`CAPILLARY_PRESSURE_RATIO`] where the interface matters to the flow (its
+    /// Laplace pressure at least a tenth of the driving stress; a drop carried at a capillary
+    /// number of a thousand does not care).
+    fn rule_capillary_background_pressure(&mut self, scene: &Scene) {
+        let sp = &scene.space;
+        let d = scene.dim();
+        let driving = crate::lower::schedule::driving_stress(scene);
+        for st in scene.surface_tension.iter().filter(|st| st.alpha > 0.0) {
+            let Some(b) = st.b else { continue };
+            // The drop: the smallest bounded fill of either phase that lies inside the space.
+            let radius = scene
+                .fills
+                .iter()
+                .filter(|f| f.phase == st.a || f.phase == b)
+                .filter_map(|f| {
+                    let bb = f.shape.bounds();
+                    let sides: Vec<f64> = (0..d).map(|a| bb.max[a] - bb.min[a]).collect();
+                    let inside = (0..d).all(|a| sides[a].is_finite() && sides[a] < sp.max[a] - sp.min[a]);
+                    inside.then(|| 0.5 * sides.iter().copied().fold(f64::INFINITY, f64::min))
+                })
+                .fold(f64::INFINITY, f64::min);
+            if !radius.is_finite() || radius <= 0.0 {
+                continue;
+            }
+            let laplace = (d - 1) as f64 * st.alpha / radius;
+            let (pa, pb) = (&scene.phases[st.a], &scene.phases[b]);
+            let p = if pa.eos.background_pressure >= pb.eos.background_pressure { pa } else { pb };
+            let ratio = p.eos.background_pressure / laplace;
+            if ratio <= CAPILLARY_PRESSURE_RATIO || laplace < 0.1 * driving {
+                continue;
+            }
+            let suggested = st.alpha / scene.particles.spacing;
+            self.err(
+                Diagnostic::warning(
+                    Code::HighBackgroundPressure,
+                    p.eos_origin,
+                    format!(
+                        "phase `{}`: background pressure {} is {:.0} times the Laplace pressure {} of the `{}`/`{}` drop (radius about {})",
+                        p.name,
+                        fmt_si(p.eos.background_pressure, Dim::PRESSURE),
+                        ratio,
+                        fmt_si(laplace, Dim::PRESSURE),
+                        scene.phases[st.a].name,
+                        scene.phases[b].name,
+                        fmt_si(radius, Dim::LENGTH)
+                    ),
+                    "this equation of state",
+                )
+                .with_help(format!(
+                    "the pressure term's error grows with the background pressure: a square drop measured 0.3% off its Laplace jump at 8 times, 2-5% at 50, 8% at 200 and 25% at 1600 (the linear default c²ρ0); set `background_pressure` to about α / spacing = {} (above the interface stress α/(4h), well below {} times α/R)",
+                    fmt_si(suggested, Dim::PRESSURE),
+                    CAPILLARY_PRESSURE_RATIO
+                )),
+            );
         }
     }
 

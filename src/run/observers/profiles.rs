@@ -18,6 +18,8 @@ pub(crate) struct Profiles {
     names: Vec<String>,
     series: Vec<Vec<Binned>>,
     reference: Option<ReferenceKind>,
+    /// The periodic period per axis (0: not periodic).
+    period: [f64; 3],
 }
 
 impl Profiles {
@@ -31,7 +33,13 @@ impl Profiles {
                 earlier => format!("{}_{}", bases[k], earlier + 1),
             })
             .collect();
-        Profiles { names, series: vec![Vec::new(); l.output.profiles.len()], reference }
+        let mut period = [0.0; 3];
+        for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
+            if l.periodic[a] {
+                *p = l.domain_max.get(a) - l.domain_min.get(a);
+            }
+        }
+        Profiles { names, series: vec![Vec::new(); l.output.profiles.len()], reference, period }
     }
 }
 
@@ -41,7 +49,13 @@ impl<V: Vector> Observer<V> for Profiles {
         for ((p, s), name) in l.output.profiles.iter().zip(self.series.iter_mut()).zip(&self.names) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
             let b = profile::bin(snap, p, lo, hi, l.spacing, self.reference.as_ref());
-            cx.record.integrals.push(ProfileIntegral { profile: name.clone(), t: b.time, integral: b.integral() });
+            let flux = profile::section_flux(snap, p, &l.kernel, self.period);
+            cx.record.integrals.push(ProfileIntegral {
+                profile: name.clone(),
+                t: b.time,
+                integral: b.integral(),
+                flux,
+            });
             s.push(b);
             write_file(cx.out, &format!("{name}.csv"), &profile::csv(s), p.origin)?;
         }
