@@ -262,8 +262,8 @@ mod tests {
             let cells = if dim == 2 { n * n } else { n * n * n };
             for c in 0..cells {
                 let idx = [c % n, (c / n) % n, c / (n * n)];
-                for a in 0..dim {
-                    s.pos[a].push((idx[a] as f64 + 0.5) * dx);
+                for (a, &i) in idx.iter().enumerate().take(dim) {
+                    s.pos[a].push((i as f64 + 0.5) * dx);
                     s.vel[a].push(if a == 0 { u } else { 0.0 });
                 }
                 s.rho.push(1000.0);
