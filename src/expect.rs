@@ -147,6 +147,9 @@ fn at_end(m: Measure, r: &Report) -> Option<f64> {
 
 /// The bound's value in its own unit.
 pub(crate) fn show(b: &Bound, v: f64) -> String {
+    if b.measure.is_count() && v.is_finite() {
+        return format!("{v:.0}");
+    }
     let (factor, unit) = &b.shown;
     let x = v / factor;
     let number = if x == 0.0 || (1e-3..1e4).contains(&x.abs()) { format!("{x:.4}") } else { format!("{x:.4e}") };
@@ -198,7 +201,7 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
                     v.at = Some(t);
                     v.passed = b.holds(x);
                     let which = if b.above { "smallest" } else { "largest" };
-                    v.found = format!("{which} {} at t = {t:.4e} s, over {} outputs", show(b, x), points.len());
+                    v.found = format!("{which} {} at t = {t:.4e} s, over {} output(s)", show(b, x), points.len());
                 }
                 None if quick && from > r.simulated_time => {
                     v.skipped = true;

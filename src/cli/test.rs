@@ -238,20 +238,21 @@ fn print_case(c: &Case, verbose: bool) {
 }
 
 fn markdown(cases: &[Case]) -> String {
-    let mut o = String::from("| scenario | expectation | found | |\n|---|---|---|---|\n");
+    let mut o = String::from("| scenario | expectation | found | | wall s |\n|---|---|---|---|---|\n");
     for c in cases {
         let name = c.file.display();
         if let Some(e) = &c.error {
-            o.push_str(&format!("| `{name}` | runs | {} | **error** |\n", e.replace('|', "\\|")));
+            o.push_str(&format!("| `{name}` | runs | {} | **error** | {:.1} |\n", e.replace('|', "\\|"), c.seconds));
         }
-        for v in &c.verdicts {
+        for (k, v) in c.verdicts.iter().enumerate() {
+            let wall = if k == 0 { format!("{:.1}", c.seconds) } else { String::new() };
             let status = match (v.skipped, v.passed) {
                 (true, _) => "skipped",
                 (false, true) => "ok",
                 (false, false) => "**FAILED**",
             };
             o.push_str(&format!(
-                "| `{name}` | `{}` | {} | {status} |\n",
+                "| `{name}` | `{}` | {} | {status} | {wall} |\n",
                 v.expectation.replace('|', "\\|"),
                 v.found.replace('|', "\\|")
             ));

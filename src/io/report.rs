@@ -26,8 +26,9 @@ pub struct ProfileIntegral {
     pub integral: f64,
     /// The kernel-weighted volume flux through the section, for a profile of the velocity
     /// component normal to its slab (`io::profile::section_flux`): m²/s per unit depth in 2D,
-    /// m³/s in 3D.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// m³/s in 3D. (Always written, `null` for other profiles: the checkpoint's binary encoding
+    /// needs every field.)
+    #[serde(default)]
     pub flux: Option<f64>,
 }
 
