@@ -126,6 +126,31 @@ fn flux_mismatch(integrals: &[ProfileIntegral]) -> Vec<(f64, f64)> {
     out
 }
 
+/// Each velocity profile's section flux averaged over the outputs in `[from, to]`, and the largest
+/// relative difference of one from their mean, with the number of outputs.
+fn mean_flux_mismatch(integrals: &[ProfileIntegral], from: f64, to: f64) -> Option<(f64, usize)> {
+    let scale = if to.is_finite() { to } else { from };
+    let eps = 1e-9 * scale.max(1e-300);
+    let mut sums: Vec<(String, f64, usize)> = Vec::new();
+    for p in integrals.iter().filter(|p| p.profile.starts_with("profile_u.") && p.t >= from - eps && p.t <= to + eps) {
+        let q = p.flux.unwrap_or(p.integral);
+        match sums.iter_mut().find(|s| s.0 == p.profile) {
+            Some(s) => {
+                s.1 += q;
+                s.2 += 1;
+            }
+            None => sums.push((p.profile.clone(), q, 1)),
+        }
+    }
+    if sums.len() < 2 {
+        return None;
+    }
+    let means: Vec<f64> = sums.iter().map(|s| s.1 / s.2 as f64).collect();
+    let mean = means.iter().sum::<f64>() / means.len() as f64;
+    let worst = means.iter().map(|m| (m - mean).abs()).fold(0.0, f64::max);
+    Some((if mean != 0.0 { worst / mean.abs() } else { f64::NAN }, sums[0].2))
+}
+
 fn at_end(m: Measure, r: &Report) -> Option<f64> {
     let inv = &r.invariants;
     let thermal = r.thermal.as_ref();
@@ -189,6 +214,22 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
             }
             None => v.found = "not measured in this run".into(),
         },
+        When::Window { from, to } if b.measure == Measure::MeanFluxMismatch => {
+            match mean_flux_mismatch(&r.profile_integrals, from, to) {
+                Some((x, n)) => {
+                    v.measured = Some(x);
+                    v.at = Some(r.simulated_time);
+                    v.passed = b.holds(x);
+                    v.found = format!("{} between the fluxes averaged over {n} output(s)", show(b, x));
+                }
+                None if quick && from > r.simulated_time => {
+                    v.skipped = true;
+                    v.passed = true;
+                    v.found = format!("the quick run ends at t = {:.4e} s, before the window", r.simulated_time);
+                }
+                None => v.found = "no output in the window".into(),
+            }
+        }
         When::Window { from, to } => {
             let eps = 1e-9 * r.simulated_time.max(1e-300);
             let points: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.profile_integrals)
@@ -213,4 +254,41 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
         }
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn integral(profile: &str, t: f64, flux: f64) -> ProfileIntegral {
+        ProfileIntegral { profile: profile.into(), t, integral: 0.0, flux: Some(flux) }
+    }
+
+    /// Two sections whose fluxes oscillate out of phase by ±2% around the same mean: each output
+    /// differs by 2%, their time averages agree.
+    #[test]
+    fn the_mean_flux_mismatch_averages_the_sections_over_the_window() {
+        let mut v = Vec::new();
+        for k in 0..10 {
+            let t = 0.1 * k as f64;
+            let s = if k % 2 == 0 { 0.02 } else { -0.02 };
+            v.push(integral("profile_u.x_y", t, 1.0 + s));
+            v.push(integral("profile_u.x_y_2", t, 1.0 - s));
+            // Not a velocity profile: not a flux.
+            v.push(ProfileIntegral { profile: "profile_rho_x".into(), t, integral: 5.0, flux: None });
+        }
+        let each = flux_mismatch(&v);
+        assert!(each.iter().all(|p| (p.1 - 0.02).abs() < 1e-12), "{each:?}");
+        let (m, n) = mean_flux_mismatch(&v, 0.0, 0.9).unwrap();
+        assert_eq!(n, 10);
+        assert!(m < 1e-12, "{m}");
+        // An odd count of outputs leaves one oscillation unpaired: 2% / 3 outputs.
+        let (m, n) = mean_flux_mismatch(&v, 0.0, 0.2).unwrap();
+        assert_eq!(n, 3);
+        assert!((m - 0.02 / 3.0).abs() < 1e-12, "{m}");
+        assert!(mean_flux_mismatch(&v, 2.0, 3.0).is_none());
+        // A window to the end (`from T`): only the outputs from T on.
+        let (_, n) = mean_flux_mismatch(&v, 0.5, f64::INFINITY).unwrap();
+        assert_eq!(n, 5);
+    }
 }

@@ -43,6 +43,9 @@ pub enum Measure {
     /// The largest relative difference between the profiles' integrals (section fluxes) at an
     /// output time.
     FluxMismatch,
+    /// The flux mismatch of the section fluxes averaged over the bound's window (the acoustic
+    /// oscillations of a weakly compressible run averaged out): needs a window.
+    MeanFluxMismatch,
     /// Steps taken.
     Steps,
     /// Simulated time reached.
@@ -68,11 +71,12 @@ impl Measure {
         "spurious_speed",
         "drops",
         "flux_mismatch",
+        "mean_flux_mismatch",
         "steps",
         "simulated_time",
     ];
 
-    const ALL: [Measure; 18] = [
+    const ALL: [Measure; 19] = [
         Measure::Error,
         Measure::MaxError,
         Measure::MassChange,
@@ -89,6 +93,7 @@ impl Measure {
         Measure::SpuriousSpeed,
         Measure::Drops,
         Measure::FluxMismatch,
+        Measure::MeanFluxMismatch,
         Measure::Steps,
         Measure::SimulatedTime,
     ];
@@ -126,7 +131,13 @@ impl Measure {
                 | Measure::SpuriousSpeed
                 | Measure::Drops
                 | Measure::FluxMismatch
+                | Measure::MeanFluxMismatch
         )
+    }
+
+    /// Defined only over a window (an average over its outputs).
+    pub fn needs_window(self) -> bool {
+        self == Measure::MeanFluxMismatch
     }
 
     /// Counted, not measured: the bound is a whole number.

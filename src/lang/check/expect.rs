@@ -146,6 +146,18 @@ impl Cx {
             return None;
         }
         let when = match &b.window {
+            None if measure.needs_window() => {
+                self.err(
+                    Diagnostic::error(
+                        Code::BadWindow,
+                        b.span,
+                        format!("`{}` is an average over a window", measure.name()),
+                        "no window",
+                    )
+                    .with_help(format!("give one: `{} < 1 % from T`", measure.name())),
+                );
+                return None;
+            }
             None => When::End,
             Some(w) if !measure.has_series() => {
                 let span = match w {
@@ -367,7 +379,7 @@ fn unavailable(m: Measure, scene: &Scene) -> Option<String> {
         {
             Some("the drop is measured in scenes with a `surface_tension`".into())
         }
-        Measure::FluxMismatch
+        Measure::FluxMismatch | Measure::MeanFluxMismatch
             if scene
                 .output
                 .profiles
