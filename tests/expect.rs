@@ -168,6 +168,7 @@ fn sdpd_test_summarises_writes_junit_and_fails_with_a_failure() {
 }
 
 #[test]
+#[cfg(feature = "hdf5")]
 fn bless_stores_what_matches_compares_and_a_change_fails_it() {
     let dir = scratch("bless");
     let file = write(
