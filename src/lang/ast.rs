@@ -65,6 +65,8 @@ pub enum ExprKind {
     Binary(BinOp, Box<Expr>, Box<Expr>),
     /// `(a, b)` or `(a, b, c)`
     Tuple(Vec<Expr>),
+    /// `sqrt(a)`, `min(a, b)`
+    Call(Ident, Vec<Expr>),
 }
 
 /// `key value` inside a block.

@@ -351,6 +351,11 @@ impl Builder {
                 }
                 ExprKind::Tuple(items)
             }
+            Rule::call => {
+                let mut it = inner(p);
+                let name = self.ident(it.next().expect("grammar: function name"));
+                ExprKind::Call(name, it.map(|e| self.expr(e)).collect())
+            }
             Rule::expr => return self.expr(p),
             other => unreachable!("grammar: unexpected operand {other:?}"),
         };

@@ -322,6 +322,7 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::kw_below | Rule::kw_above => "`below` or `above`",
         Rule::axis => "an axis (x, y or z)",
         Rule::expr | Rule::quantity_lit | Rule::tuple | Rule::name | Rule::number | Rule::neg => "a value",
+        Rule::call => "a function call such as `sqrt(x)`",
         Rule::add | Rule::sub | Rule::mul | Rule::div | Rule::pow => "an operator",
         Rule::unit | Rule::unit_factor | Rule::unit_symbol | Rule::unit_op | Rule::unit_power => "a unit",
         Rule::string | Rule::string_inner => "a quoted string",

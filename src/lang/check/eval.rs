@@ -6,6 +6,20 @@ use crate::lang::source::Span;
 use crate::lang::units::{self, Dim};
 use std::collections::BTreeMap;
 
+/// The functions an expression may call, with their argument count (0: two or more).
+pub const FUNCTIONS: &[(&str, usize)] = &[
+    ("sin", 1),
+    ("cos", 1),
+    ("tan", 1),
+    ("exp", 1),
+    ("ln", 1),
+    ("sqrt", 1),
+    ("tanh", 1),
+    ("abs", 1),
+    ("min", 0),
+    ("max", 0),
+];
+
 /// A value: a scalar or a vector, with one dimension.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
@@ -89,6 +103,8 @@ impl Env {
             }
             ExprKind::Name(id) => match self.bindings.get(&id.name) {
                 Some(b) => Ok(b.value.clone()),
+                // `pi` unless a `let` binds the name.
+                None if id.name == "pi" => Ok(Value::Scalar(std::f64::consts::PI, Dim::NONE)),
                 None => Err(Diagnostic::error(
                     Code::UnknownName,
                     id.span,
@@ -153,6 +169,7 @@ impl Env {
                 }
                 Ok(Value::Vector(comps, dim.map(|d| d.0).unwrap_or(Dim::NONE)))
             }
+            ExprKind::Call(f, args) => self.call(f, args, e),
             ExprKind::Binary(op, a, b) => {
                 let va = self.eval_inner(a)?;
                 if *op == BinOp::Pow {
@@ -162,6 +179,128 @@ impl Env {
                 self.binary(*op, va, vb, e, a, b)
             }
         }
+    }
+
+    /// A function of the closed set [`FUNCTIONS`]: the transcendental ones take and give a plain
+    /// number, `sqrt` halves its argument's dimension, `abs`, `min` and `max` keep it.
+    fn call(&self, f: &crate::lang::ast::Ident, args: &[Expr], e: &Expr) -> Result<Value, Diagnostic> {
+        let Some(&(name, arity)) = FUNCTIONS.iter().find(|(n, _)| *n == f.name) else {
+            let names: Vec<&str> = FUNCTIONS.iter().map(|(n, _)| *n).collect();
+            return Err(Diagnostic::error(
+                Code::UnknownName,
+                f.span,
+                format!("`{}` is not a function sdpd knows", f.name),
+                "unknown function",
+            )
+            .with_help(match super::super::diagnostics::closest(&f.name, names.iter().copied()) {
+                Some(c) => format!("did you mean `{c}`? The functions are {}", names.join(", ")),
+                None => format!("the functions are {}", names.join(", ")),
+            }));
+        };
+        let many = arity == 0;
+        if (many && args.len() < 2) || (!many && args.len() != arity) {
+            let want = if many { "two or more arguments".to_string() } else { "one argument".to_string() };
+            return Err(Diagnostic::error(
+                Code::WrongKind,
+                e.span,
+                format!("`{name}` takes {want}, found {}", args.len()),
+                "this call",
+            )
+            .with_help(format!("write `{name}({})`", if many { "a, b" } else { "x" })));
+        }
+        let mut values = Vec::new();
+        for a in args {
+            match self.eval_inner(a)? {
+                Value::Scalar(v, d) => values.push((v, d, a.span)),
+                Value::Vector(..) => {
+                    return Err(Diagnostic::error(
+                        Code::WrongKind,
+                        a.span,
+                        format!("`{name}` takes a scalar, found a vector"),
+                        "a vector",
+                    )
+                    .with_help("apply it to each component"))
+                }
+            }
+        }
+        let (x, d, span) = values[0];
+        let plain = |d: Dim| -> Result<(), Diagnostic> {
+            if d.is_none() {
+                return Ok(());
+            }
+            Err(Diagnostic::error(
+                Code::DimensionMismatch,
+                span,
+                format!("`{name}` takes a plain number, found {d}"),
+                format!("this is in {d}"),
+            )
+            .with_help(format!("divide by a quantity of the same dimension, e.g. `{name}(2 * pi * x / L)`")))
+        };
+        let domain = |ok: bool, what: &str| -> Result<(), Diagnostic> {
+            if ok {
+                return Ok(());
+            }
+            Err(Diagnostic::error(
+                Code::BadArithmetic,
+                span,
+                format!("`{name}` of {x:e} is not defined"),
+                what.to_string(),
+            )
+            .with_help(format!("`{name}` needs {what}")))
+        };
+        let v = match name {
+            "sin" | "cos" | "tan" | "exp" | "tanh" => {
+                plain(d)?;
+                let v = match name {
+                    "sin" => x.sin(),
+                    "cos" => x.cos(),
+                    "tan" => x.tan(),
+                    "exp" => x.exp(),
+                    _ => x.tanh(),
+                };
+                Value::Scalar(v, Dim::NONE)
+            }
+            "ln" => {
+                plain(d)?;
+                domain(x > 0.0, "a positive argument")?;
+                Value::Scalar(x.ln(), Dim::NONE)
+            }
+            "sqrt" => {
+                domain(x >= 0.0, "a non-negative argument")?;
+                let halves = [d.m, d.kg, d.s, d.k].iter().all(|e| e % 2 == 0);
+                if !halves {
+                    return Err(Diagnostic::error(
+                        Code::BadArithmetic,
+                        span,
+                        format!("the square root of {d} has no unit sdpd can express"),
+                        format!("this is in {d}"),
+                    )
+                    .with_help("take the root of a quantity whose unit has even powers (m², m²/s², ...)"));
+                }
+                Value::Scalar(x.sqrt(), Dim { m: d.m / 2, kg: d.kg / 2, s: d.s / 2, k: d.k / 2 })
+            }
+            "abs" => Value::Scalar(x.abs(), d),
+            _ => {
+                // A bare 0 is zero in any unit, as in a vector: `max(0, u)`.
+                let bare = |v: f64, d: Dim| v == 0.0 && d.is_none();
+                let (d, span) = values.iter().find(|v| !bare(v.0, v.1)).map_or((d, span), |v| (v.1, v.2));
+                for &(vk, dk, sk) in &values {
+                    if dk != d && !bare(vk, dk) {
+                        return Err(Diagnostic::error(
+                            Code::DimensionMismatch,
+                            sk,
+                            format!("`{name}` compares quantities of one dimension: {d} and {dk}"),
+                            format!("this is in {dk}"),
+                        )
+                        .with_label(span, format!("this is in {d}"))
+                        .with_help("give every argument the same unit dimension"));
+                    }
+                }
+                let pick = |a: f64, b: f64| if name == "min" { a.min(b) } else { a.max(b) };
+                Value::Scalar(values[1..].iter().fold(x, |m, v| pick(m, v.0)), d)
+            }
+        };
+        Ok(v)
     }
 
     fn power(&self, base: Value, a: &Expr, b: &Expr) -> Result<Value, Diagnostic> {
@@ -274,5 +413,64 @@ impl Env {
             )
             .with_help("vectors can be scaled by scalars, added and subtracted")),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lang::source::Sources;
+
+    fn eval(text: &str) -> Result<Value, Diagnostic> {
+        let mut sources = Sources::new();
+        let e = crate::lang::parse::parse_set_value(&mut sources, "x", text).expect("parses");
+        let mut env = Env::default();
+        let span = e.span;
+        env.bindings.insert("L".into(), Binding { value: Value::Scalar(2e-3, Dim::LENGTH), span });
+        env.eval(&e)
+    }
+
+    fn scalar(text: &str) -> (f64, Dim) {
+        match eval(text).unwrap_or_else(|d| panic!("{text}: {}", d.message)) {
+            Value::Scalar(v, d) => (v, d),
+            v => panic!("{text}: {v:?}"),
+        }
+    }
+
+    #[test]
+    fn functions_take_and_give_the_dimensions_they_should() {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        let (v, d) = scalar("sin(pi / 2)");
+        assert!(close(v, 1.0) && d.is_none());
+        let (v, d) = scalar("cos(2 * pi * 0.5 mm / L)");
+        assert!(close(v, (std::f64::consts::PI * 0.5).cos()) && d.is_none());
+        let (v, d) = scalar("exp(ln(3))");
+        assert!(close(v, 3.0) && d.is_none());
+        let (v, d) = scalar("sqrt(4 m^2/s^2)");
+        assert!(close(v, 2.0) && d == Dim::VELOCITY);
+        let (v, d) = scalar("max(0, -2 m/s, 1 mm/s)");
+        assert!(close(v, 1e-3) && d == Dim::VELOCITY);
+        let (v, d) = scalar("min(L, 1 mm) + abs(-1 mm)");
+        assert!(close(v, 2e-3) && d == Dim::LENGTH);
+        let (v, _) = scalar("tanh(0) + tan(0)");
+        assert!(close(v, 0.0));
+    }
+
+    #[test]
+    fn a_function_with_the_wrong_argument_says_why() {
+        let code = |t: &str| eval(t).err().map(|d| (d.code, d.message)).unwrap_or_else(|| panic!("{t} evaluated"));
+        let (c, m) = code("sin(L)");
+        assert_eq!(c, Code::DimensionMismatch);
+        assert!(m.contains("plain number") && m.contains('m'), "{m}");
+        assert_eq!(code("sqrt(2 m)").0, Code::BadArithmetic);
+        assert_eq!(code("sqrt(-1)").0, Code::BadArithmetic);
+        assert_eq!(code("ln(0)").0, Code::BadArithmetic);
+        assert_eq!(code("min(1 m, 1 s)").0, Code::DimensionMismatch);
+        assert_eq!(code("min(1 m)").0, Code::WrongKind);
+        assert_eq!(code("sin((1, 2))").0, Code::WrongKind);
+        let (c, m) = code("sine(1)");
+        assert_eq!(c, Code::UnknownName);
+        assert!(m.contains("sine"), "{m}");
+        assert!(eval("sine(1)").unwrap_err().help.unwrap_or_default().contains("did you mean `sin`"));
     }
 }
