@@ -9,6 +9,7 @@ mod probes;
 mod profiles;
 mod progress;
 mod reference_error;
+#[cfg(feature = "hdf5")]
 mod snapshots;
 mod thermometer;
 
@@ -29,7 +30,7 @@ pub(crate) fn build<V: Vector>(
     sim: &Simulation<V>,
     opts: &RunOptions,
     until: f64,
-    record: &mut Record,
+    #[cfg_attr(not(feature = "hdf5"), allow(unused_variables))] record: &mut Record,
 ) -> Result<Vec<Box<dyn Observer<V>>>, Diagnostic> {
     let mut list: Vec<Box<dyn Observer<V>>> = Vec::new();
     #[cfg(not(feature = "hdf5"))]
