@@ -104,51 +104,53 @@ pub(crate) fn series(
     }
 }
 
-/// At each output time with two or more velocity profiles: the largest relative difference of a
-/// profile's integral (a section flux) from their mean.
+/// The largest relative difference of one value from their mean (NaN for a zero mean).
+fn spread(values: &[f64]) -> f64 {
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    let worst = values.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
+    if mean != 0.0 {
+        worst / mean.abs()
+    } else {
+        f64::NAN
+    }
+}
+
+/// The velocity profiles' integrals (their sections' fluxes).
+fn fluxes(integrals: &[ProfileIntegral]) -> impl Iterator<Item = &ProfileIntegral> {
+    integrals.iter().filter(|p| p.profile.starts_with("profile_u."))
+}
+
+/// At each output time with two or more velocity profiles: the spread of their section fluxes.
 fn flux_mismatch(integrals: &[ProfileIntegral]) -> Vec<(f64, f64)> {
-    let integrals: Vec<&ProfileIntegral> = integrals.iter().filter(|p| p.profile.starts_with("profile_u.")).collect();
+    let integrals: Vec<&ProfileIntegral> = fluxes(integrals).collect();
     let mut out = Vec::new();
-    let mut i = 0;
-    while i < integrals.len() {
-        let t = integrals[i].t;
-        let j = i + integrals[i..].iter().take_while(|p| p.t == t).count();
-        let group = &integrals[i..j];
+    for group in integrals.chunk_by(|a, b| a.t == b.t) {
         if group.len() >= 2 {
-            // The kernel-weighted section flux where the profile has one, else the bins' integral.
-            let q = |p: &ProfileIntegral| p.flux.unwrap_or(p.integral);
-            let mean = group.iter().map(|p| q(p)).sum::<f64>() / group.len() as f64;
-            let worst = group.iter().map(|p| (q(p) - mean).abs()).fold(0.0, f64::max);
-            out.push((t, if mean != 0.0 { worst / mean.abs() } else { f64::NAN }));
+            let q: Vec<f64> = group.iter().map(|p| p.section_flux()).collect();
+            out.push((group[0].t, spread(&q)));
         }
-        i = j;
     }
     out
 }
 
-/// Each velocity profile's section flux averaged over the outputs in `[from, to]`, and the largest
-/// relative difference of one from their mean, with the number of outputs.
-fn mean_flux_mismatch(integrals: &[ProfileIntegral], from: f64, to: f64) -> Option<(f64, usize)> {
-    let scale = if to.is_finite() { to } else { from };
-    let eps = 1e-9 * scale.max(1e-300);
-    let mut sums: Vec<(String, f64, usize)> = Vec::new();
-    for p in integrals.iter().filter(|p| p.profile.starts_with("profile_u.") && p.t >= from - eps && p.t <= to + eps) {
-        let q = p.flux.unwrap_or(p.integral);
+/// Each velocity profile's section flux averaged over the outputs `when` covers, their spread, and
+/// the number of outputs.
+fn mean_flux_mismatch(integrals: &[ProfileIntegral], when: &When) -> Option<(f64, usize)> {
+    let mut sums: Vec<(&str, f64, usize)> = Vec::new();
+    for p in fluxes(integrals).filter(|p| when.covers(p.t)) {
         match sums.iter_mut().find(|s| s.0 == p.profile) {
             Some(s) => {
-                s.1 += q;
+                s.1 += p.section_flux();
                 s.2 += 1;
             }
-            None => sums.push((p.profile.clone(), q, 1)),
+            None => sums.push((&p.profile, p.section_flux(), 1)),
         }
     }
     if sums.len() < 2 {
         return None;
     }
     let means: Vec<f64> = sums.iter().map(|s| s.1 / s.2 as f64).collect();
-    let mean = means.iter().sum::<f64>() / means.len() as f64;
-    let worst = means.iter().map(|m| (m - mean).abs()).fold(0.0, f64::max);
-    Some((if mean != 0.0 { worst / mean.abs() } else { f64::NAN }, sums[0].2))
+    Some((spread(&means), sums[0].2))
 }
 
 fn at_end(m: Measure, r: &Report) -> Option<f64> {
@@ -196,6 +198,25 @@ pub(crate) fn worst(b: &Bound, points: &[(f64, f64)]) -> Option<(f64, f64)> {
 }
 
 fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
+    // The deciding value, when it was taken, and what to say of it.
+    let decided = match b.when {
+        When::End => at_end(b.measure, r).map(|x| (x, r.simulated_time, format!("{} at the end", show(b, x)))),
+        When::Window { .. } if b.measure == Measure::MeanFluxMismatch => {
+            mean_flux_mismatch(&r.profile_integrals, &b.when).map(|(x, n)| {
+                (x, r.simulated_time, format!("{} between the fluxes averaged over {n} output(s)", show(b, x)))
+            })
+        }
+        When::Window { .. } => {
+            let points: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.profile_integrals)
+                .into_iter()
+                .filter(|p| b.when.covers(p.0))
+                .collect();
+            worst(b, &points).map(|(t, x)| {
+                let which = if b.above { "smallest" } else { "largest" };
+                (x, t, format!("{which} {} at t = {t:.4e} s, over {} output(s)", show(b, x), points.len()))
+            })
+        }
+    };
     let mut v = Verdict {
         expectation: b.text.clone(),
         passed: false,
@@ -204,54 +225,20 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
         found: String::new(),
         skipped: false,
     };
-    match b.when {
-        When::End => match at_end(b.measure, r) {
-            Some(x) => {
-                v.measured = Some(x);
-                v.at = Some(r.simulated_time);
-                v.passed = b.holds(x);
-                v.found = format!("{} at the end", show(b, x));
-            }
-            None => v.found = "not measured in this run".into(),
-        },
-        When::Window { from, to } if b.measure == Measure::MeanFluxMismatch => {
-            match mean_flux_mismatch(&r.profile_integrals, from, to) {
-                Some((x, n)) => {
-                    v.measured = Some(x);
-                    v.at = Some(r.simulated_time);
-                    v.passed = b.holds(x);
-                    v.found = format!("{} between the fluxes averaged over {n} output(s)", show(b, x));
-                }
-                None if quick && from > r.simulated_time => {
-                    v.skipped = true;
-                    v.passed = true;
-                    v.found = format!("the quick run ends at t = {:.4e} s, before the window", r.simulated_time);
-                }
-                None => v.found = "no output in the window".into(),
-            }
+    match (decided, b.when) {
+        (Some((x, at, found)), _) => {
+            v.measured = Some(x);
+            v.at = Some(at);
+            v.passed = b.holds(x);
+            v.found = found;
         }
-        When::Window { from, to } => {
-            let eps = 1e-9 * r.simulated_time.max(1e-300);
-            let points: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.profile_integrals)
-                .into_iter()
-                .filter(|p| p.0 >= from - eps && p.0 <= to + eps)
-                .collect();
-            match worst(b, &points) {
-                Some((t, x)) => {
-                    v.measured = Some(x);
-                    v.at = Some(t);
-                    v.passed = b.holds(x);
-                    let which = if b.above { "smallest" } else { "largest" };
-                    v.found = format!("{which} {} at t = {t:.4e} s, over {} output(s)", show(b, x), points.len());
-                }
-                None if quick && from > r.simulated_time => {
-                    v.skipped = true;
-                    v.passed = true;
-                    v.found = format!("the quick run ends at t = {:.4e} s, before the window", r.simulated_time);
-                }
-                None => v.found = "no output in the window".into(),
-            }
+        (None, When::Window { from, .. }) if quick && from > r.simulated_time => {
+            v.skipped = true;
+            v.passed = true;
+            v.found = format!("the quick run ends at t = {:.4e} s, before the window", r.simulated_time);
         }
+        (None, When::Window { .. }) => v.found = "no output in the window".into(),
+        (None, When::End) => v.found = "not measured in this run".into(),
     }
     v
 }
@@ -279,16 +266,16 @@ mod tests {
         }
         let each = flux_mismatch(&v);
         assert!(each.iter().all(|p| (p.1 - 0.02).abs() < 1e-12), "{each:?}");
-        let (m, n) = mean_flux_mismatch(&v, 0.0, 0.9).unwrap();
+        let (m, n) = mean_flux_mismatch(&v, &When::Window { from: 0.0, to: 0.9 }).unwrap();
         assert_eq!(n, 10);
         assert!(m < 1e-12, "{m}");
         // An odd count of outputs leaves one oscillation unpaired: 2% / 3 outputs.
-        let (m, n) = mean_flux_mismatch(&v, 0.0, 0.2).unwrap();
+        let (m, n) = mean_flux_mismatch(&v, &When::Window { from: 0.0, to: 0.2 }).unwrap();
         assert_eq!(n, 3);
         assert!((m - 0.02 / 3.0).abs() < 1e-12, "{m}");
-        assert!(mean_flux_mismatch(&v, 2.0, 3.0).is_none());
+        assert!(mean_flux_mismatch(&v, &When::Window { from: 2.0, to: 3.0 }).is_none());
         // A window to the end (`from T`): only the outputs from T on.
-        let (_, n) = mean_flux_mismatch(&v, 0.5, f64::INFINITY).unwrap();
+        let (_, n) = mean_flux_mismatch(&v, &When::Window { from: 0.5, to: f64::INFINITY }).unwrap();
         assert_eq!(n, 5);
     }
 }

@@ -1,15 +1,8 @@
 //! The command line: exit codes (0 ok, 1 diagnostics, 2 usage) and `--set`.
 
-use std::process::Command;
+mod common;
 
-fn sdpd(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sdpd")).args(args).output().expect("run sdpd");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::sdpd;
 
 fn all_scenarios() -> Vec<String> {
     let mut v = Vec::new();

@@ -65,3 +65,13 @@ pub fn fingerprint<V: sdpd::math::Vector>(sim: &sdpd::solver::Simulation<V>) -> 
     out.sort_unstable();
     out
 }
+
+/// Runs the `sdpd` binary: its exit code, standard output and standard error.
+pub fn sdpd(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sdpd")).args(args).output().expect("run sdpd");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

@@ -3,17 +3,8 @@
 
 mod common;
 
+use common::sdpd;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn sdpd(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sdpd")).args(args).output().expect("run sdpd");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {

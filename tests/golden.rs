@@ -6,17 +6,10 @@
 // These tests read and write HDF5 snapshots: they need the `hdf5` feature (on by default).
 #![cfg(feature = "hdf5")]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn sdpd(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sdpd")).args(args).output().expect("run sdpd");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::sdpd;
+use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sdpd-{name}-{}", std::process::id()));

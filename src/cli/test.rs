@@ -36,7 +36,6 @@ struct Case {
     verdicts: Vec<Verdict>,
     error: Option<String>,
     seconds: f64,
-    particles: usize,
 }
 
 impl Case {
@@ -94,7 +93,7 @@ fn run_case(
     report: &(dyn Fn(&Diagnostics) + Sync),
 ) -> Case {
     let began = Instant::now();
-    let mut case = Case { file: file.to_path_buf(), verdicts: Vec::new(), error: None, seconds: 0.0, particles: 0 };
+    let mut case = Case { file: file.to_path_buf(), verdicts: Vec::new(), error: None, seconds: 0.0 };
     let fail = |mut c: Case, d: &Diagnostics| {
         report(d);
         c.error = Some(d.items.iter().find(|d| d.is_error()).map_or("did not check".into(), |d| d.message.clone()));
@@ -137,7 +136,6 @@ fn run_case(
     };
     match crate::run::run(&lowered, &ro) {
         Ok(outcome) => {
-            case.particles = outcome.report.particles.total;
             case.verdicts = outcome.report.expectations.clone();
             if let (true, Some(e)) = (t.bless, &expect) {
                 for m in e.matches(t.quick) {

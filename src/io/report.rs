@@ -32,6 +32,14 @@ pub struct ProfileIntegral {
     pub flux: Option<f64>,
 }
 
+impl ProfileIntegral {
+    /// The flux through the profile's section: the kernel-weighted one where the profile has it,
+    /// else the bins' integral.
+    pub fn section_flux(&self) -> f64 {
+        self.flux.unwrap_or(self.integral)
+    }
+}
+
 /// Particle counts.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Counts {

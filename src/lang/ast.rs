@@ -257,18 +257,7 @@ pub enum ExpectItem {
         span: Span,
     },
     /// `matches "FILE" [rtol X] [atol Y]`
-    Matches {
-        /// The stored output, relative to the scenario file.
-        file: String,
-        /// Where the file name is written.
-        file_span: Span,
-        /// Relative tolerance.
-        rtol: Option<Expr>,
-        /// Absolute tolerance.
-        atol: Option<Expr>,
-        /// The whole entry.
-        span: Span,
-    },
+    Matches(Matches),
     /// `quick { ... }`
     Quick {
         /// Its entries.
@@ -293,18 +282,22 @@ pub enum QuickItem {
     /// A bound that replaces the full run's bounds on the same measure.
     Bound(Bound),
     /// A stored output of the quick run.
-    Matches {
-        /// The stored output, relative to the scenario file.
-        file: String,
-        /// Where the file name is written.
-        file_span: Span,
-        /// Relative tolerance.
-        rtol: Option<Expr>,
-        /// Absolute tolerance.
-        atol: Option<Expr>,
-        /// The whole entry.
-        span: Span,
-    },
+    Matches(Matches),
+}
+
+/// `matches "FILE" [rtol X] [atol Y]`, in `expect` or in its `quick` block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matches {
+    /// The stored output, relative to the scenario file.
+    pub file: String,
+    /// Where the file name is written.
+    pub file_span: Span,
+    /// Relative tolerance.
+    pub rtol: Option<Expr>,
+    /// Absolute tolerance.
+    pub atol: Option<Expr>,
+    /// The whole entry.
+    pub span: Span,
 }
 
 /// One entry of an `output` block.

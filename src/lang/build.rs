@@ -154,7 +154,7 @@ impl Builder {
                     }
                 }
                 let (file, file_span) = file.expect("grammar: matches file");
-                ExpectItem::Matches { file, file_span, rtol, atol, span }
+                ExpectItem::Matches(Matches { file, file_span, rtol, atol, span })
             }
             Rule::quick => ExpectItem::Quick {
                 items: inner(item)
@@ -167,9 +167,7 @@ impl Builder {
                         Rule::setting => QuickItem::Setting(self.setting(q)),
                         other => match self.expect_item(q) {
                             ExpectItem::Bound(b) => QuickItem::Bound(b),
-                            ExpectItem::Matches { file, file_span, rtol, atol, span } => {
-                                QuickItem::Matches { file, file_span, rtol, atol, span }
-                            }
+                            ExpectItem::Matches(m) => QuickItem::Matches(m),
                             _ => unreachable!("grammar: unexpected quick item {other:?}"),
                         },
                     })

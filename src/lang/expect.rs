@@ -53,59 +53,42 @@ pub enum Measure {
 }
 
 impl Measure {
-    /// Every measure, as written.
-    pub const NAMES: &'static [&'static str] = &[
-        "error",
-        "max_error",
-        "mass_change",
-        "momentum",
-        "max_density_error",
-        "kinetic_energy",
-        "energy_drift",
-        "t_kin_ratio",
-        "excess_kurtosis",
-        "density_variance_ratio",
-        "laplace_ratio",
-        "deformation",
-        "radius_spread",
-        "spurious_speed",
-        "drops",
-        "flux_mismatch",
-        "mean_flux_mismatch",
-        "steps",
-        "simulated_time",
+    /// Every measure with its name as written.
+    const TABLE: [(Measure, &'static str); 19] = [
+        (Measure::Error, "error"),
+        (Measure::MaxError, "max_error"),
+        (Measure::MassChange, "mass_change"),
+        (Measure::Momentum, "momentum"),
+        (Measure::MaxDensityError, "max_density_error"),
+        (Measure::KineticEnergy, "kinetic_energy"),
+        (Measure::EnergyDrift, "energy_drift"),
+        (Measure::TKinRatio, "t_kin_ratio"),
+        (Measure::ExcessKurtosis, "excess_kurtosis"),
+        (Measure::DensityVarianceRatio, "density_variance_ratio"),
+        (Measure::LaplaceRatio, "laplace_ratio"),
+        (Measure::Deformation, "deformation"),
+        (Measure::RadiusSpread, "radius_spread"),
+        (Measure::SpuriousSpeed, "spurious_speed"),
+        (Measure::Drops, "drops"),
+        (Measure::FluxMismatch, "flux_mismatch"),
+        (Measure::MeanFluxMismatch, "mean_flux_mismatch"),
+        (Measure::Steps, "steps"),
+        (Measure::SimulatedTime, "simulated_time"),
     ];
 
-    const ALL: [Measure; 19] = [
-        Measure::Error,
-        Measure::MaxError,
-        Measure::MassChange,
-        Measure::Momentum,
-        Measure::MaxDensityError,
-        Measure::KineticEnergy,
-        Measure::EnergyDrift,
-        Measure::TKinRatio,
-        Measure::ExcessKurtosis,
-        Measure::DensityVarianceRatio,
-        Measure::LaplaceRatio,
-        Measure::Deformation,
-        Measure::RadiusSpread,
-        Measure::SpuriousSpeed,
-        Measure::Drops,
-        Measure::FluxMismatch,
-        Measure::MeanFluxMismatch,
-        Measure::Steps,
-        Measure::SimulatedTime,
-    ];
+    /// Every measure's name, in the table's order.
+    pub fn names() -> Vec<&'static str> {
+        Self::TABLE.iter().map(|(_, n)| *n).collect()
+    }
 
     /// The measure called `name`.
     pub fn from_name(name: &str) -> Option<Measure> {
-        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::ALL[i])
+        Self::TABLE.iter().find(|(_, n)| *n == name).map(|(m, _)| *m)
     }
 
     /// Its name.
     pub fn name(self) -> &'static str {
-        Self::NAMES[Self::ALL.iter().position(|m| *m == self).unwrap_or(0)]
+        Self::TABLE.iter().find(|(m, _)| *m == self).map_or("", |(_, n)| n)
     }
 
     /// Its dimension in a space of `dim` dimensions (2D extensive figures are per unit depth).
@@ -158,6 +141,20 @@ pub enum When {
         /// End, s.
         to: f64,
     },
+}
+
+impl When {
+    /// Whether an output at `t` (s) falls inside the window, to round-off; never for `End`, whose
+    /// bound reads the report's last value.
+    pub fn covers(&self, t: f64) -> bool {
+        match *self {
+            When::End => false,
+            When::Window { from, to } => {
+                let eps = 1e-9 * t.abs();
+                t >= from - eps && t <= to + eps
+            }
+        }
+    }
 }
 
 /// A checked bound.

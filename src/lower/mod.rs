@@ -144,6 +144,19 @@ pub enum AnyLowered {
     D3(Lowered<DVec3>),
 }
 
+impl<V: Vector> Lowered<V> {
+    /// The space's length on each periodic axis (0 on the others), for minimum-image distances.
+    pub fn periods(&self) -> [f64; 3] {
+        let mut period = [0.0; 3];
+        for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
+            if self.periodic[a] {
+                *p = self.domain_max.get(a) - self.domain_min.get(a);
+            }
+        }
+        period
+    }
+}
+
 impl AnyLowered {
     /// The stable text form (`sdpd lower`).
     pub fn summary(&self) -> String {

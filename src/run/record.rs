@@ -150,12 +150,12 @@ pub(crate) fn max_density_error<V: Vector>(sim: &Simulation<V>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `report.json`, replaced atomically.
 pub(crate) fn write_report(
     out: &std::path::Path,
     r: &Report,
     origin: crate::lang::source::Span,
 ) -> Result<(), Diagnostic> {
-    let path = out.join("report.json");
-    let text = serde_json::to_string_pretty(r).map_err(|e| output_error(&path, e, origin))?;
-    crate::io::write_atomic(&path, &(text + "\n")).map_err(|e| output_error(&path, e, origin))
+    let text = serde_json::to_string_pretty(r).map_err(|e| output_error(&out.join("report.json"), e, origin))?;
+    super::observer::write_file(out, "report.json", &(text + "\n"), origin)
 }

@@ -42,15 +42,7 @@ impl Cx {
                         e.stops_with = Some((c, *span));
                     }
                 }
-                ExpectItem::Matches { file, file_span, rtol, atol, span } => e.matches.extend(self.matches(
-                    file,
-                    *file_span,
-                    rtol.as_ref(),
-                    atol.as_ref(),
-                    *span,
-                    scene,
-                    sources,
-                )),
+                ExpectItem::Matches(m) => e.matches.extend(self.matches(m, scene, sources)),
                 ExpectItem::Quick { items, span } => {
                     if let Some(prev) = e.quick.as_ref().map(|q| q.origin) {
                         self.duplicate(*span, prev, "a second `quick` block", "merge them");
@@ -111,7 +103,7 @@ impl Cx {
                     format!("`expect` cannot measure `{}`", b.measure.name),
                     "unknown measure",
                 )
-                .with_help(choice_help(&b.measure.name, Measure::NAMES)),
+                .with_help(choice_help(&b.measure.name, &Measure::names())),
             );
             return None;
         };
@@ -163,9 +155,8 @@ impl Cx {
                 let span = match w {
                     ast::Window::Always(s) | ast::Window::From { span: s, .. } => *s,
                 };
-                let series: Vec<&str> = Measure::NAMES
-                    .iter()
-                    .copied()
+                let series: Vec<&str> = Measure::names()
+                    .into_iter()
                     .filter(|n| Measure::from_name(n).is_some_and(|m| m.has_series()))
                     .collect();
                 self.err(
@@ -184,9 +175,9 @@ impl Cx {
             }
             Some(ast::Window::Always(_)) => When::Window { from: 0.0, to: f64::INFINITY },
             Some(ast::Window::From { from, to, span }) => {
-                let f = self.time(from)?;
+                let f = self.non_negative("from", from, Dim::TIME)?;
                 let t = match to {
-                    Some(t) => self.time(t)?,
+                    Some(t) => self.non_negative("to", t, Dim::TIME)?,
                     None => f64::INFINITY,
                 };
                 if t < f || f > until * (1.0 + 1e-12) {
@@ -216,21 +207,9 @@ impl Cx {
         })
     }
 
-    fn time(&mut self, e: &Expr) -> Option<f64> {
-        self.non_negative("from", e, Dim::TIME)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn matches(
-        &mut self,
-        file: &str,
-        file_span: Span,
-        rtol: Option<&Expr>,
-        atol: Option<&Expr>,
-        span: Span,
-        scene: &Scene,
-        sources: &Sources,
-    ) -> Option<Matches> {
+    fn matches(&mut self, m: &ast::Matches, scene: &Scene, sources: &Sources) -> Option<Matches> {
+        let ast::Matches { file, file_span, rtol, atol, span } = m;
+        let (file_span, span) = (*file_span, *span);
         let h5 = file.ends_with(".h5");
         if !h5 && !file.ends_with(".json") {
             self.err(
@@ -256,18 +235,15 @@ impl Cx {
             );
             return None;
         }
-        let rtol = match rtol {
-            Some(e) => self.non_negative("rtol", e, Dim::NONE)?,
-            None => 0.0,
+        let mut tolerance = |key: &str, e: &Option<Expr>| match e {
+            Some(e) => self.non_negative(key, e, Dim::NONE),
+            None => Some(0.0),
         };
-        let atol = match atol {
-            Some(e) => self.non_negative("atol", e, Dim::NONE)?,
-            None => 0.0,
-        };
+        let (rtol, atol) = (tolerance("rtol", rtol)?, tolerance("atol", atol)?);
         let dir = sources.get(span.file).and_then(|f| Path::new(&f.name).parent().map(Path::to_path_buf));
         let path = match dir {
             Some(d) if Path::new(file).is_relative() => d.join(file),
-            _ => PathBuf::from(file),
+            _ => PathBuf::from(file.as_str()),
         };
         Some(Matches { path, written: file.to_string(), rtol, atol, origin: span })
     }
@@ -336,15 +312,7 @@ impl Cx {
                     }
                 }
                 QuickItem::Bound(b) => q.bounds.extend(self.bound(b, scene, until, sources)),
-                QuickItem::Matches { file, file_span, rtol, atol, span } => q.matches.extend(self.matches(
-                    file,
-                    *file_span,
-                    rtol.as_ref(),
-                    atol.as_ref(),
-                    *span,
-                    scene,
-                    sources,
-                )),
+                QuickItem::Matches(m) => q.matches.extend(self.matches(m, scene, sources)),
                 QuickItem::Setting(_) => {}
             }
         }

@@ -32,8 +32,8 @@ impl<V: Vector> Observer<V> for Expectations {
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         let r = &cx.record;
         for (b, told) in self.bounds.iter_mut().filter(|(_, told)| !*told) {
-            let When::Window { from, to } = b.when else { continue };
-            if sim.time < from || sim.time > to {
+            // The same window as the verdict's at the end.
+            if !b.when.covers(sim.time) {
                 continue;
             }
             let now: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.integrals)

@@ -77,13 +77,7 @@ pub(crate) fn build<V: Vector>(
         list.push(Box::new(profiles::Profiles::new(l, flow)));
     }
     if !l.output.probes.is_empty() {
-        let mut period = [0.0; 3];
-        for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
-            if l.periodic[a] {
-                *p = l.domain_max.get(a) - l.domain_min.get(a);
-            }
-        }
-        list.push(Box::new(probes::Probes::new(l.output.probes.len(), period)));
+        list.push(Box::new(probes::Probes::new(l.output.probes.len())));
     }
     if let Some(e) = &l.expect {
         list.push(Box::new(expectations::Expectations::new(e.bounds(opts.quick))));

@@ -10,21 +10,20 @@ use crate::solver::Simulation;
 /// Every probe of the scene.
 pub(crate) struct Probes {
     texts: Vec<String>,
-    /// The periodic period per axis (0: not periodic).
-    period: [f64; 3],
 }
 
 impl Probes {
-    /// `count` probes in a space whose periodic axes have `period` (0 elsewhere).
-    pub(crate) fn new(count: usize, period: [f64; 3]) -> Self {
-        Probes { texts: vec!["t,value,count\n".to_string(); count], period }
+    /// `count` probes.
+    pub(crate) fn new(count: usize) -> Self {
+        Probes { texts: vec!["t,value,count\n".to_string(); count] }
     }
 }
 
 impl<V: Vector> Observer<V> for Probes {
     fn on_output(&mut self, _sim: &Simulation<V>, snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
+        let period = cx.l.periods();
         for (k, (p, text)) in cx.l.output.probes.iter().zip(self.texts.iter_mut()).enumerate() {
-            let (v, n) = profile::probe(snap, p.quantity, p.at, &cx.l.kernel, self.period);
+            let (v, n) = profile::probe(snap, p.quantity, p.at, &cx.l.kernel, period);
             let value = if v.is_nan() { String::new() } else { format!("{v:.10e}") };
             text.push_str(&format!("{:.10e},{value},{n}\n", snap.time));
             write_file(cx.out, &format!("probe{k}_{}.csv", p.quantity), text, p.origin)?;

@@ -18,8 +18,6 @@ pub(crate) struct Profiles {
     names: Vec<String>,
     series: Vec<Vec<Binned>>,
     reference: Option<ReferenceKind>,
-    /// The periodic period per axis (0: not periodic).
-    period: [f64; 3],
 }
 
 impl Profiles {
@@ -33,13 +31,7 @@ impl Profiles {
                 earlier => format!("{}_{}", bases[k], earlier + 1),
             })
             .collect();
-        let mut period = [0.0; 3];
-        for (a, p) in period.iter_mut().enumerate().take(V::DIM) {
-            if l.periodic[a] {
-                *p = l.domain_max.get(a) - l.domain_min.get(a);
-            }
-        }
-        Profiles { names, series: vec![Vec::new(); l.output.profiles.len()], reference, period }
+        Profiles { names, series: vec![Vec::new(); l.output.profiles.len()], reference }
     }
 }
 
@@ -49,7 +41,7 @@ impl<V: Vector> Observer<V> for Profiles {
         for ((p, s), name) in l.output.profiles.iter().zip(self.series.iter_mut()).zip(&self.names) {
             let (lo, hi) = (l.domain_min.get(p.along), l.domain_max.get(p.along));
             let b = profile::bin(snap, p, lo, hi, l.spacing, self.reference.as_ref());
-            let flux = profile::section_flux(snap, p, &l.kernel, self.period);
+            let flux = profile::section_flux(snap, p, &l.kernel, l.periods());
             cx.record.integrals.push(ProfileIntegral {
                 profile: name.clone(),
                 t: b.time,

@@ -43,11 +43,12 @@ impl Progress {
     }
 }
 
-/// The error as the progress line and the summary show it: a percentage, or what is missing.
-fn error_text(e: Option<f64>, missing: &str) -> String {
-    match e {
-        Some(v) if v.is_finite() => format!("{:.3}%", 100.0 * v),
-        _ => missing.to_string(),
+/// The error as the progress line shows it: a percentage, or what is missing.
+fn error_text(e: f64, missing: &str) -> String {
+    if e.is_finite() {
+        format!("{:.3}%", 100.0 * e)
+    } else {
+        missing.to_string()
     }
 }
 
@@ -61,7 +62,7 @@ impl<V: Vector> Observer<V> for Progress {
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         let r = &cx.record;
         let rate = if r.stepping > 0.0 { sim.steps as f64 / r.stepping } else { 0.0 };
-        let err = r.current.as_ref().and_then(|e| e.l2_rel).map(|v| error_text(Some(v), r.missing));
+        let err = r.current.as_ref().and_then(|e| e.l2_rel).map(|v| error_text(v, r.missing));
         self.update(sim.time, sim.steps, rate, err.as_deref(), true);
         Ok(())
     }
