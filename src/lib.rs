@@ -28,6 +28,7 @@
 
 pub mod cli;
 pub mod expect;
+pub mod field;
 pub mod geometry;
 pub mod io;
 pub mod lang;

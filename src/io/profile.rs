@@ -87,6 +87,19 @@ pub fn bin(s: &Snapshot, spec: &Profile, lo: f64, hi: f64, spacing: f64, referen
 
     let centre: Vec<f64> = (0..nb).map(|b| lo + (b as f64 + 0.5) * width).collect();
     let exact = match (reference, spec.quantity, spec.along) {
+        // An exact field along a 2D line `at` a slab coordinate.
+        (Some(ReferenceKind::Exact { velocity, .. }), Quantity::Ux | Quantity::Uy, _)
+            if s.dim == 2 && spec.at.is_some() =>
+        {
+            let (at, c) = (spec.at.unwrap_or(0.0), if spec.quantity == Quantity::Ux { 0 } else { 1 });
+            let point = |x: f64| {
+                let mut p = glam::DVec3::ZERO;
+                p[spec.along] = x;
+                p[slab_axis] = at;
+                p
+            };
+            Some(centre.iter().map(|&x| velocity.at(point(x), s.time)[c]).collect())
+        }
         (Some(r), Quantity::Ux, 1) => {
             centre.iter().map(|&y| reference::velocity(r, y - lo, s.time)).collect::<Option<Vec<f64>>>()
         }

@@ -57,6 +57,7 @@ catalogue! {
     NotPositive => "sdpd::check::not_positive", "A value that must be positive is zero or negative.";
     OutOfRange => "sdpd::check::out_of_range", "A value outside the range the method supports (smoothing ratio, wall layers).";
     NotInteger => "sdpd::check::not_integer", "A count or seed is not a whole number.";
+    FieldNotAllowed => "sdpd::check::field_not_allowed", "A value that must be one number names `x`, `y`, `z` or `t`, or a field names a variable its place does not allow.";
     BadArithmetic => "sdpd::check::bad_arithmetic", "Arithmetic that has no meaning: division by zero, a non-finite result, a dimensional exponent.";
     BadShape => "sdpd::check::bad_shape", "A shape that is empty or does not fit the space's dimension.";
     AxisNotInSpace => "sdpd::check::axis_not_in_space", "An axis (z) that a 2D space does not have.";

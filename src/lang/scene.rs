@@ -2,6 +2,7 @@
 //! the span it came from (its origin), so later stages can point at the `.sdpd` text.
 
 use super::source::{Sources, Span};
+use crate::field::VectorField;
 use crate::geometry::Shape;
 pub use crate::physics::eos::{Eos, EosKind};
 pub use crate::physics::kernels::KernelKind;
@@ -27,8 +28,8 @@ pub struct Phase {
     pub eos: Eos,
     /// The `eos` entry.
     pub eos_origin: Span,
-    /// Per-phase body force, m/s² (added to the scene's).
-    pub body_force: DVec3,
+    /// Per-phase body force, m/s² (added to the scene's): a field of `x y z t`.
+    pub body_force: VectorField,
     /// The `phase` statement.
     pub origin: Span,
 }
@@ -40,8 +41,8 @@ pub struct Fill {
     pub phase: PhaseId,
     /// Where.
     pub shape: Shape,
-    /// Initial velocity, m/s.
-    pub velocity: DVec3,
+    /// Initial velocity, m/s: a field of position.
+    pub velocity: VectorField,
     /// The statement.
     pub origin: Span,
 }
@@ -62,8 +63,11 @@ pub struct Wall {
     pub name: String,
     /// Where.
     pub shape: Shape,
-    /// Velocity, m/s.
-    pub velocity: DVec3,
+    /// Velocity of the wall as a body, m/s: a field of time; its particles move with it.
+    pub velocity: VectorField,
+    /// Velocity of the surface along itself, m/s: a field of position and time; the particles
+    /// stay put and the fluid sees it as the no-slip velocity (a sliding lid, a turning cylinder).
+    pub surface_velocity: VectorField,
     /// Layer count.
     pub layers: Layers,
     /// Where `layers` is written (for the too-few-layers error), else the statement.
@@ -441,8 +445,8 @@ pub struct Scene {
     pub fills: Vec<Fill>,
     /// Walls, in file order.
     pub walls: Vec<Wall>,
-    /// Scene body force, m/s².
-    pub body_force: DVec3,
+    /// Scene body force, m/s²: a field of `x y z t`.
+    pub body_force: VectorField,
     /// Surface tension pairs.
     pub surface_tension: Vec<SurfaceTension>,
     /// Thermal fluctuations, if any.
@@ -465,8 +469,19 @@ impl Scene {
         self.space.dim
     }
 
+    /// The largest magnitude a field reaches in the space over the run (sampled; exact for a
+    /// constant): the speed or acceleration the step-size and sound-speed rules take.
+    pub fn peak(&self, f: &VectorField) -> f64 {
+        f.peak(self.space.min, self.space.max, self.run.until)
+    }
+
+    /// The fastest a wall's fluid-facing surface moves: its body velocity plus its surface velocity.
+    pub fn wall_speed(&self, w: &Wall) -> f64 {
+        self.peak(&w.velocity.plus(&w.surface_velocity))
+    }
+
     /// Total body force on a phase: the scene's plus the phase's own.
-    pub fn body_force_on(&self, phase: PhaseId) -> DVec3 {
-        self.body_force + self.phases[phase].body_force
+    pub fn body_force_on(&self, phase: PhaseId) -> VectorField {
+        self.body_force.plus(&self.phases[phase].body_force)
     }
 }

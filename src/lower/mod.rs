@@ -12,6 +12,7 @@ pub use crate::lang::scene::{
     DensityMethod, Integrator, Output, Plot, Probe, Profile, Quantity, Reference, Run, Thermal, TimeStep,
 };
 
+use crate::field::VectorField;
 use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::scene::{Eos, Layers, Scene};
 use crate::lang::source::Sources;
@@ -52,8 +53,8 @@ pub struct PhaseInfo {
     pub eos: Eos,
     /// Particle mass (per unit depth in 2D).
     pub mass: f64,
-    /// Total body force on this phase, m/s².
-    pub body_force: DVec3,
+    /// Total body force on this phase, m/s²: a field of `x y z t`.
+    pub body_force: VectorField,
     /// Particles placed.
     pub count: usize,
     /// The `phase` statement.
@@ -67,8 +68,10 @@ pub struct PhaseInfo {
 pub struct WallInfo {
     /// Name.
     pub name: String,
-    /// Velocity, m/s.
-    pub velocity: DVec3,
+    /// Velocity of the wall as a body, m/s: a field of time.
+    pub velocity: VectorField,
+    /// Velocity of its surface along itself, m/s: a field of position and time.
+    pub surface_velocity: VectorField,
     /// Particle layers.
     pub layers: u32,
     /// Particles placed.
@@ -363,8 +366,14 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
                 .iter()
                 .rev()
                 .find(|f| f.phase == ph && f.shape.contains(p3, dim))
-                .map(|f| f.velocity)
-                .unwrap_or(DVec3::ZERO);
+                .map(|f| (f.velocity.at(p3, 0.0), f.origin));
+            let v = match v {
+                Some((v, origin)) if !v.is_finite() => {
+                    return Err(vec![not_finite(origin, "the fill's velocity", p3, dim)]);
+                }
+                Some((v, _)) => v,
+                None => DVec3::ZERO,
+            };
             ps.push(Kind::Fluid, ph as u16, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
         }
     }
@@ -374,8 +383,13 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             if u32::from(sampled.fluid_distance[l]) <= layers[w] {
                 let ix = lat.split(l);
                 let ph = nearest_phase(&sampled, ix, layers[w] as i64).unwrap_or(0);
-                let p = V::from_dvec3(lat.position(ix));
-                ps.push(Kind::Wall, w as u16, ph as u16, p, V::from_dvec3(scene.walls[w].velocity), mass[ph]);
+                let at = lat.position(ix);
+                let wall = &scene.walls[w];
+                let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(at, 0.0);
+                if !v.is_finite() {
+                    return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
+                }
+                ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), mass[ph]);
             }
         }
     }
@@ -430,7 +444,8 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         .enumerate()
         .map(|(i, w)| WallInfo {
             name: w.name.clone(),
-            velocity: w.velocity,
+            velocity: w.velocity.clone(),
+            surface_velocity: w.surface_velocity.clone(),
             layers: layers[i],
             count: wall_count[i],
             shape: w.shape.clone(),
@@ -556,4 +571,20 @@ fn phases_meet(scene: &Scene, s: &sampling::Sampled, diags: &mut Vec<Diagnostic>
             );
         }
     }
+}
+
+/// A field that has no value at a particle's place (`ln(x / L)` at `x = 0`).
+fn not_finite(origin: crate::lang::source::Span, what: &str, at: DVec3, dim: usize) -> Diagnostic {
+    let at = if dim == 2 {
+        format!("({:e}, {:e}) m", at.x, at.y)
+    } else {
+        format!("({:e}, {:e}, {:e}) m", at.x, at.y, at.z)
+    };
+    Diagnostic::error(
+        Code::BadArithmetic,
+        origin,
+        format!("{what} is not a finite number at {at}"),
+        "this statement's field",
+    )
+    .with_help("the expression divides by zero or leaves its domain (ln, sqrt) there: shift or bound it")
 }

@@ -131,8 +131,7 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
                 match wall {
                     None => wall = Some(w),
                     Some(first) => {
-                        let v0: DVec3 = scene.walls[first].velocity;
-                        if v0 != wl.velocity && !overlaps.contains(&(first, w)) {
+                        if scene.walls[first].velocity != wl.velocity && !overlaps.contains(&(first, w)) {
                             overlaps.push((first, w));
                         }
                     }

@@ -440,7 +440,7 @@ fn rule_free_surface_tension(scene: &Scene, fluid_phases: &[bool]) -> bool {
 
 /// A body force term only where some phase feels a non-zero force.
 fn rule_body_force(scene: &Scene) -> bool {
-    (0..scene.phases.len()).any(|p| scene.body_force_on(p) != glam::DVec3::ZERO)
+    (0..scene.phases.len()).any(|p| !scene.body_force_on(p).is_zero())
 }
 
 /// The dissipative terms move to the implicit step with noise: an explicit friction beside the
@@ -521,14 +521,14 @@ pub fn driving_stress(scene: &Scene) -> f64 {
     let extent = |a: usize| sp.max[a] - sp.min[a];
     let across = (0..sp.dim).filter(|&a| !sp.periodic[a]).map(extent).fold(f64::INFINITY, f64::min);
     let ell = if across.is_finite() { across } else { (0..sp.dim).map(extent).fold(f64::INFINITY, f64::min) };
-    let mut u: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+    let mut u: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
     for r in &scene.references {
         u = u.max(r.kind.peak_speed().unwrap_or(0.0));
     }
     (0..scene.phases.len())
         .map(|p| {
             let ph = &scene.phases[p];
-            let g = scene.body_force_on(p).length();
+            let g = scene.peak(&scene.body_force_on(p));
             (ph.density * g * ell).max(ph.viscosity * u / ell).max(ph.density * u * u)
         })
         .fold(0.0, f64::max)

@@ -5,6 +5,7 @@ use super::particles::Kind;
 use super::schedule::{Bath, ForceTerm, Stage, ViscousOperator};
 use super::timestep::Limit;
 use super::Lowered;
+use crate::field::VectorField;
 use crate::lang::scene::{EosKind, ReferenceKind};
 use crate::math::Vector;
 use glam::DVec3;
@@ -30,6 +31,14 @@ fn term_name(t: ForceTerm, bath: Option<&Bath>) -> String {
 fn vec3(v: DVec3, dim: usize) -> String {
     let parts: Vec<String> = (0..dim).map(|i| e(v[i])).collect();
     format!("({})", parts.join(", "))
+}
+
+/// A constant as a vector, a field as its SI expression.
+fn field3(f: &VectorField, dim: usize) -> String {
+    match f.as_constant() {
+        Some(v) => vec3(v, dim),
+        None => f.describe(dim),
+    }
 }
 
 /// FNV-1a over the particle data printed at 9 significant digits: portable across platforms, and it
@@ -138,8 +147,8 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         if ph.count > 0 {
             let _ = writeln!(o, "    bbox {} m", bbox(Kind::Fluid, i as u16));
         }
-        if ph.body_force != DVec3::ZERO {
-            let _ = writeln!(o, "    body force {} m/s²", vec3(ph.body_force, dim));
+        if !ph.body_force.is_zero() {
+            let _ = writeln!(o, "    body force {} m/s²", field3(&ph.body_force, dim));
         }
     }
     for (i, w) in l.walls.iter().enumerate() {
@@ -149,8 +158,11 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             w.name,
             w.count,
             w.layers,
-            vec3(w.velocity, dim)
+            field3(&w.velocity, dim)
         );
+        if !w.surface_velocity.is_zero() {
+            let _ = writeln!(o, "    surface velocity {} m/s (particles stay put)", field3(&w.surface_velocity, dim));
+        }
         if w.count > 0 {
             let _ = writeln!(o, "    bbox {} m", bbox(Kind::Wall, i as u16));
         }
@@ -198,7 +210,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             }
             Stage::KickDrift(i) => {
                 let moving: Vec<&str> =
-                    l.walls.iter().filter(|w| w.velocity != DVec3::ZERO).map(|w| w.name.as_str()).collect();
+                    l.walls.iter().filter(|w| !w.velocity.is_zero()).map(|w| w.name.as_str()).collect();
                 let walls = if moving.is_empty() {
                     String::new()
                 } else {
@@ -302,7 +314,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         if items.is_empty() { "nothing".to_string() } else { items.join(", ") }
     );
     for r in &l.references {
-        let text = match r.kind {
+        let text = match r.kind.clone() {
             ReferenceKind::Poiseuille { width, force, viscosity } => {
                 format!("width {} m, force {} m/s², viscosity {} m²/s", e(width), e(force), e(viscosity))
             }
@@ -339,6 +351,12 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 format!("radius {} m, surface tension {} N/m", e(radius), e(surface_tension))
             }
             ReferenceKind::Equipartition { temperature } => format!("temperature {} K", e(temperature)),
+            ReferenceKind::Exact { velocity, peak, scaled } => format!(
+                "velocity {} m/s, errors relative to {} m/s ({})",
+                field3(&velocity, dim),
+                e(peak),
+                if scaled { "its scale" } else { "its largest speed" }
+            ),
         };
         let _ = writeln!(o, "reference {}: {}", r.kind.name(), text);
     }

@@ -19,6 +19,9 @@ pub enum Limit {
     BodyForce,
     /// `0.25 sqrt(ρ_min h³ / (2π α_max))`
     Capillary,
+    /// `τ / 16`, `τ = max|f| / max|∂f/∂t|` the shortest time scale of the wall velocities and body
+    /// forces that vary in time (a hundred steps a period of an oscillation).
+    Field,
 }
 
 impl Limit {
@@ -29,6 +32,7 @@ impl Limit {
             Limit::Viscous => "viscous",
             Limit::BodyForce => "body_force",
             Limit::Capillary => "capillary",
+            Limit::Field => "field",
         }
     }
 }
@@ -68,7 +72,7 @@ pub fn viscous_limit_binds(scene: &Scene) -> bool {
 pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
     let surface_tension = schedule.has_surface_tension();
     let h = scene.particles.h();
-    let mut v_max: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+    let mut v_max: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
     for r in &scene.references {
         v_max = v_max.max(r.kind.peak_speed().unwrap_or(0.0));
     }
@@ -89,9 +93,21 @@ pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
         };
         limits.push((Limit::Viscous, 0.125 * h * h * nu_ratio / stiffer));
     }
-    let g = (0..scene.phases.len()).map(|p| scene.body_force_on(p).length()).fold(0.0, f64::max);
+    let g = (0..scene.phases.len()).map(|p| scene.peak(&scene.body_force_on(p))).fold(0.0, f64::max);
     if g > 0.0 {
         limits.push((Limit::BodyForce, 0.25 * (h / g).sqrt()));
+    }
+    let (lo, hi, until) = (scene.space.min, scene.space.max, scene.run.until);
+    let tau = scene
+        .walls
+        .iter()
+        .flat_map(|w| [&w.velocity, &w.surface_velocity])
+        .chain(scene.phases.iter().map(|p| &p.body_force))
+        .chain(std::iter::once(&scene.body_force))
+        .filter_map(|f| f.time_scale(lo, hi, until))
+        .fold(f64::INFINITY, f64::min);
+    if tau.is_finite() {
+        limits.push((Limit::Field, tau / FIELD_STEPS));
     }
     if surface_tension {
         let alpha = scene.surface_tension.iter().map(|s| s.alpha).fold(0.0, f64::max);
@@ -111,6 +127,9 @@ pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
     };
     TimeStepPlan { limits, binding, stable, dt, fixed, origin, v_max, viscous_binds }
 }
+
+/// Steps per time scale of a field of time: `dt <= τ/16`, a hundred steps a period of `cos(ω t)`.
+pub const FIELD_STEPS: f64 = 16.0;
 
 /// Where Verlet's viscous limit binds this far below the next limit, the splitting integrator
 /// (docs/validation.md §9c) saves most of the steps.

@@ -1,5 +1,6 @@
 //! Exact solutions a run measures itself against (validation.md §1-§5).
 
+use crate::field::VectorField;
 use std::f64::consts::PI;
 
 /// Exact solutions a run measures itself against.
@@ -63,12 +64,23 @@ pub enum ReferenceKind {
         /// Temperature, K.
         temperature: f64,
     },
+    /// A velocity field the scene states exactly, a field of `x y z t` (the Taylor-Green vortex,
+    /// Stokes' second problem).
+    Exact {
+        /// The exact velocity, m/s.
+        velocity: VectorField,
+        /// The speed errors are relative to, m/s: the scene's `scale`, else the field's largest
+        /// speed in the space over the run.
+        peak: f64,
+        /// True where `scale` was given (errors then relative to it at every time).
+        scaled: bool,
+    },
 }
 
 impl ReferenceKind {
     /// The language names.
     pub const NAMES: &'static [&'static str] =
-        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition"];
+        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition", "exact"];
 
     /// The language name.
     pub fn name(&self) -> &'static str {
@@ -79,6 +91,7 @@ impl ReferenceKind {
             ReferenceKind::TwoLayerPoiseuille { .. } => "two_layer_poiseuille",
             ReferenceKind::Laplace { .. } => "laplace",
             ReferenceKind::Equipartition { .. } => "equipartition",
+            ReferenceKind::Exact { .. } => "exact",
         }
     }
 
@@ -92,6 +105,7 @@ impl ReferenceKind {
             ReferenceKind::TwoLayerPoiseuille { width, force, density, viscosity_lower, viscosity_upper, .. } => {
                 Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper)))
             }
+            ReferenceKind::Exact { peak, .. } => Some(peak),
             _ => None,
         }
     }
@@ -112,7 +126,9 @@ pub fn velocity(kind: &ReferenceKind, y: f64, t: f64) -> Option<f64> {
         ReferenceKind::TwoLayerPoiseuille { width, interface, force, density, viscosity_lower, viscosity_upper } => {
             two_layer_poiseuille(width, interface, force * density, viscosity_lower, viscosity_upper, y)
         }
-        ReferenceKind::Laplace { .. } | ReferenceKind::Equipartition { .. } => return None,
+        ReferenceKind::Laplace { .. } | ReferenceKind::Equipartition { .. } | ReferenceKind::Exact { .. } => {
+            return None
+        }
     })
 }
 
@@ -191,6 +207,7 @@ pub fn peak_speed(kind: &ReferenceKind) -> Option<f64> {
         | ReferenceKind::Couette { width, .. }
         | ReferenceKind::TwoLayerCouette { width, .. }
         | ReferenceKind::TwoLayerPoiseuille { width, .. } => width,
+        ReferenceKind::Exact { peak, .. } => return Some(peak),
         _ => return None,
     };
     let t = 1e6 * l * l; // long past any transient for ν >= 1e-6 L² per second

@@ -225,8 +225,7 @@ impl<V: Vector> Simulation<V> {
 
         // The velocities the friction sees: the fluid's own, the walls' no-slip ṽ_w from them
         // (Adami 2012), kept as the sums `Σ W`, `Σ W v_f` of each wall particle.
-        let walls = &self.walls;
-        let (group, vel) = (&st.particles.group, &st.particles.vel);
+        let vel = &st.particles.vel;
         d.wall_sums.resize(n, (0.0, V::ZERO));
         d.wall_sums.par_iter_mut().enumerate().for_each(|(w, sums)| {
             *sums = (0.0, V::ZERO);
@@ -251,7 +250,7 @@ impl<V: Vector> Simulation<V> {
                 sw -= wd[u];
                 sv -= vel[i] * wd[u];
             }
-            let vw = walls[group[w] as usize].velocity;
+            let vw = vel[w];
             if sw > 1e-12 * wall_sums[w].0 {
                 no_slip_velocity(vw, sw, sv, scale_of(scale, w))
             } else {

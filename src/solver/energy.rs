@@ -72,8 +72,6 @@ impl<V: Vector> Simulation<V> {
         let s = &self.state;
         let (kind, vd, v2, eta, pv2) = (&s.particles.kind, &s.vdis, &s.v2, &s.eta, &s.pv2);
         let pairs = super::passes::Pairs::new(&self.list, &self.cells, &s.particles.pos, self.kernel);
-        let walls = &self.walls;
-        let group = &s.particles.group;
         // With an implicit dissipative step the viscous pair force is not in the explicit pass:
         // its energy is counted by the step itself (`dissipation`).
         let explicit_viscous = !self.has_implicit_step();
@@ -103,7 +101,7 @@ impl<V: Vector> Simulation<V> {
                     } else {
                         let press = pressure_gradient::pair(pv2[i], pv2[j], g, d);
                         // The wall moves at its own velocity, not at the mirrored ṽ.
-                        let vw = walls[group[j] as usize].velocity;
+                        let vw = s.particles.vel[j];
                         out.1 += (press + visc).dot(vd[i] - vw);
                     }
                 });

@@ -36,6 +36,8 @@ pub struct Context<'a, V: Vector> {
     pub eos_phase: &'a [u16],
     /// Each phase's body force, where the body-force term is scheduled (empty otherwise).
     pub body: &'a [V],
+    /// Each particle's, where a phase's varies in space (empty otherwise).
+    pub body_at: &'a [V],
     /// The free-surface force per unit mass, where that term is scheduled (empty otherwise).
     pub surface: &'a [V],
     /// Each phase's background pressure for the transport velocity's push, where fused.
@@ -153,7 +155,7 @@ fn run<V: Vector, T: PairTerm<V>, const TRANSPORT: bool>(
             return V::ZERO;
         }
         let mut a = f / c.mass[i];
-        if let Some(g) = c.body.get(c.group[i] as usize) {
+        if let Some(g) = c.body_at.get(i).or_else(|| c.body.get(c.group[i] as usize)) {
             a += body_force::acceleration(*g);
         }
         if let Some(s) = c.surface.get(i) {

@@ -43,8 +43,8 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
             return Some((i, Fault::Density(err)));
         }
         for (w, wall) in sim.walls.iter().enumerate() {
-            // The wall has moved by v t: test the particle in the wall's own frame.
-            let mut p = (s.particles.pos[i] - wall.velocity * sim.time).to_dvec3();
+            // The wall has moved by ∫ v dt: test the particle in the wall's own frame.
+            let mut p = s.particles.pos[i].to_dvec3() - wall.motion.integral(sim.time);
             for a in 0..dim {
                 if sim.periodic[a] {
                     let lo = sim.domain_min.get(a);

@@ -2,6 +2,7 @@
 //! flow velocity against a channel solution, evaluated at the particle positions.
 
 use super::Simulation;
+use crate::field::VectorField;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::physics::reference;
@@ -22,6 +23,9 @@ pub struct ProfileError {
 /// Error of `u.x` against a channel reference (`y` from the space's lower edge). `None` for
 /// references that are not a velocity profile.
 pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Option<ProfileError> {
+    if let ReferenceKind::Exact { velocity, peak, scaled } = kind {
+        return Some(field_error(sim, velocity, (*scaled).then_some(*peak)));
+    }
     let peak = reference::peak_speed(kind)?;
     let s = &sim.state;
     let y0 = sim.domain_min.get(1);
@@ -44,6 +48,32 @@ pub fn profile_error<V: Vector>(sim: &Simulation<V>, kind: &ReferenceKind) -> Op
         l2_rel: if at_rest { None } else { Some((num / den).sqrt()) },
         max_rel: max / peak,
     })
+}
+
+/// Error of the fluid's velocity against an exact field at the particles: the relative L2
+/// `sqrt(Σ |u_i - u(x_i,t)|² / Σ |u(x_i,t)|²)` and the largest `|u_i - u(x_i,t)|` over `scale`, or
+/// without one over the field's largest speed at the particles now (the decaying vortex's
+/// amplitude, as PySPH and SPHinXsys normalise).
+pub fn field_error<V: Vector>(sim: &Simulation<V>, exact: &VectorField, scale: Option<f64>) -> ProfileError {
+    let s = &sim.state;
+    let (mut num, mut den, mut max, mut top) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for i in 0..s.len() {
+        if s.particles.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let u = V::from_dvec3(exact.at(s.particles.pos[i].to_dvec3(), sim.time));
+        let e = (s.particles.vel[i] - u).length();
+        num += e * e;
+        den += u.length_squared();
+        max = max.max(e);
+        top = top.max(u.length());
+    }
+    let scale = scale.unwrap_or(top);
+    ProfileError {
+        t: sim.time,
+        l2_rel: (den > 0.0).then(|| (num / den).sqrt()),
+        max_rel: if scale > 0.0 { max / scale } else { 0.0 },
+    }
 }
 
 /// The shape and pressure jump of a drop at one time (scenes with surface tension).

@@ -17,6 +17,7 @@ pub mod neighbours;
 mod passes;
 pub mod restart;
 
+use crate::field::VectorField;
 use crate::geometry::Shape;
 use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::source::Span;
@@ -28,7 +29,9 @@ use crate::lower::Lowered;
 use crate::math::Vector;
 use crate::physics::eos::Eos;
 use crate::physics::kernels::Kernel;
+use glam::DVec3;
 use neighbours::{CellList, VerletList};
+use rayon::prelude::*;
 
 /// Constants of one phase.
 #[derive(Clone, Debug)]
@@ -41,8 +44,10 @@ pub struct PhaseConst<V: Vector> {
     pub eta: f64,
     /// Equation of state.
     pub eos: Eos,
-    /// Body force.
+    /// Body force now (the field at the evaluation's time, where it varies only in time).
     pub g: V,
+    /// The body force where it varies: evaluated each step (per particle where it varies in space).
+    pub g_field: Option<VectorField>,
     /// The `eos` entry.
     pub eos_origin: Span,
 }
@@ -52,8 +57,12 @@ pub struct PhaseConst<V: Vector> {
 pub struct WallConst<V: Vector> {
     /// Name.
     pub name: String,
-    /// Velocity.
+    /// Velocity of the wall as a body now.
     pub velocity: V,
+    /// Its velocity as a field of time.
+    pub motion: VectorField,
+    /// Its surface's velocity along itself, a field of position and time.
+    pub surface: VectorField,
     /// Region at t = 0.
     pub shape: Shape,
     /// The `wall` statement.
@@ -145,6 +154,11 @@ pub struct Simulation<V: Vector> {
     pub state: State<V>,
     /// Simulated time, s.
     pub time: f64,
+    /// The time the passes running stand for: the end of the step being taken (the start at
+    /// t = 0), where fields of time are evaluated.
+    clock: f64,
+    /// The fastest wall particle's prescribed velocity (body plus surface), m/s.
+    vwall: f64,
     /// Steps taken.
     pub steps: u64,
     /// The last step's size, s.
@@ -269,7 +283,8 @@ impl<V: Vector> Simulation<V> {
                 rho0: ph.density,
                 eta: ph.viscosity,
                 eos: ph.eos,
-                g: V::from_dvec3(ph.body_force),
+                g: V::from_dvec3(ph.body_force.at(DVec3::ZERO, 0.0)),
+                g_field: (!ph.body_force.uses().is_constant()).then(|| ph.body_force.clone()),
                 eos_origin: ph.eos_origin,
             })
             .collect();
@@ -278,7 +293,9 @@ impl<V: Vector> Simulation<V> {
             .iter()
             .map(|w| WallConst {
                 name: w.name.clone(),
-                velocity: V::from_dvec3(w.velocity),
+                velocity: V::from_dvec3(w.velocity.at(DVec3::ZERO, 0.0)),
+                motion: w.velocity.clone(),
+                surface: w.surface_velocity.clone(),
                 shape: w.shape.clone(),
                 origin: w.origin,
             })
@@ -348,6 +365,8 @@ impl<V: Vector> Simulation<V> {
         let mut sim = Simulation {
             state,
             time: 0.0,
+            clock: 0.0,
+            vwall: 0.0,
             steps: 0,
             dt: l.time_step.dt,
             binding: l.time_step.binding,
@@ -382,14 +401,83 @@ impl<V: Vector> Simulation<V> {
             wall_frame,
             dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),
         };
+        sim.refresh_walls(0.0);
         sim.execute(0.0, true);
         Ok(sim)
     }
 
+    /// Sets the walls' body velocities to their fields at `t`, and the prescribed velocity of the
+    /// wall particles whose fields vary (body velocity in time, surface velocity in time, or in
+    /// space on a wall that moves) to body plus surface velocity at their place; then the fastest.
+    pub(crate) fn refresh_walls(&mut self, t: f64) {
+        for w in self.walls.iter_mut().filter(|w| w.motion.uses().time()) {
+            w.velocity = V::from_dvec3(w.motion.at(DVec3::ZERO, t));
+        }
+        let varies: Vec<bool> = self
+            .walls
+            .iter()
+            .map(|w| {
+                w.motion.uses().time() || w.surface.uses().time() || (w.surface.uses().space() && !w.motion.is_zero())
+            })
+            .collect();
+        // Fixed prescribed velocities need the fastest found once, at the start.
+        if t > 0.0 && !varies.iter().any(|v| *v) {
+            return;
+        }
+        let s = &mut self.state;
+        let walls = &self.walls;
+        {
+            let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
+            s.particles.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
+                let g = group[i] as usize;
+                if kind[i] == Kind::Wall && varies[g] {
+                    let w = &walls[g];
+                    *v = w.velocity + V::from_dvec3(w.surface.at(pos[i].to_dvec3(), t));
+                }
+            });
+        }
+        let particles = (0..s.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Wall)
+            .map(|i| s.particles.vel[i].length())
+            .fold(0.0, f64::max);
+        self.vwall = walls.iter().map(|w| w.velocity.length()).fold(particles, f64::max);
+    }
+
+    /// Each fluid particle's body force at the clock, where a phase's varies in space (empty
+    /// otherwise); each phase's otherwise.
+    pub(crate) fn body_forces(&self) -> (Vec<V>, Vec<V>) {
+        let t = self.clock;
+        let phase: Vec<V> = self
+            .phases
+            .iter()
+            .map(|p| match &p.g_field {
+                Some(f) if !f.uses().space() => V::from_dvec3(f.at(DVec3::ZERO, t)),
+                _ => p.g,
+            })
+            .collect();
+        if !self.phases.iter().any(|p| p.g_field.as_ref().is_some_and(|f| f.uses().space())) {
+            return (phase, Vec::new());
+        }
+        let s = &self.state;
+        let per = (0..s.len())
+            .into_par_iter()
+            .map(|i| {
+                if s.particles.kind[i] != Kind::Fluid {
+                    return V::ZERO;
+                }
+                let g = s.particles.group[i] as usize;
+                match &self.phases[g].g_field {
+                    Some(f) if f.uses().space() => V::from_dvec3(f.at(s.particles.pos[i].to_dvec3(), t)),
+                    _ => phase[g],
+                }
+            })
+            .collect();
+        (phase, per)
+    }
+
     /// The acoustic limit at the flow's current peak speed.
     fn acoustic_limit(&self) -> f64 {
-        let vwall = self.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
-        0.25 * self.kernel.h / (self.c_max + self.vmax.max(vwall))
+        0.25 * self.kernel.h / (self.c_max + self.vmax.max(self.vwall))
     }
 
     /// The step size for the current state: the fixed one, or the smallest of the limits with the
@@ -466,6 +554,7 @@ impl<V: Vector> Simulation<V> {
     fn execute(&mut self, dt: f64, initial: bool) {
         // Taken out for the loop, so that each pass may borrow the simulation mutably.
         let stages = std::mem::take(&mut self.schedule.stages);
+        self.clock = if initial { self.time } else { self.time + dt };
         self.trace.clear();
         if self.stage_seconds.len() != stages.len() {
             self.stage_seconds = vec![0.0; stages.len()];

@@ -172,8 +172,20 @@ impl<V: Vector> Simulation<V> {
     /// dissipative terms see, `v½ + ½ dt a` (second order).
     pub(super) fn kick_drift(&mut self, dt: f64) {
         self.ran("kick_drift");
+        // A wall moves with its velocity at mid-step (second order where it varies in time).
+        let mid = self.time + 0.5 * dt;
+        let drift: Vec<V> =
+            self.walls
+                .iter()
+                .map(|w| {
+                    if w.motion.uses().time() {
+                        V::from_dvec3(w.motion.at(glam::DVec3::ZERO, mid))
+                    } else {
+                        w.velocity
+                    }
+                })
+                .collect();
         let s = &mut self.state;
-        let walls = &self.walls;
         let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
         let cells = &self.cells;
         let built = self.list.built();
@@ -195,7 +207,7 @@ impl<V: Vector> Simulation<V> {
                     *x += transport * dt;
                     *vd = *v + *a * (0.5 * dt);
                 } else {
-                    *x += walls[*g as usize].velocity * dt;
+                    *x += drift[*g as usize] * dt;
                 }
                 for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
                     let lo = min.get(ax);
@@ -220,6 +232,7 @@ impl<V: Vector> Simulation<V> {
             })
             .reduce(|| 0.0, f64::max);
         self.stale = moved2 > 0.25 * self.list.skin * self.list.skin;
+        self.refresh_walls(self.clock);
     }
 
     /// Rebuilds the neighbour lists when stale (particles re-sorted by cell). Kernel values are
@@ -279,11 +292,9 @@ impl<V: Vector> Simulation<V> {
     /// neighbours enter with their own velocity.
     pub(super) fn continuity(&mut self, dt: f64) {
         self.ran("continuity");
-        let walls = &self.walls;
         let st = &self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        let (kind, group, mass, rho, vd) =
-            (&st.particles.kind, &st.particles.group, &st.particles.mass, &st.rho, &st.vdis);
+        let (kind, mass, rho, vd) = (&st.particles.kind, &st.particles.mass, &st.rho, &st.vdis);
         // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
         let grad: Vec<V> = (0..st.len())
             .into_par_iter()
@@ -302,7 +313,8 @@ impl<V: Vector> Simulation<V> {
                 conditioned_inverse::<V>(m).map_or(V::ZERO, |l| V::mat_mul(l, g))
             })
             .collect();
-        let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { walls[group[j] as usize].velocity };
+        let wall_vel = &st.particles.vel;
+        let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { wall_vel[j] };
         let (phases, eos_phase, h) = (&self.phases, &st.particles.eos_phase, self.kernel.h);
         (0..st.len())
             .into_par_iter()
@@ -379,12 +391,13 @@ impl<V: Vector> Simulation<V> {
         } else {
             self.ran_term("no_slip_adami");
         }
-        let (phases, walls) = (&self.phases, &self.walls);
+        let phases = &self.phases;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let scale = &st.no_slip_scale;
-        let (kind, eos_phase, group, p_in, rho_in, vd_in) =
-            (&st.particles.kind, &st.particles.eos_phase, &st.particles.group, &st.p, &st.rho, &st.vdis);
+        let (kind, eos_phase, p_in, rho_in, vd_in) =
+            (&st.particles.kind, &st.particles.eos_phase, &st.p, &st.rho, &st.vdis);
+        let wall_vel = &st.particles.vel;
         let out: Vec<(usize, f64, f64, V)> = (0..kind.len())
             .into_par_iter()
             .filter(|&w| kind[w] == Kind::Wall)
@@ -392,7 +405,7 @@ impl<V: Vector> Simulation<V> {
                 let mut sums = WallSums::<V>::default();
                 pairs.each(w, |f, d, wf, _| sums.add(wf, p_in[f], rho_in[f], d, vd_in[f]));
                 let ph = &phases[eos_phase[w] as usize];
-                let vwall = walls[group[w] as usize].velocity;
+                let vwall = wall_vel[w];
                 match sums.finish(ph.g, V::ZERO, vwall, scale_of(scale, w)) {
                     Some((pressure, v)) => (w, pressure, eos::density(&ph.eos, ph.rho0, pressure), v),
                     None => (w, ph.eos.background_pressure, ph.rho0, vwall),
@@ -647,8 +660,8 @@ impl<V: Vector> Simulation<V> {
     /// forces.
     pub(super) fn forces(&mut self, terms: &[ForceTerm]) {
         let sel = forces::Selection::of(terms, self.transport);
-        let body: Vec<V> =
-            if terms.contains(&ForceTerm::BodyForce) { self.phases.iter().map(|p| p.g).collect() } else { Vec::new() };
+        let (body, body_at) =
+            if terms.contains(&ForceTerm::BodyForce) { self.body_forces() } else { (Vec::new(), Vec::new()) };
         let background: Vec<f64> =
             if sel.transport { self.phases.iter().map(|p| p.eos.background_pressure).collect() } else { Vec::new() };
         let st = &mut self.state;
@@ -669,6 +682,7 @@ impl<V: Vector> Simulation<V> {
             group: &st.particles.group,
             eos_phase: &st.particles.eos_phase,
             body: &body,
+            body_at: &body_at,
             surface,
             background: &background,
         };

@@ -169,6 +169,7 @@ impl<V: Vector> Simulation<V> {
         self.pairs = r.pairs;
         self.momentum0 = unflat::<V>(&r.momentum0).first().copied().unwrap_or(V::ZERO);
         self.vmax = r.vmax;
+        self.refresh_walls(self.time);
         self.list.rebuilds = r.rebuilds;
         self.energy = r.energy.clone();
         let dis = &mut self.dissipation;

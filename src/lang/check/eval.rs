@@ -1,5 +1,6 @@
 //! Expressions → values with dimensions: `let` bindings, arithmetic on quantities, unit resolution.
 
+use crate::field::{Func, Node, Op, Uses, Var};
 use crate::lang::ast::{BinOp, Expr, ExprKind};
 use crate::lang::diagnostics::{suggest, Code, Diagnostic};
 use crate::lang::source::Span;
@@ -20,7 +21,7 @@ pub const FUNCTIONS: &[(&str, usize)] = &[
     ("max", 0),
 ];
 
-/// A value: a scalar or a vector, with one dimension.
+/// A constant value: a scalar or a vector, with one dimension.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// A scalar quantity in SI.
@@ -29,27 +30,59 @@ pub enum Value {
     Vector(Vec<f64>, Dim),
 }
 
-impl Value {
+/// A value that may depend on position and time (`x y z t`): a scalar or a vector field, with
+/// one dimension. Without a variable its nodes are constants.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sym {
+    /// A scalar field in SI.
+    Scalar(Node, Dim),
+    /// A vector field in SI (2 or 3 components, all of one dimension).
+    Vector(Vec<Node>, Dim),
+}
+
+impl Sym {
     /// The dimension.
     pub fn dim(&self) -> Dim {
         match self {
-            Value::Scalar(_, d) | Value::Vector(_, d) => *d,
+            Sym::Scalar(_, d) | Sym::Vector(_, d) => *d,
         }
     }
 
-    fn describe(&self) -> String {
+    /// The variables it depends on.
+    pub fn uses(&self) -> Uses {
         match self {
-            Value::Scalar(_, d) => format!("a scalar in {d}"),
-            Value::Vector(c, d) => format!("a {}-component vector in {d}", c.len()),
+            Sym::Scalar(n, _) => n.uses(),
+            Sym::Vector(c, _) => c.iter().fold(Uses::NONE, |u, n| u.union(n.uses())),
         }
     }
+
+    /// The constant it is, where it has no variable.
+    pub fn constant(&self) -> Option<Value> {
+        Some(match self {
+            Sym::Scalar(n, d) => Value::Scalar(n.constant()?, *d),
+            Sym::Vector(c, d) => Value::Vector(c.iter().map(Node::constant).collect::<Option<_>>()?, *d),
+        })
+    }
+
+    /// A description for messages: `a scalar in m/s`.
+    pub fn describe(&self) -> String {
+        match self {
+            Sym::Scalar(_, d) => format!("a scalar in {d}"),
+            Sym::Vector(c, d) => format!("a {}-component vector in {d}", c.len()),
+        }
+    }
+}
+
+/// A plain zero: zero in any unit.
+fn bare_zero(n: &Node, d: Dim) -> bool {
+    n.constant() == Some(0.0) && d.is_none()
 }
 
 /// A bound name.
 #[derive(Clone, Debug)]
 pub struct Binding {
-    /// Its value.
-    pub value: Value,
+    /// Its value (a field where it names `x y z t`).
+    pub value: Sym,
     /// Where it is bound.
     pub span: Span,
 }
@@ -61,13 +94,36 @@ pub struct Env {
     pub bindings: BTreeMap<String, Binding>,
 }
 
+/// Where a field may stand, for the refusal elsewhere.
+pub const FIELD_PLACES: &str =
+    "a fill's `velocity`, a wall's `velocity` (of `t`) and `surface_velocity`, a `body_force` and a `reference exact` velocity";
+
 impl Env {
-    /// Evaluates an expression.
+    /// Evaluates an expression that must be a constant: one that names `x`, `y`, `z` or `t` is
+    /// refused (`field_not_allowed`), pointing at the variable.
     pub fn eval(&self, e: &Expr) -> Result<Value, Diagnostic> {
+        let v = self.field(e)?;
+        match v.constant() {
+            Some(c) => Ok(c),
+            None => {
+                let (name, span) = self.first_variable(e).unwrap_or(("x", e.span));
+                Err(Diagnostic::error(
+                    Code::FieldNotAllowed,
+                    span,
+                    format!("this value is one number, but `{name}` varies"),
+                    format!("`{name}` makes it a field"),
+                )
+                .with_help(format!("position and time may appear only in {FIELD_PLACES}")))
+            }
+        }
+    }
+
+    /// Evaluates an expression that may depend on position and time.
+    pub fn field(&self, e: &Expr) -> Result<Sym, Diagnostic> {
         let v = self.eval_inner(e)?;
         let finite = match &v {
-            Value::Scalar(x, _) => x.is_finite(),
-            Value::Vector(c, _) => c.iter().all(|x| x.is_finite()),
+            Sym::Scalar(x, _) => x.constant().is_none_or(f64::is_finite),
+            Sym::Vector(c, _) => c.iter().all(|x| x.constant().is_none_or(f64::is_finite)),
         };
         if !finite {
             return Err(Diagnostic::error(
@@ -81,7 +137,40 @@ impl Env {
         Ok(v)
     }
 
-    fn eval_inner(&self, e: &Expr) -> Result<Value, Diagnostic> {
+    /// The first name in `e` that stands for a variable, directly or through a binding.
+    pub fn first_variable<'e>(&'e self, e: &'e Expr) -> Option<(&'e str, Span)> {
+        match &e.kind {
+            ExprKind::Number { .. } => None,
+            ExprKind::Name(id) => match self.bindings.get(&id.name) {
+                Some(b) if !b.value.uses().is_constant() => Some((id.name.as_str(), id.span)),
+                Some(_) => None,
+                None => Var::from_name(&id.name).map(|_| (id.name.as_str(), id.span)),
+            },
+            ExprKind::Neg(x) => self.first_variable(x),
+            ExprKind::Binary(_, a, b) => self.first_variable(a).or_else(|| self.first_variable(b)),
+            ExprKind::Tuple(items) | ExprKind::Call(_, items) => items.iter().find_map(|i| self.first_variable(i)),
+        }
+    }
+
+    /// Where `e` names the variable `name`, directly or through a binding.
+    pub fn first_variable_named(&self, e: &Expr, name: &str) -> Option<Span> {
+        match &e.kind {
+            ExprKind::Number { .. } => None,
+            ExprKind::Name(id) => match self.bindings.get(&id.name) {
+                Some(b) => b.value.uses().vars().any(|v| v.name() == name).then_some(id.span),
+                None => (id.name == name && Var::from_name(name).is_some()).then_some(id.span),
+            },
+            ExprKind::Neg(x) => self.first_variable_named(x, name),
+            ExprKind::Binary(_, a, b) => {
+                self.first_variable_named(a, name).or_else(|| self.first_variable_named(b, name))
+            }
+            ExprKind::Tuple(items) | ExprKind::Call(_, items) => {
+                items.iter().find_map(|i| self.first_variable_named(i, name))
+            }
+        }
+    }
+
+    fn eval_inner(&self, e: &Expr) -> Result<Sym, Diagnostic> {
         match &e.kind {
             ExprKind::Number { value, unit } => {
                 let mut factor = 1.0;
@@ -99,12 +188,16 @@ impl Env {
                     factor *= uf.powi(f.power);
                     dim = dim * ud.powi(f.power);
                 }
-                Ok(Value::Scalar(value * factor, dim))
+                Ok(Sym::Scalar(Node::Const(value * factor), dim))
             }
             ExprKind::Name(id) => match self.bindings.get(&id.name) {
                 Some(b) => Ok(b.value.clone()),
-                // `pi` unless a `let` binds the name.
-                None if id.name == "pi" => Ok(Value::Scalar(std::f64::consts::PI, Dim::NONE)),
+                // `pi`, `x y z t` unless a `let` binds the name.
+                None if id.name == "pi" => Ok(Sym::Scalar(Node::Const(std::f64::consts::PI), Dim::NONE)),
+                None if Var::from_name(&id.name).is_some() => {
+                    let v = Var::from_name(&id.name).unwrap_or(Var::X);
+                    Ok(Sym::Scalar(Node::Var(v), if v == Var::T { Dim::TIME } else { Dim::LENGTH }))
+                }
                 None => Err(Diagnostic::error(
                     Code::UnknownName,
                     id.span,
@@ -119,19 +212,18 @@ impl Env {
                 )),
             },
             ExprKind::Neg(x) => Ok(match self.eval_inner(x)? {
-                Value::Scalar(v, d) => Value::Scalar(-v, d),
-                Value::Vector(c, d) => Value::Vector(c.into_iter().map(|v| -v).collect(), d),
+                Sym::Scalar(v, d) => Sym::Scalar(Node::negate(v), d),
+                Sym::Vector(c, d) => Sym::Vector(c.into_iter().map(Node::negate).collect(), d),
             }),
             ExprKind::Tuple(items) => {
                 let mut comps = Vec::new();
                 let mut dim: Option<(Dim, Span)> = None;
                 for it in items {
                     match self.eval_inner(it)? {
-                        Value::Scalar(v, d) => {
+                        Sym::Scalar(v, d) => {
                             // A bare 0 is zero in any unit: `(2e-4 m/s^2, 0)`.
-                            let bare_zero = v == 0.0 && d.is_none();
                             match dim {
-                                _ if bare_zero => {}
+                                _ if bare_zero(&v, d) => {}
                                 Some((d0, s0)) if d0 != d => {
                                     return Err(Diagnostic::error(
                                         Code::DimensionMismatch,
@@ -147,7 +239,7 @@ impl Env {
                             }
                             comps.push(v);
                         }
-                        Value::Vector(..) => {
+                        Sym::Vector(..) => {
                             return Err(Diagnostic::error(
                                 Code::WrongKind,
                                 it.span,
@@ -167,7 +259,7 @@ impl Env {
                     )
                     .with_help("write `(x, y)` in a 2d space and `(x, y, z)` in a 3d space"));
                 }
-                Ok(Value::Vector(comps, dim.map(|d| d.0).unwrap_or(Dim::NONE)))
+                Ok(Sym::Vector(comps, dim.map(|d| d.0).unwrap_or(Dim::NONE)))
             }
             ExprKind::Call(f, args) => self.call(f, args, e),
             ExprKind::Binary(op, a, b) => {
@@ -182,8 +274,9 @@ impl Env {
     }
 
     /// A function of the closed set [`FUNCTIONS`]: the transcendental ones take and give a plain
-    /// number, `sqrt` halves its argument's dimension, `abs`, `min` and `max` keep it.
-    fn call(&self, f: &crate::lang::ast::Ident, args: &[Expr], e: &Expr) -> Result<Value, Diagnostic> {
+    /// number, `sqrt` halves its argument's dimension, `abs`, `min` and `max` keep it. Domains are
+    /// checked where the argument is a constant; a field's are checked where it is evaluated.
+    fn call(&self, f: &crate::lang::ast::Ident, args: &[Expr], e: &Expr) -> Result<Sym, Diagnostic> {
         let Some(&(name, arity)) = FUNCTIONS.iter().find(|(n, _)| *n == f.name) else {
             let names: Vec<&str> = FUNCTIONS.iter().map(|(n, _)| *n).collect();
             return Err(Diagnostic::error(
@@ -197,6 +290,7 @@ impl Env {
                 None => format!("the functions are {}", names.join(", ")),
             }));
         };
+        let func = Func::from_name(name).unwrap_or(Func::Abs);
         let many = arity == 0;
         if (many && args.len() < 2) || (!many && args.len() != arity) {
             let want = if many { "two or more arguments".to_string() } else { "one argument".to_string() };
@@ -211,8 +305,8 @@ impl Env {
         let mut values = Vec::new();
         for a in args {
             match self.eval_inner(a)? {
-                Value::Scalar(v, d) => values.push((v, d, a.span)),
-                Value::Vector(..) => {
+                Sym::Scalar(v, d) => values.push((v, d, a.span)),
+                Sym::Vector(..) => {
                     return Err(Diagnostic::error(
                         Code::WrongKind,
                         a.span,
@@ -223,7 +317,8 @@ impl Env {
                 }
             }
         }
-        let (x, d, span) = values[0];
+        let (d, span) = (values[0].1, values[0].2);
+        let x = values[0].0.constant();
         let plain = |d: Dim| -> Result<(), Diagnostic> {
             if d.is_none() {
                 return Ok(());
@@ -236,37 +331,30 @@ impl Env {
             )
             .with_help(format!("divide by a quantity of the same dimension, e.g. `{name}(2 * pi * x / L)`")))
         };
-        let domain = |ok: bool, what: &str| -> Result<(), Diagnostic> {
-            if ok {
-                return Ok(());
+        let domain = |ok: fn(f64) -> bool, what: &str| -> Result<(), Diagnostic> {
+            match x {
+                Some(x) if !ok(x) => Err(Diagnostic::error(
+                    Code::BadArithmetic,
+                    span,
+                    format!("`{name}` of {x:e} is not defined"),
+                    what.to_string(),
+                )
+                .with_help(format!("`{name}` needs {what}"))),
+                _ => Ok(()),
             }
-            Err(Diagnostic::error(
-                Code::BadArithmetic,
-                span,
-                format!("`{name}` of {x:e} is not defined"),
-                what.to_string(),
-            )
-            .with_help(format!("`{name}` needs {what}")))
         };
-        let v = match name {
+        let out_dim = match name {
             "sin" | "cos" | "tan" | "exp" | "tanh" => {
                 plain(d)?;
-                let v = match name {
-                    "sin" => x.sin(),
-                    "cos" => x.cos(),
-                    "tan" => x.tan(),
-                    "exp" => x.exp(),
-                    _ => x.tanh(),
-                };
-                Value::Scalar(v, Dim::NONE)
+                Dim::NONE
             }
             "ln" => {
                 plain(d)?;
-                domain(x > 0.0, "a positive argument")?;
-                Value::Scalar(x.ln(), Dim::NONE)
+                domain(|x| x > 0.0, "a positive argument")?;
+                Dim::NONE
             }
             "sqrt" => {
-                domain(x >= 0.0, "a non-negative argument")?;
+                domain(|x| x >= 0.0, "a non-negative argument")?;
                 let halves = [d.m, d.kg, d.s, d.k].iter().all(|e| e % 2 == 0);
                 if !halves {
                     return Err(Diagnostic::error(
@@ -277,18 +365,17 @@ impl Env {
                     )
                     .with_help("take the root of a quantity whose unit has even powers (m², m²/s², ...)"));
                 }
-                Value::Scalar(x.sqrt(), Dim { m: d.m / 2, kg: d.kg / 2, s: d.s / 2, k: d.k / 2 })
+                Dim { m: d.m / 2, kg: d.kg / 2, s: d.s / 2, k: d.k / 2 }
             }
-            "abs" => Value::Scalar(x.abs(), d),
+            "abs" => d,
             _ => {
                 // A bare 0 is zero in any unit, as in a vector: `max(0, u)`.
-                let bare = |v: f64, d: Dim| v == 0.0 && d.is_none();
-                let (d, span) = values.iter().find(|v| !bare(v.0, v.1)).map_or((d, span), |v| (v.1, v.2));
-                for &(vk, dk, sk) in &values {
-                    if dk != d && !bare(vk, dk) {
+                let (d, span) = values.iter().find(|v| !bare_zero(&v.0, v.1)).map_or((d, span), |v| (v.1, v.2));
+                for (vk, dk, sk) in &values {
+                    if *dk != d && !bare_zero(vk, *dk) {
                         return Err(Diagnostic::error(
                             Code::DimensionMismatch,
-                            sk,
+                            *sk,
                             format!("`{name}` compares quantities of one dimension: {d} and {dk}"),
                             format!("this is in {dk}"),
                         )
@@ -296,16 +383,15 @@ impl Env {
                         .with_help("give every argument the same unit dimension"));
                     }
                 }
-                let pick = |a: f64, b: f64| if name == "min" { a.min(b) } else { a.max(b) };
-                Value::Scalar(values[1..].iter().fold(x, |m, v| pick(m, v.0)), d)
+                d
             }
         };
-        Ok(v)
+        Ok(Sym::Scalar(Node::call(func, values.into_iter().map(|v| v.0).collect()), out_dim))
     }
 
-    fn power(&self, base: Value, a: &Expr, b: &Expr) -> Result<Value, Diagnostic> {
+    fn power(&self, base: Sym, a: &Expr, b: &Expr) -> Result<Sym, Diagnostic> {
         let exp = self.eval_inner(b)?;
-        let Value::Scalar(p, pd) = exp else {
+        let Sym::Scalar(p, pd) = exp else {
             return Err(Diagnostic::error(Code::WrongKind, b.span, "an exponent must be a number", "vector exponent")
                 .with_help("write a plain number after `^`"));
         };
@@ -318,7 +404,16 @@ impl Env {
             )
             .with_help("write a plain number after `^`"));
         }
-        let Value::Scalar(x, d) = base else {
+        let Some(p) = p.constant() else {
+            return Err(Diagnostic::error(
+                Code::FieldNotAllowed,
+                b.span,
+                "an exponent must be one number, not a field",
+                "varies with position or time",
+            )
+            .with_help("write the varying part as `exp(ln(a) * b)` or move it out of the exponent"));
+        };
+        let Sym::Scalar(x, d) = base else {
             return Err(Diagnostic::error(Code::WrongKind, a.span, "a vector cannot be raised to a power", "vector")
                 .with_help("raise the components, or use a scalar"));
         };
@@ -331,11 +426,11 @@ impl Env {
             )
             .with_help(format!("{d} to a fractional power has no unit sdpd can express")));
         }
-        Ok(Value::Scalar(x.powf(p), d.powi(p as i32)))
+        Ok(Sym::Scalar(Node::pow(x, p), d.powi(p as i32)))
     }
 
-    fn binary(&self, op: BinOp, va: Value, vb: Value, e: &Expr, a: &Expr, b: &Expr) -> Result<Value, Diagnostic> {
-        use Value::*;
+    fn binary(&self, op: BinOp, va: Sym, vb: Sym, e: &Expr, a: &Expr, b: &Expr) -> Result<Sym, Diagnostic> {
+        use Sym::*;
         let mismatch = |da: Dim, db: Dim| {
             Diagnostic::error(
                 Code::DimensionMismatch,
@@ -347,23 +442,27 @@ impl Env {
             .with_label(b.span, format!("{db}"))
             .with_help("both sides of + and - must have the same dimension")
         };
-        let div_zero = || {
-            Diagnostic::error(Code::BadArithmetic, b.span, "division by zero", "this is zero")
-                .with_help("divide by a non-zero value")
+        let div_zero = |y: &Node| -> Result<(), Diagnostic> {
+            if y.constant() != Some(0.0) {
+                return Ok(());
+            }
+            Err(Diagnostic::error(Code::BadArithmetic, b.span, "division by zero", "this is zero")
+                .with_help("divide by a non-zero value"))
         };
+        let add = if op == BinOp::Add { Op::Add } else { Op::Sub };
         match (op, va, vb) {
             (BinOp::Add | BinOp::Sub, Scalar(x, dx), Scalar(y, dy)) => {
                 // A bare 0 adopts the other side's dimension.
-                let d = if x == 0.0 && dx.is_none() {
+                let d = if bare_zero(&x, dx) {
                     dy
-                } else if y == 0.0 && dy.is_none() {
+                } else if bare_zero(&y, dy) {
                     dx
                 } else if dx != dy {
                     return Err(mismatch(dx, dy));
                 } else {
                     dx
                 };
-                Ok(Scalar(if op == BinOp::Add { x + y } else { x - y }, d))
+                Ok(Scalar(Node::bin(add, x, y), d))
             }
             (BinOp::Add | BinOp::Sub, Vector(x, dx), Vector(y, dy)) => {
                 if x.len() != y.len() {
@@ -379,8 +478,7 @@ impl Env {
                     return Err(mismatch(dx, dy));
                 }
                 let d = if dx.is_none() { dy } else { dx };
-                let s = if op == BinOp::Add { 1.0 } else { -1.0 };
-                Ok(Vector(x.iter().zip(&y).map(|(p, q)| p + s * q).collect(), d))
+                Ok(Vector(x.into_iter().zip(y).map(|(p, q)| Node::bin(add, p, q)).collect(), d))
             }
             (BinOp::Add | BinOp::Sub, l, r) => Err(Diagnostic::error(
                 Code::WrongKind,
@@ -389,21 +487,17 @@ impl Env {
                 "scalar and vector",
             )
             .with_help("add scalars to scalars and vectors to vectors")),
-            (BinOp::Mul, Scalar(x, dx), Scalar(y, dy)) => Ok(Scalar(x * y, dx * dy)),
+            (BinOp::Mul, Scalar(x, dx), Scalar(y, dy)) => Ok(Scalar(Node::bin(Op::Mul, x, y), dx * dy)),
             (BinOp::Mul, Scalar(s, ds), Vector(c, dc)) | (BinOp::Mul, Vector(c, dc), Scalar(s, ds)) => {
-                Ok(Vector(c.into_iter().map(|v| v * s).collect(), dc * ds))
+                Ok(Vector(c.into_iter().map(|v| Node::bin(Op::Mul, v, s.clone())).collect(), dc * ds))
             }
             (BinOp::Div, Scalar(x, dx), Scalar(y, dy)) => {
-                if y == 0.0 {
-                    return Err(div_zero());
-                }
-                Ok(Scalar(x / y, dx / dy))
+                div_zero(&y)?;
+                Ok(Scalar(Node::bin(Op::Div, x, y), dx / dy))
             }
             (BinOp::Div, Vector(c, dc), Scalar(s, ds)) => {
-                if s == 0.0 {
-                    return Err(div_zero());
-                }
-                Ok(Vector(c.into_iter().map(|v| v / s).collect(), dc / ds))
+                div_zero(&s)?;
+                Ok(Vector(c.into_iter().map(|v| Node::bin(Op::Div, v, s.clone())).collect(), dc / ds))
             }
             (_, l, r) => Err(Diagnostic::error(
                 Code::WrongKind,
@@ -426,7 +520,7 @@ mod tests {
         let e = crate::lang::parse::parse_set_value(&mut sources, "x", text).expect("parses");
         let mut env = Env::default();
         let span = e.span;
-        env.bindings.insert("L".into(), Binding { value: Value::Scalar(2e-3, Dim::LENGTH), span });
+        env.bindings.insert("L".into(), Binding { value: Sym::Scalar(Node::Const(2e-3), Dim::LENGTH), span });
         env.eval(&e)
     }
 

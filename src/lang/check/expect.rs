@@ -288,7 +288,7 @@ impl Cx {
                         );
                         continue;
                     };
-                    if let Some(new) = self.eval(value) {
+                    if let Some(new) = self.field(value) {
                         if new.dim() != old.dim() || std::mem::discriminant(&new) != std::mem::discriminant(&old) {
                             self.err(
                                 Diagnostic::error(

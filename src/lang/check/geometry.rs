@@ -84,10 +84,16 @@ impl Cx {
 
     pub(super) fn wall(&mut self, name: &Ident, items: &[WallItem], span: Span, space: Option<&Space>) -> Option<Wall> {
         let what = format!("wall {}", name.name);
-        let (shape, shape_span, b) = self.region(&what, items, span, &["velocity", "layers"])?;
+        let (shape, shape_span, b) = self.region(&what, items, span, &["velocity", "surface_velocity", "layers"])?;
         let velocity = match b.get("velocity") {
-            Some(s) => self.vector("velocity", &s.value, Dim::VELOCITY),
-            None => Some(DVec3::ZERO),
+            Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &[Var::T]),
+            None => Some(VectorField::default()),
+        };
+        let surface_velocity = match b.get("surface_velocity") {
+            Some(s) => {
+                self.vector_field("surface_velocity", &s.value, Dim::VELOCITY, &[Var::X, Var::Y, Var::Z, Var::T])
+            }
+            None => Some(VectorField::default()),
         };
         let (layers, layers_span) = match b.get("layers") {
             Some(s) => {
@@ -114,7 +120,15 @@ impl Cx {
         if let Some(sp) = space {
             self.periodic_wall(&shape, sp, shape_span, &what);
         }
-        Some(Wall { name: name.name.clone(), shape, velocity: velocity?, layers: layers?, layers_span, origin: span })
+        Some(Wall {
+            name: name.name.clone(),
+            shape,
+            velocity: velocity?,
+            surface_velocity: surface_velocity?,
+            layers: layers?,
+            layers_span,
+            origin: span,
+        })
     }
 
     /// A half-space wall across a periodic axis makes the axis both open and closed.

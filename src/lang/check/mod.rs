@@ -10,13 +10,14 @@ mod phases;
 mod rules;
 mod run;
 
+use crate::field::{Var, VectorField};
 use crate::geometry::{Aabb, Shape};
 use crate::lang::ast::*;
 use crate::lang::diagnostics::{closest, suggest, Code, Diagnostic, Severity};
 use crate::lang::scene::*;
 use crate::lang::source::{Sources, Span};
 use crate::lang::units::Dim;
-use eval::{Binding, Env, Value};
+use eval::{Binding, Env, Sym, Value};
 use glam::{DVec2, DVec3};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -97,6 +98,17 @@ impl Cx {
 
     fn eval(&mut self, e: &Expr) -> Option<Value> {
         match self.env.eval(e) {
+            Ok(v) => Some(v),
+            Err(d) => {
+                self.err(d);
+                None
+            }
+        }
+    }
+
+    /// Evaluates an expression that may be a field of `x y z t`.
+    fn field(&mut self, e: &Expr) -> Option<Sym> {
+        match self.env.field(e) {
             Ok(v) => Some(v),
             Err(d) => {
                 self.err(d);
@@ -234,8 +246,14 @@ impl Cx {
 
     /// A vector with as many components as the space has axes.
     fn vector(&mut self, key: &str, e: &Expr, want: Dim) -> Option<DVec3> {
-        let v = self.eval(e)?;
-        let Value::Vector(c, d) = v else {
+        self.vector_field(key, e, want, &[])?.as_constant()
+    }
+
+    /// A vector field with as many components as the space has axes, of the variables `allowed`
+    /// only (a 2D space has no `z`).
+    fn vector_field(&mut self, key: &str, e: &Expr, want: Dim, allowed: &[Var]) -> Option<VectorField> {
+        let v = self.field(e)?;
+        let Sym::Vector(c, d) = v else {
             self.err(
                 Diagnostic::error(
                     Code::WrongKind,
@@ -265,11 +283,36 @@ impl Cx {
             return None;
         }
         // An all-zero vector of plain numbers is zero in any unit.
-        if d != want && !(d.is_none() && c.iter().all(|x| *x == 0.0)) {
+        if d != want && !(d.is_none() && c.iter().all(|x| x.constant() == Some(0.0))) {
             self.dim_mismatch(key, e.span, want, d);
             return None;
         }
-        Some(DVec3::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0)))
+        let field = VectorField::new(c);
+        if let Some(v) = field.uses().vars().find(|v| !allowed.contains(v) || (*v == Var::Z && self.dim == 2)) {
+            let span = self.env.first_variable_named(e, v.name()).unwrap_or(e.span);
+            let d = if v == Var::Z && self.dim == 2 && allowed.contains(&v) {
+                Diagnostic::error(Code::AxisNotInSpace, span, "a 2d space has no `z`", "not an axis here")
+                    .with_help("write the field in `x`, `y` and `t`")
+            } else {
+                let may = if allowed.is_empty() {
+                    format!("`{key}` here is one value; position and time may appear only in {}", eval::FIELD_PLACES)
+                } else {
+                    let names: Vec<&str> =
+                        allowed.iter().filter(|a| self.dim == 3 || **a != Var::Z).map(|a| a.name()).collect();
+                    format!("`{key}` here may vary with {} only", list(&names))
+                };
+                Diagnostic::error(
+                    Code::FieldNotAllowed,
+                    span,
+                    format!("`{key}` cannot depend on `{}` here", v.name()),
+                    format!("`{}` varies", v.name()),
+                )
+                .with_help(may)
+            };
+            self.err(d);
+            return None;
+        }
+        Some(field)
     }
 
     /// An option set to one of two words, or left to the lowering's rule (`Some(None)`).
@@ -415,8 +458,8 @@ impl Cx {
                     let region = self.region(&what, items, st.span, &["velocity"]);
                     let Some((shape, _, b)) = region else { continue };
                     let velocity = match b.get("velocity") {
-                        Some(s) => self.vector("velocity", &s.value, Dim::VELOCITY),
-                        None => Some(DVec3::ZERO),
+                        Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &[Var::X, Var::Y, Var::Z]),
+                        None => Some(VectorField::default()),
                     };
                     if let (Some(phase), Some(velocity)) = (id, velocity) {
                         if let Some(sp) = &space {
@@ -525,10 +568,12 @@ impl Cx {
         let body_force = forces
             .first()
             .and_then(|s| match &s.kind {
-                StatementKind::BodyForce(e) => self.vector("body_force", e, Dim::ACCELERATION),
+                StatementKind::BodyForce(e) => {
+                    self.vector_field("body_force", e, Dim::ACCELERATION, &[Var::X, Var::Y, Var::Z, Var::T])
+                }
                 _ => None,
             })
-            .unwrap_or(DVec3::ZERO);
+            .unwrap_or_default();
         let thermal = thermals.first().and_then(|s| self.thermal(s));
         let run = runs.first().and_then(|s| self.run(s));
         let output = match (outputs.first(), &run) {
@@ -556,9 +601,23 @@ impl Cx {
             expect: None,
             sources,
         };
+        let mut scene = scene;
+        // An exact field's speed scale, where the scene gives none: its peak over space and run.
+        let peaks: Vec<Option<f64>> = scene
+            .references
+            .iter()
+            .map(|r| match &r.kind {
+                ReferenceKind::Exact { velocity, scaled: false, .. } => Some(scene.peak(velocity)),
+                _ => None,
+            })
+            .collect();
+        for (r, p) in scene.references.iter_mut().zip(peaks) {
+            if let (ReferenceKind::Exact { peak, .. }, Some(p)) = (&mut r.kind, p) {
+                *peak = p;
+            }
+        }
         let sources = scene.sources.clone();
         let expect = self.expect(sts, &scene, &sources);
-        let mut scene = scene;
         scene.expect = expect;
         self.physics_rules(&scene);
         Some(scene)
@@ -584,11 +643,11 @@ impl Cx {
                 );
                 continue;
             }
-            let mut v = self.eval(value);
+            let mut v = self.field(value);
             if let Some(i) = overrides.iter().position(|o| o.name == name.name) {
                 used[i] = true;
                 let o = &overrides[i];
-                let nv = self.eval(&o.value);
+                let nv = self.field(&o.value);
                 let mut agrees = true;
                 if let (Some(old), Some(new)) = (&v, &nv) {
                     if old.dim() != new.dim() || std::mem::discriminant(old) != std::mem::discriminant(new) {
@@ -721,10 +780,10 @@ impl Cx {
     }
 }
 
-fn describe(v: &Value) -> String {
+fn describe(v: &Sym) -> String {
     match v {
-        Value::Scalar(_, d) => format!("a scalar in {d}"),
-        Value::Vector(c, d) => format!("a {}-vector in {d}", c.len()),
+        Sym::Scalar(_, d) => format!("a scalar in {d}"),
+        Sym::Vector(c, d) => format!("a {}-vector in {d}", c.len()),
     }
 }
 

@@ -114,6 +114,9 @@ impl Cx {
             Code::UnknownChoice,
         )?;
         let name = ReferenceKind::NAMES[k];
+        if name == "exact" {
+            return self.exact_reference(settings, span);
+        }
         let keys: &[(&'static str, Dim)] = match name {
             "poiseuille" => {
                 &[("width", Dim::LENGTH), ("force", Dim::ACCELERATION), ("viscosity", Dim::KINEMATIC_VISCOSITY)]
@@ -176,6 +179,28 @@ impl Cx {
             "laplace" => ReferenceKind::Laplace { radius: v[0], surface_tension: v[1] },
             _ => ReferenceKind::Equipartition { temperature: v[0] },
         };
+        Some(Reference { kind, origin: span })
+    }
+
+    /// `reference exact { velocity FIELD  [scale SPEED] }`: a velocity field of `x y z t`.
+    fn exact_reference(&mut self, settings: &[Setting], span: Span) -> Option<Reference> {
+        let what = "reference exact";
+        let b = self.block(what, settings, &["velocity", "scale"]);
+        let all = [Var::X, Var::Y, Var::Z, Var::T];
+        let velocity = match b.get("velocity") {
+            Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &all),
+            None => {
+                self.missing(span, what, "velocity", Some(Dim::VELOCITY));
+                None
+            }
+        };
+        let scale = match b.get("scale") {
+            Some(s) => Some(self.positive("scale", &s.value, Dim::VELOCITY)?),
+            None => None,
+        };
+        // Without a scale the checker sets the peak once it knows the space and the run.
+        let kind =
+            ReferenceKind::Exact { velocity: velocity?, peak: scale.unwrap_or(f64::NAN), scaled: scale.is_some() };
         Some(Reference { kind, origin: span })
     }
 }

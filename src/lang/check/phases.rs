@@ -59,8 +59,10 @@ impl Cx {
                 }
             };
             let body_force = match b.get("body_force") {
-                Some(s) => self.vector("body_force", &s.value, Dim::ACCELERATION),
-                None => Some(DVec3::ZERO),
+                Some(s) => {
+                    self.vector_field("body_force", &s.value, Dim::ACCELERATION, &[Var::X, Var::Y, Var::Z, Var::T])
+                }
+                None => Some(VectorField::default()),
             };
             for extra in eos_items.iter().skip(1) {
                 self.err(

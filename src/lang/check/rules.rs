@@ -31,7 +31,7 @@ impl Cx {
     /// an error, not a warning.
     fn rule_supersonic_wall(&mut self, scene: &Scene) {
         for w in &scene.walls {
-            let speed = w.velocity.length();
+            let speed = scene.wall_speed(w);
             if let Some(p) = scene.phases.iter().find(|p| speed > p.eos.sound_speed * (1.0 + 1e-9)) {
                 self.err(
                     Diagnostic::error(
@@ -60,7 +60,7 @@ impl Cx {
     /// Weak compressibility: the sound speed at ten times the fastest speed the scene names (walls,
     /// references' peak speeds), so that the density varies by less than 1%.
     fn rule_low_sound_speed(&mut self, scene: &Scene) {
-        let mut v_ref: f64 = scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+        let mut v_ref: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
         for r in &scene.references {
             v_ref = v_ref.max(r.kind.peak_speed().unwrap_or(0.0));
         }
@@ -320,7 +320,9 @@ impl Cx {
             match r.kind {
                 ReferenceKind::Poiseuille { width, force, viscosity } => {
                     checks.push(("width", width, height, Dim::LENGTH));
-                    checks.push(("force", force, scene.body_force.x, Dim::ACCELERATION));
+                    if let Some(g) = scene.body_force.as_constant() {
+                        checks.push(("force", force, g.x, Dim::ACCELERATION));
+                    }
                     if single {
                         let p = &scene.phases[0];
                         checks.push(("viscosity", viscosity, p.viscosity / p.density, Dim::KINEMATIC_VISCOSITY));
@@ -331,7 +333,7 @@ impl Cx {
                     let top = scene
                         .walls
                         .iter()
-                        .map(|w| w.velocity.x)
+                        .filter_map(|w| Some(w.velocity.plus(&w.surface_velocity).as_constant()?.x))
                         .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
                     checks.push(("wall_velocity", wall_velocity, top, Dim::VELOCITY));
                     if single {

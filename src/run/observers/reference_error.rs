@@ -18,6 +18,8 @@ pub(crate) struct ReferenceError {
 impl ReferenceError {
     /// Against `kind`; averaged over time from `average_from` (s) where the flow is noisy.
     pub(crate) fn new<V: Vector>(sim: &Simulation<V>, kind: ReferenceKind, average_from: Option<f64>) -> Self {
+        // An exact field is compared particle by particle, noisy or not.
+        let average_from = average_from.filter(|_| !matches!(kind, ReferenceKind::Exact { .. }));
         ReferenceError { kind, averaged: average_from.map(|from| measure::AveragedProfileError::new(sim, from)) }
     }
 }

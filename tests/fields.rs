@@ -1,0 +1,157 @@
+//! Fields of position and time in the language: where they may stand, what the checker says where
+//! they may not, and that the lowering and the solver evaluate them where and when they should.
+
+mod common;
+
+use glam::DVec2;
+use sdpd::lower::particles::Kind;
+use sdpd::{AnyLowered, Code, Scenario};
+
+/// A periodic water box of `n` x `n` particles, side 1 mm, with `extra` statements.
+fn scene(n: u32, extra: &str) -> String {
+    format!(
+        r#"scenario "fields" {{
+  let L = 1 mm
+  let U = 1 mm/s
+  space 2d {{ box (0, 0) to (L, L)   periodic x y }}
+  particles {{ spacing L / {n} }}
+  phase water {{ density 1000 kg/m^3   viscosity 1e-3 Pa*s   eos linear {{ sound_speed 0.05 m/s }} }}
+  {extra}
+  run {{ until 1 ms }}
+}}"#
+    )
+}
+
+fn lowered(text: &str) -> sdpd::lower::Lowered<DVec2> {
+    match Scenario::parse("fields.sdpd", text).unwrap().check().unwrap().lower().unwrap() {
+        AnyLowered::D2(l) => l,
+        AnyLowered::D3(_) => panic!("2d expected"),
+    }
+}
+
+/// The codes and messages of a scene that must not check or lower.
+fn refused(text: &str) -> Vec<(Code, String)> {
+    let checked = Scenario::parse("fields.sdpd", text).unwrap().check();
+    let d = match checked {
+        Ok(c) => match c.lower() {
+            Ok(_) => panic!("the scene lowered, but should have been refused"),
+            Err(d) => d,
+        },
+        Err(d) => d,
+    };
+    d.items.iter().filter(|d| d.is_error()).map(|d| (d.code, d.message.clone())).collect()
+}
+
+#[test]
+fn a_fill_velocity_field_is_evaluated_at_each_particle() {
+    let l = lowered(&scene(10, "fill water { everywhere   velocity (U * sin(2 * pi * x / L), -U * y / L) }"));
+    let p = &l.particles;
+    let mut seen = 0;
+    for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
+        let (x, y) = (p.pos[i].x, p.pos[i].y);
+        let want = DVec2::new(1e-3 * (2.0 * std::f64::consts::PI * x / 1e-3).sin(), -1e-3 * y / 1e-3);
+        assert!((p.vel[i] - want).length() <= 1e-15, "particle at ({x}, {y}): {:?} against {want:?}", p.vel[i]);
+        seen += 1;
+    }
+    assert_eq!(seen, 100);
+}
+
+#[test]
+fn a_bound_field_serves_a_fill_but_not_a_density() {
+    let ok = scene(10, "let swirl = (U * y / L, -U * x / L)\n  fill water { everywhere   velocity swirl }");
+    let l = lowered(&ok);
+    assert!(l.particles.vel.iter().any(|v| v.length() > 0.0));
+    let bad = ok.replace("density 1000 kg/m^3", "density 1000 kg/m^3 * (1 + y / L)");
+    let (code, msg) = refused(&bad).into_iter().next().unwrap();
+    assert_eq!(code, Code::FieldNotAllowed);
+    assert!(msg.contains("`y`"), "{msg}");
+    let (code, msg) = refused(
+        &scene(4, "fill water { everywhere }").replace("viscosity 1e-3 Pa*s", "viscosity 1e-3 Pa*s * exp(t / 1 s)"),
+    )
+    .into_iter()
+    .next()
+    .unwrap();
+    assert_eq!(code, Code::FieldNotAllowed);
+    assert!(msg.contains("`t`"), "{msg}");
+}
+
+#[test]
+fn each_place_takes_only_the_variables_it_can_use() {
+    // A wall moves as one body: its velocity may vary in time, not in space.
+    let wall = scene(10, "fill water { below y = 0.8 mm }\n  wall lid { above y = 0.8 mm   velocity (U * y / L, 0) }")
+        .replace("periodic x y", "periodic x");
+    let (code, msg) = refused(&wall).into_iter().next().unwrap();
+    assert_eq!(code, Code::FieldNotAllowed);
+    assert!(msg.contains("`y`"), "{msg}");
+    // A fill is placed at t = 0.
+    let (code, _) =
+        refused(&scene(4, "fill water { everywhere   velocity (U * t / 1 s, 0) }")).into_iter().next().unwrap();
+    assert_eq!(code, Code::FieldNotAllowed);
+    // A 2D space has no z.
+    let (code, _) =
+        refused(&scene(4, "fill water { everywhere   velocity (U * z / L, 0) }")).into_iter().next().unwrap();
+    assert_eq!(code, Code::AxisNotInSpace);
+    // A transcendental function of a length says what it found.
+    let (code, msg) =
+        refused(&scene(4, "fill water { everywhere   velocity (U * sin(x), 0) }")).into_iter().next().unwrap();
+    assert_eq!(code, Code::DimensionMismatch);
+    assert!(msg.contains("plain number") && msg.contains('m'), "{msg}");
+}
+
+#[test]
+fn a_field_without_a_value_somewhere_is_refused_where_it_is_evaluated() {
+    let errs = refused(&scene(10, "fill water { everywhere   velocity (U * sqrt(x / L - 0.5), 0) }"));
+    let (code, msg) = errs.into_iter().next().unwrap();
+    assert_eq!(code, Code::BadArithmetic);
+    assert!(msg.contains("not a finite number"), "{msg}");
+}
+
+/// A uniform box under `g0 cos(ω t)`: every particle's velocity is `g0 sin(ω t) / ω` (no shear, no
+/// pressure gradient). The field's own limit gives a hundred steps a period, and the force taken at
+/// each evaluation's time makes Verlet's velocity the trapezoidal rule's, `(ω dt)²/12` ≈ 3e-4 off;
+/// taken at the start of each step it would be `ω dt / 2` ≈ 3% off.
+#[test]
+fn a_body_force_of_time_is_taken_at_each_step() {
+    let text = scene(10, "fill water { everywhere }\n  body_force (2e-3 m/s^2 * cos(2 * pi * t / 1 ms), 0)");
+    let l = lowered(&text);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    let t_end = 0.3e-3;
+    while sim.time < t_end {
+        sim.step_until(t_end).unwrap();
+    }
+    let omega = 2.0 * std::f64::consts::PI / 1e-3;
+    let want = 2e-3 * (omega * t_end).sin() / omega;
+    let p = &sim.state.particles;
+    for i in 0..p.len() {
+        let err = (p.vel[i].x - want).abs() / want;
+        assert!(err < 1e-3, "u = {} against {want} ({err:e})", p.vel[i].x);
+        assert!(p.vel[i].y.abs() < 1e-6 * want, "v = {}", p.vel[i].y);
+    }
+}
+
+/// Kolmogorov flow: a body force `g0 sin(k y)` in a periodic box drives `u = g0 / (ν k²) sin(k y)`
+/// at steady state; the position-dependent force is evaluated per particle.
+#[test]
+fn a_body_force_of_position_drives_kolmogorov_flow() {
+    let nu: f64 = 1e-6;
+    let k = 2.0 * std::f64::consts::PI / 1e-3;
+    let text = scene(
+        20,
+        "fill water { everywhere }\n  body_force (1e-3 m/s^2 * sin(2 * pi * y / L), 0)\n  output { every 20 ms   report }\n  reference exact { velocity (1e-3 m/s^2 * L^2 / (4 * pi^2 * 1e-6 m^2/s) * sin(2 * pi * y / L), 0) }",
+    )
+    .replace("until 1 ms", "until 0.12 s");
+    let l = lowered(&text);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    // Five viscous times 1/(ν k²).
+    let t_end = 5.0 / (nu * k * k);
+    while sim.time < t_end {
+        sim.step_until(t_end).unwrap();
+    }
+    let sdpd::physics::reference::ReferenceKind::Exact { velocity, .. } = &l.references[0].kind else {
+        panic!("exact reference expected")
+    };
+    let e = sdpd::solver::measure::field_error(&sim, velocity, None);
+    // e^-5 of the start-up transient is left: 0.7%, plus the discretisation.
+    assert!(e.l2_rel.unwrap() < 0.012, "L2 {:?}", e.l2_rel);
+    assert!(e.l2_rel.unwrap() > 0.0);
+}
