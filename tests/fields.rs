@@ -155,3 +155,21 @@ fn a_body_force_of_position_drives_kolmogorov_flow() {
     assert!(e.l2_rel.unwrap() < 0.012, "L2 {:?}", e.l2_rel);
     assert!(e.l2_rel.unwrap() > 0.0);
 }
+
+/// The cavity's lid written as a translating wall: the checker warns (`wall_uncovers`, its file
+/// under `tests/invalid/`), and the run that goes ahead stops at the corner the lid left, with the
+/// lid, not the sound speed, named as the cause.
+#[test]
+fn the_guard_names_a_wall_that_slid_away() {
+    let l = common::lowered_2d("tests/invalid/wall_uncovers.sdpd", &[]);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    let err = loop {
+        if let Err(d) = sim.step() {
+            break d;
+        }
+        assert!(sim.time < 0.1, "the run did not stop");
+    };
+    assert_eq!(err.code, Code::DensityOutOfRange);
+    let help = err.help.unwrap_or_default();
+    assert!(help.contains("wall `lid`") && help.contains("surface_velocity"), "{help}");
+}

@@ -67,6 +67,7 @@ catalogue! {
     SurfaceTensionNeverMeets => "sdpd::check::surface_tension_never_meets", "Surface tension for a phase pair that never meets.";
     UnknownSet => "sdpd::check::unknown_set", "`--set NAME=VALUE` names no `let` binding of the scenario.";
     LowSoundSpeed => "sdpd::check::low_sound_speed", "Warning: the sound speed is too low for weak compressibility.";
+    WallUncovers => "sdpd::check::wall_uncovers", "A bounding wall translates along an axis that is not periodic (or away from the fluid) and will uncover fluid.";
     SupersonicWall => "sdpd::check::supersonic_wall", "A wall moves faster than a phase's sound speed.";
     PlotMismatch => "sdpd::check::plot_mismatch", "Warning: a plot the scene cannot draw as asked.";
     ThermalDensityFluctuations => "sdpd::check::thermal_density_fluctuations", "Warning: thermal density fluctuations reach the density tolerance.";

@@ -15,6 +15,7 @@ impl Cx {
     /// Every rule, in the order their diagnostics are listed.
     pub(super) fn physics_rules(&mut self, scene: &Scene) {
         self.rule_supersonic_wall(scene);
+        self.rule_wall_uncovers(scene);
         self.rule_low_sound_speed(scene);
         self.rule_low_background_pressure(scene);
         self.rule_interface_compression(scene);
@@ -25,6 +26,51 @@ impl Cx {
         }
         self.rule_plots(scene);
         self.rule_reference_mismatch(scene);
+    }
+
+    /// A bounding wall (a half-space) that translates along one of its own axes that is not
+    /// periodic slides its particles away from the corner they close, and one that moves away from
+    /// the fluid opens a gap of empty space: either way fluid is uncovered mid-run (the lid-driven
+    /// cavity written with `velocity (U, 0)` stopped at step 131 with `density_out_of_range` at the
+    /// corner). Warned where the displacement over the run exceeds half a spacing.
+    fn rule_wall_uncovers(&mut self, scene: &Scene) {
+        let dim = scene.dim();
+        let half = 0.5 * scene.particles.spacing;
+        for w in &scene.walls {
+            let crate::geometry::Shape::HalfSpace { axis, below, .. } = w.shape else { continue };
+            if w.velocity.is_zero() {
+                continue;
+            }
+            // The largest displacement along each axis over the run, and the farthest away from the fluid.
+            let (mut along, mut away) = ([0.0f64; 3], 0.0f64);
+            for k in 0..=64 {
+                let d = w.velocity.integral(scene.run.until * k as f64 / 64.0);
+                for a in 0..dim {
+                    along[a] = along[a].max(d[a].abs());
+                }
+                away = away.max(if below { -d[axis] } else { d[axis] });
+            }
+            let axes = ["x", "y", "z"];
+            let sliding = (0..dim).find(|&a| a != axis && !scene.space.periodic[a] && along[a] > half);
+            let message = match sliding {
+                Some(a) => format!(
+                    "wall `{}` slides {} along {}, which is not periodic: its particles leave the corner they close and uncover the fluid there",
+                    w.name,
+                    fmt_si(along[a], Dim::LENGTH),
+                    axes[a]
+                ),
+                None if away > half => format!(
+                    "wall `{}` moves {} away from the fluid: the gap it opens is empty space, with no particles to fill it",
+                    w.name,
+                    fmt_si(away, Dim::LENGTH)
+                ),
+                None => continue,
+            };
+            self.err(
+                Diagnostic::warning(Code::WallUncovers, w.origin, message, "this wall")
+                    .with_help("for a surface that moves along itself while the wall stays in place (a sliding lid), write `surface_velocity (U, 0)` instead of `velocity`; a wall that translates needs its axis periodic"),
+            );
+        }
     }
 
     /// A wall faster than sound drives a shock through a model that is only weakly compressible:
