@@ -475,9 +475,16 @@ impl Scene {
         f.peak(self.space.min, self.space.max, self.run.until)
     }
 
-    /// The fastest a wall's fluid-facing surface moves: its body velocity plus its surface velocity.
+    /// The fastest a wall's fluid-facing surface moves: its body velocity plus its surface velocity,
+    /// sampled over the part of the space the wall's shape bounds (a turning cylinder's rim, not
+    /// the box's far corner).
     pub fn wall_speed(&self, w: &Wall) -> f64 {
-        self.peak(&w.velocity.plus(&w.surface_velocity))
+        let b = w.shape.bounds();
+        let lo = b.min.max(self.space.min);
+        let hi = b.max.min(self.space.max);
+        let (lo, hi) =
+            if (0..self.dim()).all(|a| lo[a] <= hi[a]) { (lo, hi) } else { (self.space.min, self.space.max) };
+        w.velocity.plus(&w.surface_velocity).peak(lo, hi, self.run.until)
     }
 
     /// Total body force on a phase: the scene's plus the phase's own.

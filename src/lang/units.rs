@@ -182,6 +182,10 @@ const UNITS: &[(&str, f64, Dim)] = &[
     ("J", 1.0, Dim::ENERGY),
     ("W", 1.0, Dim::POWER),
     ("Hz", 1.0, Dim::FREQUENCY),
+    // Angles are plain numbers: `2 rad/s` is 2 /s, `60 deg` is π/3; a turn a minute is 2π/60 /s.
+    ("rad", 1.0, Dim::NONE),
+    ("deg", std::f64::consts::PI / 180.0, Dim::NONE),
+    ("rpm", std::f64::consts::PI / 30.0, Dim::FREQUENCY),
 ];
 
 /// Resolves a unit symbol such as `um`, `mPa` or `%` to its SI factor and dimension.
@@ -205,7 +209,7 @@ pub fn lookup(symbol: &str) -> Option<(f64, Dim)> {
 /// A few common unit spellings, for "did you mean" on an unknown unit.
 pub const COMMON_SYMBOLS: &[&str] = &[
     "m", "mm", "um", "nm", "km", "cm", "s", "ms", "us", "ns", "kg", "g", "K", "Pa", "mPa", "kPa", "N", "mN", "J", "W",
-    "Hz", "%",
+    "Hz", "rad", "deg", "rpm", "%",
 ];
 
 #[cfg(test)]
@@ -221,6 +225,15 @@ mod tests {
         assert_eq!(d, Dim::MASS);
         assert_eq!(lookup("mPa").map(|x| x.1), Some(Dim::PRESSURE));
         assert_eq!(lookup("Pas"), None);
+    }
+
+    #[test]
+    fn angles_are_plain_numbers() {
+        assert_eq!(lookup("rad"), Some((1.0, Dim::NONE)));
+        let (f, d) = lookup("deg").unwrap();
+        assert!((f * 180.0 - std::f64::consts::PI).abs() < 1e-15 && d.is_none());
+        let (f, d) = lookup("rpm").unwrap();
+        assert!((f * 60.0 - 2.0 * std::f64::consts::PI).abs() < 1e-14 && d == Dim::FREQUENCY);
     }
 
     #[test]
