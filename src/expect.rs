@@ -115,6 +115,19 @@ fn spread(values: &[f64]) -> f64 {
     }
 }
 
+/// The largest deviation from Ghia's tables of the window's averaged flow, and the outputs averaged.
+fn mean_centreline(c: &[crate::io::report::Centreline], when: &When) -> Option<(f64, usize)> {
+    let inside: Vec<&crate::io::report::Centreline> = c.iter().filter(|p| when.covers(p.t)).collect();
+    let first = inside.first()?;
+    let mut worst: f64 = 0.0;
+    for k in 0..first.deviation.len() {
+        let values: Option<Vec<f64>> = inside.iter().map(|p| p.deviation.get(k).copied().flatten()).collect();
+        let Some(values) = values else { return Some((f64::NAN, inside.len())) };
+        worst = worst.max((values.iter().sum::<f64>() / values.len() as f64).abs());
+    }
+    Some((worst, inside.len()))
+}
+
 /// The velocity profiles' integrals (their sections' fluxes).
 fn fluxes(integrals: &[ProfileIntegral]) -> impl Iterator<Item = &ProfileIntegral> {
     integrals.iter().filter(|p| p.profile.starts_with("profile_u."))
@@ -201,6 +214,8 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
     // The deciding value, when it was taken, and what to say of it.
     let decided = match b.when {
         When::End => at_end(b.measure, r).map(|x| (x, r.simulated_time, format!("{} at the end", show(b, x)))),
+        When::Window { .. } if b.measure == Measure::MeanMaxError => mean_centreline(&r.centreline, &b.when)
+            .map(|(x, n)| (x, r.simulated_time, format!("{} for the flow averaged over {n} output(s)", show(b, x)))),
         When::Window { .. } if b.measure == Measure::MeanFluxMismatch => {
             mean_flux_mismatch(&r.profile_integrals, &b.when).map(|(x, n)| {
                 (x, r.simulated_time, format!("{} between the fluxes averaged over {n} output(s)", show(b, x)))

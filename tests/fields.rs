@@ -173,3 +173,43 @@ fn the_guard_names_a_wall_that_slid_away() {
     let help = err.help.unwrap_or_default();
     assert!(help.contains("wall `lid`") && help.contains("surface_velocity"), "{help}");
 }
+
+/// Ghia's tables exist for Re 100 only, and the window-averaged deviation needs them.
+#[test]
+fn the_ghia_reference_takes_its_tables_and_its_measure_needs_it() {
+    let cavity = |reference: &str, expect: &str| {
+        format!(
+            r#"scenario "cavity" {{
+  let L = 1 mm
+  let U = 0.1 m/s
+  space 2d {{ box (0, 0) to (L, L) }}
+  particles {{ spacing L / 20 }}
+  phase water {{ density 1000 kg/m^3   viscosity 1e-3 Pa*s   eos linear {{ sound_speed 10 * U }} }}
+  fill water {{ everywhere }}
+  wall left   {{ below x = 0 }}
+  wall right  {{ above x = L }}
+  wall bottom {{ below y = 0 }}
+  wall lid    {{ above y = L   surface_velocity (U, 0) }}
+  run {{ until 10 * L / U }}
+  output {{ every L / U   report }}
+  {reference}
+  expect {{ {expect} }}
+}}"#
+        )
+    };
+    let ok = cavity("reference ghia { reynolds 100   lid_speed U   size L }", "mean_max_error < 2 % from 5 * L / U");
+    assert!(Scenario::parse("c.sdpd", &ok).unwrap().check().is_ok());
+    let (code, msg) = refused(&cavity("reference ghia { reynolds 400   lid_speed U   size L }", "completes"))
+        .into_iter()
+        .next()
+        .unwrap();
+    assert_eq!(code, Code::UnknownChoice);
+    assert!(msg.contains("Re 100"), "{msg}");
+    let (code, _) = refused(&cavity("", "mean_max_error < 2 % from 5 * L / U")).into_iter().next().unwrap();
+    assert_eq!(code, Code::ExpectUnavailable);
+    let (code, _) = refused(&cavity("reference ghia { reynolds 100   lid_speed U   size L }", "mean_max_error < 2 %"))
+        .into_iter()
+        .next()
+        .unwrap();
+    assert_eq!(code, Code::BadWindow);
+}

@@ -146,6 +146,10 @@ pub struct Report {
     /// slab for a normal velocity component).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub profile_integrals: Vec<ProfileIntegral>,
+    /// With a `ghia` reference, the deviation from the tables at each of their points (`u` points,
+    /// then `v` points, in the tables' order without the walls' own) at every output.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub centreline: Vec<Centreline>,
     /// The energy budget at every output time, with `plot energy`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -167,4 +171,13 @@ pub struct Report {
     /// The `expect` block's verdicts, in its order (the outcome first).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub expectations: Vec<crate::expect::Verdict>,
+}
+
+/// The deviation from a `ghia` reference's tables at one output.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Centreline {
+    /// Simulated time, s.
+    pub t: f64,
+    /// `(u_i - u_Ghia) / U` per table point (`None` where no fluid was there).
+    pub deviation: Vec<Option<f64>>,
 }

@@ -46,6 +46,9 @@ pub enum Measure {
     /// The flux mismatch of the section fluxes averaged over the bound's window (the acoustic
     /// oscillations of a weakly compressible run averaged out): needs a window.
     MeanFluxMismatch,
+    /// With a `ghia` reference, the largest deviation from the tables of the flow averaged over the
+    /// bound's window (the acoustic swings averaged out), over the lid speed: needs a window.
+    MeanMaxError,
     /// Steps taken.
     Steps,
     /// Simulated time reached.
@@ -54,7 +57,7 @@ pub enum Measure {
 
 impl Measure {
     /// Every measure with its name as written.
-    const TABLE: [(Measure, &'static str); 19] = [
+    const TABLE: [(Measure, &'static str); 20] = [
         (Measure::Error, "error"),
         (Measure::MaxError, "max_error"),
         (Measure::MassChange, "mass_change"),
@@ -72,6 +75,7 @@ impl Measure {
         (Measure::Drops, "drops"),
         (Measure::FluxMismatch, "flux_mismatch"),
         (Measure::MeanFluxMismatch, "mean_flux_mismatch"),
+        (Measure::MeanMaxError, "mean_max_error"),
         (Measure::Steps, "steps"),
         (Measure::SimulatedTime, "simulated_time"),
     ];
@@ -115,12 +119,13 @@ impl Measure {
                 | Measure::Drops
                 | Measure::FluxMismatch
                 | Measure::MeanFluxMismatch
+                | Measure::MeanMaxError
         )
     }
 
     /// Defined only over a window (an average over its outputs).
     pub fn needs_window(self) -> bool {
-        self == Measure::MeanFluxMismatch
+        matches!(self, Measure::MeanFluxMismatch | Measure::MeanMaxError)
     }
 
     /// Counted, not measured: the bound is a whole number.

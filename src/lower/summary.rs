@@ -351,6 +351,12 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                 format!("radius {} m, surface tension {} N/m", e(radius), e(surface_tension))
             }
             ReferenceKind::Equipartition { temperature } => format!("temperature {} K", e(temperature)),
+            ReferenceKind::Ghia { reynolds, lid_speed, size } => format!(
+                "Re {reynolds}, lid speed {} m/s, size {} m: u along x = L/2, v along y = L/2 at the tables' {} points",
+                e(lid_speed),
+                e(size),
+                crate::physics::reference::ghia_points(reynolds).len()
+            ),
             ReferenceKind::Exact { velocity, peak, scaled } => format!(
                 "velocity {} m/s, errors relative to {} m/s ({})",
                 field3(&velocity, dim),

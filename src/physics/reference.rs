@@ -64,6 +64,17 @@ pub enum ReferenceKind {
         /// Temperature, K.
         temperature: f64,
     },
+    /// The lid-driven cavity's centreline velocities of Ghia, Ghia & Shin (1982), Tables I and II:
+    /// `u` along the vertical centreline and `v` along the horizontal one, over the lid speed, at
+    /// their points. The cavity is the space's box, the lid its top.
+    Ghia {
+        /// Reynolds number `U L / ν` of the tables (100).
+        reynolds: f64,
+        /// The lid's speed U, m/s.
+        lid_speed: f64,
+        /// The cavity's side L, m.
+        size: f64,
+    },
     /// A velocity field the scene states exactly, a field of `x y z t` (the Taylor-Green vortex,
     /// Stokes' second problem).
     Exact {
@@ -79,8 +90,16 @@ pub enum ReferenceKind {
 
 impl ReferenceKind {
     /// The language names.
-    pub const NAMES: &'static [&'static str] =
-        &["poiseuille", "couette", "two_layer_couette", "two_layer_poiseuille", "laplace", "equipartition", "exact"];
+    pub const NAMES: &'static [&'static str] = &[
+        "poiseuille",
+        "couette",
+        "two_layer_couette",
+        "two_layer_poiseuille",
+        "laplace",
+        "equipartition",
+        "exact",
+        "ghia",
+    ];
 
     /// The language name.
     pub fn name(&self) -> &'static str {
@@ -92,6 +111,7 @@ impl ReferenceKind {
             ReferenceKind::Laplace { .. } => "laplace",
             ReferenceKind::Equipartition { .. } => "equipartition",
             ReferenceKind::Exact { .. } => "exact",
+            ReferenceKind::Ghia { .. } => "ghia",
         }
     }
 
@@ -106,6 +126,7 @@ impl ReferenceKind {
                 Some(force * density * width * width / (8.0 * viscosity_lower.min(viscosity_upper)))
             }
             ReferenceKind::Exact { peak, .. } => Some(peak),
+            ReferenceKind::Ghia { lid_speed, .. } => Some(lid_speed),
             _ => None,
         }
     }
@@ -126,9 +147,10 @@ pub fn velocity(kind: &ReferenceKind, y: f64, t: f64) -> Option<f64> {
         ReferenceKind::TwoLayerPoiseuille { width, interface, force, density, viscosity_lower, viscosity_upper } => {
             two_layer_poiseuille(width, interface, force * density, viscosity_lower, viscosity_upper, y)
         }
-        ReferenceKind::Laplace { .. } | ReferenceKind::Equipartition { .. } | ReferenceKind::Exact { .. } => {
-            return None
-        }
+        ReferenceKind::Laplace { .. }
+        | ReferenceKind::Equipartition { .. }
+        | ReferenceKind::Exact { .. }
+        | ReferenceKind::Ghia { .. } => return None,
     })
 }
 
@@ -208,10 +230,84 @@ pub fn peak_speed(kind: &ReferenceKind) -> Option<f64> {
         | ReferenceKind::TwoLayerCouette { width, .. }
         | ReferenceKind::TwoLayerPoiseuille { width, .. } => width,
         ReferenceKind::Exact { peak, .. } => return Some(peak),
+        ReferenceKind::Ghia { lid_speed, .. } => return Some(lid_speed),
         _ => return None,
     };
     let t = 1e6 * l * l; // long past any transient for ν >= 1e-6 L² per second
     Some((0..=400).map(|i| velocity(kind, l * i as f64 / 400.0, t).unwrap_or(0.0).abs()).fold(0.0, f64::max))
+}
+
+/// Ghia, Ghia & Shin (1982) at Re = 100, Table I: `(y/L, u/U)` along the vertical centreline.
+pub const GHIA_100_U: [(f64, f64); 17] = [
+    (1.0000, 1.00000),
+    (0.9766, 0.84123),
+    (0.9688, 0.78871),
+    (0.9609, 0.73722),
+    (0.9531, 0.68717),
+    (0.8516, 0.23151),
+    (0.7344, 0.00332),
+    (0.6172, -0.13641),
+    (0.5000, -0.20581),
+    (0.4531, -0.21090),
+    (0.2813, -0.15662),
+    (0.1719, -0.10150),
+    (0.1016, -0.06434),
+    (0.0703, -0.04775),
+    (0.0625, -0.04192),
+    (0.0547, -0.03717),
+    (0.0000, 0.00000),
+];
+
+/// Table II at Re = 100: `(x/L, v/U)` along the horizontal centreline.
+pub const GHIA_100_V: [(f64, f64); 17] = [
+    (1.0000, 0.00000),
+    (0.9688, -0.05906),
+    (0.9609, -0.07391),
+    (0.9531, -0.08864),
+    (0.9453, -0.10313),
+    (0.9063, -0.16914),
+    (0.8594, -0.22445),
+    (0.8047, -0.24533),
+    (0.5000, 0.05454),
+    (0.2344, 0.17527),
+    (0.2266, 0.17507),
+    (0.1563, 0.16077),
+    (0.0938, 0.12317),
+    (0.0781, 0.10890),
+    (0.0703, 0.10091),
+    (0.0625, 0.09233),
+    (0.0000, 0.00000),
+];
+
+/// The Reynolds numbers whose tables sdpd carries.
+pub const GHIA_REYNOLDS: &[f64] = &[100.0];
+
+/// The interior points of Ghia's tables (the walls' own points left out), in the cavity `[0, L]²`
+/// from its lower corner: `(x/L, y/L, component, exact/U)`, the `u` points then the `v` points.
+pub fn ghia_points(reynolds: f64) -> Vec<(f64, f64, usize, f64)> {
+    if reynolds != 100.0 {
+        return Vec::new();
+    }
+    let u = GHIA_100_U.iter().filter(|(y, _)| *y > 0.0 && *y < 1.0).map(|&(y, u)| (0.5, y, 0, u));
+    let v = GHIA_100_V.iter().filter(|(x, _)| *x > 0.0 && *x < 1.0).map(|&(x, v)| (x, 0.5, 1, v));
+    u.chain(v).collect()
+}
+
+/// The largest and the root-mean-square deviation from Ghia's values, over the lid speed, of
+/// `samples` (one per [`ghia_points`] point, in m/s; NaN where nothing was sampled).
+pub fn ghia_deviation(reynolds: f64, lid_speed: f64, samples: &[f64]) -> (f64, f64) {
+    let points = ghia_points(reynolds);
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
+    for (p, s) in points.iter().zip(samples) {
+        let d = (s / lid_speed - p.3).abs();
+        if d.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        max = max.max(d);
+        sum += d * d;
+        n += 1;
+    }
+    (max, if n > 0 { (sum / n as f64).sqrt() } else { f64::NAN })
 }
 
 #[cfg(test)]
@@ -270,5 +366,25 @@ mod tests {
         let y = 0.7 * L;
         let same = two_layer_poiseuille(L, a, f, 1e-3, 1e-3, y);
         assert!((same - f / (2.0 * 1e-3) * y * (L - y)).abs() < 1e-9 * same);
+    }
+
+    #[test]
+    fn ghia_tables_give_thirty_interior_points_and_measure_their_own_values_as_exact() {
+        let pts = ghia_points(100.0);
+        assert_eq!(pts.len(), 30);
+        assert!(pts.iter().all(|p| p.0 > 0.0 && p.0 < 1.0 && p.1 > 0.0 && p.1 < 1.0));
+        // The centre is on both lines: u = -0.20581 U, v = 0.05454 U.
+        assert!(pts.iter().any(|p| p.1 == 0.5 && p.2 == 0 && p.3 == -0.20581));
+        assert!(pts.iter().any(|p| p.0 == 0.5 && p.2 == 1 && p.3 == 0.05454));
+        let exact: Vec<f64> = pts.iter().map(|p| 0.1 * p.3).collect();
+        let (max, rms) = ghia_deviation(100.0, 0.1, &exact);
+        assert!(max < 1e-15 && rms < 1e-15);
+        let mut off = exact.clone();
+        off[3] += 0.002;
+        let (max, rms) = ghia_deviation(100.0, 0.1, &off);
+        assert!((max - 0.02).abs() < 1e-12 && (rms - 0.02 / 30f64.sqrt()).abs() < 1e-12);
+        off[0] = f64::NAN;
+        assert!(ghia_deviation(100.0, 0.1, &off).0.is_nan());
+        assert!(ghia_points(400.0).is_empty());
     }
 }

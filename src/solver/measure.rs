@@ -76,6 +76,47 @@ pub fn field_error<V: Vector>(sim: &Simulation<V>, exact: &VectorField, scale: O
     }
 }
 
+/// The fluid's velocity at each of Ghia's table points ([`reference::ghia_points`]) in the cavity
+/// `[0, size]²` from the space's lower corner: the component at the point from a straight-line fit,
+/// along the line, to the fluid particles within 1.5 spacings of it along the line and one spacing
+/// across (the table's points fall between particle rows: a plain mean of the nearest row read
+/// the lid's steep profile 4% of U off); NaN where there are none.
+pub fn ghia_samples<V: Vector>(sim: &Simulation<V>, reynolds: f64, size: f64) -> Vec<f64> {
+    let s = &sim.state;
+    let (x0, y0) = (sim.domain_min.get(0), sim.domain_min.get(1));
+    let dx = sim.spacing;
+    reference::ghia_points(reynolds)
+        .iter()
+        .map(|&(px, py, c, _)| {
+            let (px, py) = (x0 + px * size, y0 + py * size);
+            // `u` is sampled along the vertical line (x = L/2), `v` along the horizontal one.
+            let (along, across, at, line) = if c == 0 { (1, 0, py, px) } else { (0, 1, px, py) };
+            // Least squares of u = a + b s, s the offset along the line: a is the value at the point.
+            let (mut n, mut ss, mut su, mut sss, mut ssu) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for i in 0..s.len() {
+                let p = s.particles.pos[i];
+                let off = p.get(along) - at;
+                if s.particles.kind[i] == Kind::Fluid && off.abs() <= 1.5 * dx && (p.get(across) - line).abs() <= dx {
+                    let u = s.particles.vel[i].get(c);
+                    n += 1.0;
+                    ss += off;
+                    su += u;
+                    sss += off * off;
+                    ssu += off * u;
+                }
+            }
+            let det = n * sss - ss * ss;
+            if n == 0.0 {
+                f64::NAN
+            } else if det.abs() <= 1e-12 * (n * sss).max(f64::MIN_POSITIVE) {
+                su / n
+            } else {
+                (su * sss - ss * ssu) / det
+            }
+        })
+        .collect()
+}
+
 /// The shape and pressure jump of a drop at one time (scenes with surface tension).
 #[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
 pub struct DropShape {

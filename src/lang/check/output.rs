@@ -117,6 +117,9 @@ impl Cx {
         if name == "exact" {
             return self.exact_reference(settings, span);
         }
+        if name == "ghia" {
+            return self.ghia_reference(settings, span);
+        }
         let keys: &[(&'static str, Dim)] = match name {
             "poiseuille" => {
                 &[("width", Dim::LENGTH), ("force", Dim::ACCELERATION), ("viscosity", Dim::KINEMATIC_VISCOSITY)]
@@ -179,6 +182,37 @@ impl Cx {
             "laplace" => ReferenceKind::Laplace { radius: v[0], surface_tension: v[1] },
             _ => ReferenceKind::Equipartition { temperature: v[0] },
         };
+        Some(Reference { kind, origin: span })
+    }
+
+    /// `reference ghia { reynolds RE  lid_speed U  size L }`: Ghia et al.'s cavity tables.
+    fn ghia_reference(&mut self, settings: &[Setting], span: Span) -> Option<Reference> {
+        let what = "reference ghia";
+        let b = self.block(what, settings, &["reynolds", "lid_speed", "size"]);
+        let get = |cx: &mut Self, key: &str, dim: Dim| match b.get(key) {
+            Some(s) => cx.positive(key, &s.value, dim).map(|v| (v, s.value.span)),
+            None => {
+                cx.missing(span, what, key, Some(dim));
+                None
+            }
+        };
+        let re = get(self, "reynolds", Dim::NONE);
+        let lid_speed = get(self, "lid_speed", Dim::VELOCITY);
+        let size = get(self, "size", Dim::LENGTH);
+        let (re, re_span) = re?;
+        if !crate::physics::reference::GHIA_REYNOLDS.contains(&re) {
+            self.err(
+                Diagnostic::error(
+                    Code::UnknownChoice,
+                    re_span,
+                    format!("sdpd carries Ghia et al.'s tables for Re 100 only, not {re}"),
+                    "no table",
+                )
+                .with_help("write `reynolds 100`, with the lid speed and size that make it so"),
+            );
+            return None;
+        }
+        let kind = ReferenceKind::Ghia { reynolds: re, lid_speed: lid_speed?.0, size: size?.0 };
         Some(Reference { kind, origin: span })
     }
 

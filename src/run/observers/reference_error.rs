@@ -32,6 +32,23 @@ impl<V: Vector> Observer<V> for ReferenceError {
     }
 
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
+        if let ReferenceKind::Ghia { reynolds, lid_speed, size } = self.kind {
+            // Against the tables: the largest deviation over the lid speed (`max_error`) and
+            // their RMS (`error`) at this output; the samples kept for window averages.
+            let samples = measure::ghia_samples(sim, reynolds, size);
+            let (max, rms) = crate::physics::reference::ghia_deviation(reynolds, lid_speed, &samples);
+            cx.record.push_error(
+                measure::ProfileError { t: sim.time, l2_rel: Some(rms), max_rel: max },
+                "not measurable (no fluid at a table point)",
+            );
+            let deviation = crate::physics::reference::ghia_points(reynolds)
+                .iter()
+                .zip(&samples)
+                .map(|(p, s)| (s.is_finite()).then(|| s / lid_speed - p.3))
+                .collect();
+            cx.record.centreline.push(crate::io::report::Centreline { t: sim.time, deviation });
+            return Ok(());
+        }
         let err = match &self.averaged {
             // With noise, the rows' time average against the exact flow, once there is one.
             Some(a) => peak_speed(&self.kind).and_then(|p| a.error(sim.time, p)),
