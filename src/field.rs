@@ -384,33 +384,39 @@ impl VectorField {
         DVec3::new(self.comps[0].eval(&vars), self.comps[1].eval(&vars), self.comps[2].eval(&vars))
     }
 
+    /// Points of the box `lo..hi` spread `per_axis + 1` to an axis the field depends on (the middle
+    /// of the others); an unbounded side is taken at 0.
+    fn lattice(&self, lo: DVec3, hi: DVec3, per_axis: usize) -> Vec<DVec3> {
+        let n = |a: usize| if self.uses.has(Var::ALL[a]) { per_axis } else { 0 };
+        let frac = |k: usize, n: usize| if n == 0 { 0.5 } else { k as f64 / n as f64 };
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let mut out = Vec::new();
+        for i in 0..=n(0) {
+            for j in 0..=n(1) {
+                for k in 0..=n(2) {
+                    let p = lo + (hi - lo) * DVec3::new(frac(i, n(0)), frac(j, n(1)), frac(k, n(2)));
+                    out.push(DVec3::new(finite(p.x), finite(p.y), finite(p.z)));
+                }
+            }
+        }
+        out
+    }
+
     /// The largest magnitude over a lattice of the box `lo..hi` (17 points an axis, 2D boxes flat
     /// in z) and 65 times in `0..=until`: a characteristic size for the step-size rules.
     pub fn peak(&self, lo: DVec3, hi: DVec3, until: f64) -> f64 {
         if let Some(v) = self.as_constant() {
             return v.length();
         }
-        let axis = |a: usize| if self.uses.has(Var::ALL[a]) { 16 } else { 0 };
         let times = if self.uses.time() { 64 } else { 0 };
-        let frac = |k: usize, n: usize| if n == 0 { 0.5 } else { k as f64 / n as f64 };
+        let points = self.lattice(lo, hi, 16);
         let mut peak: f64 = 0.0;
         for it in 0..=times {
-            let t = until * if times == 0 { 0.0 } else { frac(it, times) };
-            for i in 0..=axis(0) {
-                for j in 0..=axis(1) {
-                    for k in 0..=axis(2) {
-                        let f = DVec3::new(frac(i, axis(0)), frac(j, axis(1)), frac(k, axis(2)));
-                        let p = lo + (hi - lo) * f;
-                        let p = DVec3::new(
-                            if p.x.is_finite() { p.x } else { 0.0 },
-                            if p.y.is_finite() { p.y } else { 0.0 },
-                            if p.z.is_finite() { p.z } else { 0.0 },
-                        );
-                        let v = self.at(p, t).length();
-                        if v.is_finite() {
-                            peak = peak.max(v);
-                        }
-                    }
+            let t = if times == 0 { 0.0 } else { until * it as f64 / times as f64 };
+            for p in &points {
+                let v = self.at(*p, t).length();
+                if v.is_finite() {
+                    peak = peak.max(v);
                 }
             }
         }
@@ -418,31 +424,23 @@ impl VectorField {
     }
 
     /// The shortest time over which the field changes by its own size, `max|f| / max|∂f/∂t|`, over
-    /// the lattice of [`VectorField::peak`] and 257 times in `0..=until` (central differences);
+    /// a lattice of the box (9 points an axis) and 257 times in `0..=until` (central differences);
     /// `None` for a field constant in time.
     pub fn time_scale(&self, lo: DVec3, hi: DVec3, until: f64) -> Option<f64> {
         if !self.uses.time() || until <= 0.0 {
             return None;
         }
         let peak = self.peak(lo, hi, until);
-        let axis = |a: usize| if self.uses.has(Var::ALL[a]) { 8 } else { 0 };
-        let frac = |k: usize, n: usize| if n == 0 { 0.5 } else { k as f64 / n as f64 };
-        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let points = self.lattice(lo, hi, 8);
         let eps = until * 1e-6;
         let mut rate: f64 = 0.0;
         for it in 0..=256 {
             let t = until * it as f64 / 256.0;
-            for i in 0..=axis(0) {
-                for j in 0..=axis(1) {
-                    for k in 0..=axis(2) {
-                        let p = lo + (hi - lo) * DVec3::new(frac(i, axis(0)), frac(j, axis(1)), frac(k, axis(2)));
-                        let p = DVec3::new(finite(p.x), finite(p.y), finite(p.z));
-                        let d = (self.at(p, t + eps) - self.at(p, (t - eps).max(0.0))).length()
-                            / (t + eps - (t - eps).max(0.0));
-                        if d.is_finite() {
-                            rate = rate.max(d);
-                        }
-                    }
+            let (t0, t1) = ((t - eps).max(0.0), t + eps);
+            for p in &points {
+                let d = (self.at(*p, t1) - self.at(*p, t0)).length() / (t1 - t0);
+                if d.is_finite() {
+                    rate = rate.max(d);
                 }
             }
         }
