@@ -89,6 +89,7 @@ pub(crate) fn series(
     errors: &[ErrorPoint],
     interface: &[DropShape],
     integrals: &[ProfileIntegral],
+    energy: &[crate::io::report::EnergyRatio],
 ) -> Vec<(f64, f64)> {
     let drop = |f: fn(&DropShape) -> f64| interface.iter().map(|s| (s.t, f(s))).collect();
     match m {
@@ -100,6 +101,7 @@ pub(crate) fn series(
         Measure::SpuriousSpeed => drop(|s| s.spurious_speed),
         Measure::Drops => drop(|s| s.components as f64),
         Measure::FluxMismatch => flux_mismatch(integrals),
+        Measure::KineticEnergyRatio => energy.iter().filter_map(|e| e.ratio.map(|r| (e.t, r))).collect(),
         _ => Vec::new(),
     }
 }
@@ -181,7 +183,7 @@ fn at_end(m: Measure, r: &Report) -> Option<f64> {
         Measure::DensityVarianceRatio => thermal.map(|t| t.density_variance_ratio),
         Measure::Steps => Some(r.steps as f64),
         Measure::SimulatedTime => Some(r.simulated_time),
-        _ => series(m, &r.errors, &r.interface, &r.profile_integrals).last().map(|p| p.1),
+        _ => series(m, &r.errors, &r.interface, &r.profile_integrals, &r.kinetic_energy_ratio).last().map(|p| p.1),
     }
 }
 
@@ -222,10 +224,11 @@ fn bound(b: &Bound, r: &Report, quick: bool) -> Verdict {
             })
         }
         When::Window { .. } => {
-            let points: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.profile_integrals)
-                .into_iter()
-                .filter(|p| b.when.covers(p.0))
-                .collect();
+            let points: Vec<(f64, f64)> =
+                series(b.measure, &r.errors, &r.interface, &r.profile_integrals, &r.kinetic_energy_ratio)
+                    .into_iter()
+                    .filter(|p| b.when.covers(p.0))
+                    .collect();
             worst(b, &points).map(|(t, x)| {
                 let which = if b.above { "smallest" } else { "largest" };
                 (x, t, format!("{which} {} at t = {t:.4e} s, over {} output(s)", show(b, x), points.len()))

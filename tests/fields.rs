@@ -154,6 +154,9 @@ fn a_body_force_of_position_drives_kolmogorov_flow() {
     // e^-5 of the start-up transient is left: 0.7%, plus the discretisation.
     assert!(e.l2_rel.unwrap() < 0.012, "L2 {:?}", e.l2_rel);
     assert!(e.l2_rel.unwrap() > 0.0);
+    // The kinetic energy against the exact field's at the same particles.
+    let ratio = sdpd::solver::measure::energy_ratio(&sim, velocity).unwrap();
+    assert!((ratio - 1.0).abs() < 0.025, "KE ratio {ratio}");
 }
 
 /// The cavity's lid written as a translating wall: the checker warns (`wall_uncovers`, its file

@@ -150,6 +150,9 @@ pub struct Report {
     /// then `v` points, in the tables' order without the walls' own) at every output.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub centreline: Vec<Centreline>,
+    /// With a `reference exact`, the kinetic energy over the exact field's at every output.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kinetic_energy_ratio: Vec<EnergyRatio>,
     /// The energy budget at every output time, with `plot energy`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -180,4 +183,14 @@ pub struct Centreline {
     pub t: f64,
     /// `(u_i - u_Ghia) / U` per table point (`None` where no fluid was there).
     pub deviation: Vec<Option<f64>>,
+}
+
+/// The fluid's kinetic energy over the exact field's, at the particles, at one output (with a
+/// `reference exact`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnergyRatio {
+    /// Simulated time, s.
+    pub t: f64,
+    /// `Σ m |v_i|² / Σ m |u(x_i, t)|²` (`None` while the exact field is zero).
+    pub ratio: Option<f64>,
 }

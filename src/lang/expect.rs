@@ -49,6 +49,8 @@ pub enum Measure {
     /// With a `ghia` reference, the largest deviation from the tables of the flow averaged over the
     /// bound's window (the acoustic swings averaged out), over the lid speed: needs a window.
     MeanMaxError,
+    /// With a `reference exact`, the fluid's kinetic energy over the exact field's at the particles.
+    KineticEnergyRatio,
     /// Steps taken.
     Steps,
     /// Simulated time reached.
@@ -57,7 +59,7 @@ pub enum Measure {
 
 impl Measure {
     /// Every measure with its name as written.
-    const TABLE: [(Measure, &'static str); 20] = [
+    const TABLE: [(Measure, &'static str); 21] = [
         (Measure::Error, "error"),
         (Measure::MaxError, "max_error"),
         (Measure::MassChange, "mass_change"),
@@ -76,6 +78,7 @@ impl Measure {
         (Measure::FluxMismatch, "flux_mismatch"),
         (Measure::MeanFluxMismatch, "mean_flux_mismatch"),
         (Measure::MeanMaxError, "mean_max_error"),
+        (Measure::KineticEnergyRatio, "kinetic_energy_ratio"),
         (Measure::Steps, "steps"),
         (Measure::SimulatedTime, "simulated_time"),
     ];
@@ -120,6 +123,7 @@ impl Measure {
                 | Measure::FluxMismatch
                 | Measure::MeanFluxMismatch
                 | Measure::MeanMaxError
+                | Measure::KineticEnergyRatio
         )
     }
 

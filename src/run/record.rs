@@ -27,6 +27,8 @@ pub(crate) struct Record {
     pub(crate) integrals: Vec<ProfileIntegral>,
     /// The velocities at a `ghia` reference's table points at every output.
     pub(crate) centreline: Vec<crate::io::report::Centreline>,
+    /// The kinetic energy over an exact reference's at every output.
+    pub(crate) energy_ratio: Vec<crate::io::report::EnergyRatio>,
     pub(crate) outputs: Vec<String>,
     pub(crate) dt_first: Option<f64>,
     pub(crate) dt_min: f64,
@@ -56,6 +58,7 @@ impl Record {
             energy: Vec::new(),
             integrals: Vec::new(),
             centreline: Vec::new(),
+            energy_ratio: Vec::new(),
             outputs: Vec::new(),
             dt_first: None,
             dt_min: f64::INFINITY,
@@ -119,6 +122,7 @@ impl Record {
             energy_drift: energy_drift(&self.energy),
             profile_integrals: self.integrals.clone(),
             centreline: self.centreline.clone(),
+            kinetic_energy_ratio: self.energy_ratio.clone(),
             energy: self.energy.clone(),
             thermal: self.thermal.clone(),
             implicit: sim.implicit_stats(),

@@ -76,6 +76,19 @@ pub fn field_error<V: Vector>(sim: &Simulation<V>, exact: &VectorField, scale: O
     }
 }
 
+/// The fluid's kinetic energy over the exact field's at the same particles (`None` while the exact
+/// one is zero): how far the decay of a vortex has run ahead or behind.
+pub fn energy_ratio<V: Vector>(sim: &Simulation<V>, exact: &VectorField) -> Option<f64> {
+    let s = &sim.state;
+    let (mut ke, mut ke_exact) = (0.0, 0.0);
+    for i in (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid) {
+        let u = exact.at(s.particles.pos[i].to_dvec3(), sim.time);
+        ke += s.particles.mass[i] * s.particles.vel[i].length_squared();
+        ke_exact += s.particles.mass[i] * u.length_squared();
+    }
+    (ke_exact > 0.0).then(|| ke / ke_exact)
+}
+
 /// The fluid's velocity at each of Ghia's table points ([`reference::ghia_points`]) in the cavity
 /// `[0, size]²` from the space's lower corner: the component at the point from a straight-line fit,
 /// along the line, to the fluid particles within 1.5 spacings of it along the line and one spacing

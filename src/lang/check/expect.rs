@@ -347,6 +347,9 @@ fn unavailable(m: Measure, scene: &Scene) -> Option<String> {
         {
             Some("the drop is measured in scenes with a `surface_tension`".into())
         }
+        Measure::KineticEnergyRatio if !reference(|k| matches!(k, ReferenceKind::Exact { .. })) => {
+            Some("the kinetic energy is compared with a `reference exact` velocity field".into())
+        }
         Measure::MeanMaxError if !reference(|k| matches!(k, ReferenceKind::Ghia { .. })) => {
             Some("the averaged deviation is measured against a `reference ghia`".into())
         }

@@ -36,7 +36,7 @@ impl<V: Vector> Observer<V> for Expectations {
             if !b.when.covers(sim.time) {
                 continue;
             }
-            let now: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.integrals)
+            let now: Vec<(f64, f64)> = series(b.measure, &r.errors, &r.interface, &r.integrals, &r.energy_ratio)
                 .into_iter()
                 .filter(|p| (p.0 - sim.time).abs() <= 1e-9 * sim.time.abs().max(1e-300))
                 .collect();

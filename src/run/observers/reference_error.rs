@@ -49,6 +49,10 @@ impl<V: Vector> Observer<V> for ReferenceError {
             cx.record.centreline.push(crate::io::report::Centreline { t: sim.time, deviation });
             return Ok(());
         }
+        if let ReferenceKind::Exact { velocity, .. } = &self.kind {
+            let ratio = measure::energy_ratio(sim, velocity);
+            cx.record.energy_ratio.push(crate::io::report::EnergyRatio { t: sim.time, ratio });
+        }
         let err = match &self.averaged {
             // With noise, the rows' time average against the exact flow, once there is one.
             Some(a) => peak_speed(&self.kind).and_then(|p| a.error(sim.time, p)),
