@@ -177,7 +177,7 @@ fn the_guard_names_a_wall_that_slid_away() {
     assert!(help.contains("wall `lid`") && help.contains("surface_velocity"), "{help}");
 }
 
-/// Ghia's tables exist for Re 100 only, and the window-averaged deviation needs them.
+/// Ghia's tables exist for Re 100, 400 and 1000, and the window-averaged deviation needs them.
 #[test]
 fn the_ghia_reference_takes_its_tables_and_its_measure_needs_it() {
     let cavity = |reference: &str, expect: &str| {
@@ -202,12 +202,12 @@ fn the_ghia_reference_takes_its_tables_and_its_measure_needs_it() {
     };
     let ok = cavity("reference ghia { reynolds 100   lid_speed U   size L }", "mean_max_error < 2 % from 5 * L / U");
     assert!(Scenario::parse("c.sdpd", &ok).unwrap().check().is_ok());
-    let (code, msg) = refused(&cavity("reference ghia { reynolds 400   lid_speed U   size L }", "completes"))
+    let (code, msg) = refused(&cavity("reference ghia { reynolds 3200   lid_speed U   size L }", "completes"))
         .into_iter()
         .next()
         .unwrap();
     assert_eq!(code, Code::UnknownChoice);
-    assert!(msg.contains("Re 100"), "{msg}");
+    assert!(msg.contains("Re 100, 400 and 1000"), "{msg}");
     let (code, _) = refused(&cavity("", "mean_max_error < 2 % from 5 * L / U")).into_iter().next().unwrap();
     assert_eq!(code, Code::ExpectUnavailable);
     let (code, _) = refused(&cavity("reference ghia { reynolds 100   lid_speed U   size L }", "mean_max_error < 2 %"))

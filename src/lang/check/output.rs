@@ -205,10 +205,10 @@ impl Cx {
                 Diagnostic::error(
                     Code::UnknownChoice,
                     re_span,
-                    format!("sdpd carries Ghia et al.'s tables for Re 100 only, not {re}"),
+                    format!("sdpd carries Ghia et al.'s tables for Re 100, 400 and 1000, not {re}"),
                     "no table",
                 )
-                .with_help("write `reynolds 100`, with the lid speed and size that make it so"),
+                .with_help("write `reynolds 100`, `400` or `1000`, with the lid speed and size that make it so"),
             );
             return None;
         }
