@@ -216,3 +216,17 @@ fn the_ghia_reference_takes_its_tables_and_its_measure_needs_it() {
         .unwrap();
     assert_eq!(code, Code::BadWindow);
 }
+
+/// The cases kept beside the docs (the ones that do not hold yet) still check and lower, so that
+/// the commands docs/validation.md gives for them keep working.
+#[test]
+fn the_documented_open_cases_lower() {
+    for entry in std::fs::read_dir("docs/cases").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("sdpd") {
+            continue;
+        }
+        let lowered = common::pipeline(&path, &sdpd::LowerOptions::default());
+        assert!(lowered.is_ok(), "{}: {:?}", path.display(), lowered.err().map(|d| d.codes()));
+    }
+}
