@@ -48,6 +48,11 @@ impl Uses {
     /// No variable: a constant.
     pub const NONE: Uses = Uses(0);
 
+    /// Just `v`.
+    pub fn of(v: Var) -> Uses {
+        Uses(v.bit())
+    }
+
     /// True if `v` is among them.
     pub fn has(self, v: Var) -> bool {
         self.0 & v.bit() != 0
@@ -241,7 +246,7 @@ impl Node {
     pub fn uses(&self) -> Uses {
         match self {
             Node::Const(_) => Uses::NONE,
-            Node::Var(v) => Uses(v.bit()),
+            Node::Var(v) => Uses::of(*v),
             Node::Neg(a) | Node::Pow(a, _) => a.uses(),
             Node::Bin(_, a, b) => a.uses().union(b.uses()),
             Node::Call(_, args) => args.iter().fold(Uses::NONE, |u, a| u.union(a.uses())),

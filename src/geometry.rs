@@ -135,6 +135,63 @@ impl Shape {
     }
 }
 
+/// How a bounding wall that has moved uncovers the fluid it bounded.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Uncovering {
+    /// It slid `by` (m) along `axis`, an axis of its plane that is not periodic: its particles left
+    /// the corner they closed.
+    Slid {
+        /// The axis.
+        axis: usize,
+        /// How far, m.
+        by: f64,
+    },
+    /// It moved this far (m) away from the fluid, opening a gap of empty space.
+    Away(f64),
+}
+
+/// The displacements of a half-space wall that matter for what it uncovers.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct WallOffsets {
+    /// `|d|` along each axis of its plane (0 along its normal).
+    pub along: [f64; 3],
+    /// How far it moved away from the fluid (negative: towards it).
+    pub away: f64,
+}
+
+impl WallOffsets {
+    /// The larger of two, axis by axis (the largest over a run).
+    pub fn max(self, o: WallOffsets) -> WallOffsets {
+        let mut along = self.along;
+        for (a, b) in along.iter_mut().zip(o.along) {
+            *a = a.max(b);
+        }
+        WallOffsets { along, away: self.away.max(o.away) }
+    }
+
+    /// What these offsets uncover, beyond `threshold` (m): the first non-periodic axis of the
+    /// plane slid along, else the distance moved away.
+    pub fn uncovering(&self, periodic: [bool; 3], dim: usize, threshold: f64) -> Option<Uncovering> {
+        match (0..dim).find(|&a| !periodic[a] && self.along[a] > threshold) {
+            Some(axis) => Some(Uncovering::Slid { axis, by: self.along[axis] }),
+            None if self.away > threshold => Some(Uncovering::Away(self.away)),
+            None => None,
+        }
+    }
+}
+
+impl Shape {
+    /// For a half-space wall displaced by `d` from where it started: how far along its plane and
+    /// away from the fluid it moved. `None` for the other shapes (obstacles uncover nothing the
+    /// fluid cannot fill).
+    pub fn wall_offsets(&self, d: DVec3) -> Option<WallOffsets> {
+        let Shape::HalfSpace { axis, below, .. } = *self else { return None };
+        let mut along = [d.x.abs(), d.y.abs(), d.z.abs()];
+        along[axis] = 0.0;
+        Some(WallOffsets { along, away: if below { -d[axis] } else { d[axis] } })
+    }
+}
+
 impl Shape {
     /// The signed distance to the shape's boundary (negative inside) and its gradient, the unit
     /// normal pointing out of the shape. Exact for the primitives; for unions and differences the

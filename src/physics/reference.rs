@@ -300,21 +300,20 @@ pub fn ghia_points(reynolds: f64) -> Vec<(f64, f64, usize, f64)> {
     u.chain(v).collect()
 }
 
-/// The largest and the root-mean-square deviation from Ghia's values, over the lid speed, of
-/// `samples` (one per [`ghia_points`] point, in m/s; NaN where nothing was sampled).
-pub fn ghia_deviation(reynolds: f64, lid_speed: f64, samples: &[f64]) -> (f64, f64) {
-    let points = ghia_points(reynolds);
-    let (mut max, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
-    for (p, s) in points.iter().zip(samples) {
-        let d = (s / lid_speed - p.3).abs();
-        if d.is_nan() {
-            return (f64::NAN, f64::NAN);
-        }
-        max = max.max(d);
-        sum += d * d;
-        n += 1;
+/// The deviation `u_i/U - u_Ghia/U` of `samples` (one per [`ghia_points`] point, in m/s; NaN
+/// where nothing was sampled) from Ghia's values, `None` where nothing was sampled.
+pub fn ghia_deviation(reynolds: f64, lid_speed: f64, samples: &[f64]) -> Vec<Option<f64>> {
+    ghia_points(reynolds).iter().zip(samples).map(|(p, s)| s.is_finite().then(|| s / lid_speed - p.3)).collect()
+}
+
+/// The largest and the root-mean-square of deviations (NaN for both if one is missing).
+pub fn largest_and_rms(deviation: &[Option<f64>]) -> (f64, f64) {
+    let Some(d) = deviation.iter().copied().collect::<Option<Vec<f64>>>() else { return (f64::NAN, f64::NAN) };
+    if d.is_empty() {
+        return (0.0, f64::NAN);
     }
-    (max, if n > 0 { (sum / n as f64).sqrt() } else { f64::NAN })
+    let max = d.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    (max, (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt())
 }
 
 #[cfg(test)]
@@ -384,14 +383,15 @@ mod tests {
         assert!(pts.iter().any(|p| p.1 == 0.5 && p.2 == 0 && p.3 == -0.20581));
         assert!(pts.iter().any(|p| p.0 == 0.5 && p.2 == 1 && p.3 == 0.05454));
         let exact: Vec<f64> = pts.iter().map(|p| 0.1 * p.3).collect();
-        let (max, rms) = ghia_deviation(100.0, 0.1, &exact);
+        let (max, rms) = largest_and_rms(&ghia_deviation(100.0, 0.1, &exact));
         assert!(max < 1e-15 && rms < 1e-15);
         let mut off = exact.clone();
         off[3] += 0.002;
-        let (max, rms) = ghia_deviation(100.0, 0.1, &off);
+        let (max, rms) = largest_and_rms(&ghia_deviation(100.0, 0.1, &off));
         assert!((max - 0.02).abs() < 1e-12 && (rms - 0.02 / 30f64.sqrt()).abs() < 1e-12);
         off[0] = f64::NAN;
-        assert!(ghia_deviation(100.0, 0.1, &off).0.is_nan());
+        assert_eq!(ghia_deviation(100.0, 0.1, &off)[0], None);
+        assert!(largest_and_rms(&ghia_deviation(100.0, 0.1, &off)).0.is_nan());
         assert_eq!(ghia_points(400.0).len(), 30);
         assert_eq!(ghia_points(1000.0).len(), 30);
         assert!(ghia_points(3200.0).is_empty());

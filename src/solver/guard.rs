@@ -161,17 +161,14 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
 /// A bounding wall that has slid along a non-periodic axis of its own (or away from the fluid) by
 /// more than half a spacing: the likelier cause of a density fault than the sound speed.
 fn moved_away<V: Vector>(sim: &Simulation<V>) -> Option<String> {
-    let half = 0.5 * sim.spacing;
+    use crate::geometry::Uncovering;
     sim.walls.iter().find_map(|w| {
-        let crate::geometry::Shape::HalfSpace { axis, below, .. } = w.shape else { return None };
-        let d = w.motion.integral(sim.time);
-        let axes = ["x", "y", "z"];
-        let slid = (0..V::DIM).find(|&a| a != axis && !sim.periodic[a] && d[a].abs() > half);
-        let away = if below { -d[axis] } else { d[axis] };
-        let what = match slid {
-            Some(a) => format!("slid {:.3e} m along {}, which is not periodic", d[a].abs(), axes[a]),
-            None if away > half => format!("moved {away:.3e} m away from the fluid"),
-            None => return None,
+        let offsets = w.shape.wall_offsets(w.motion.integral(sim.time))?;
+        let what = match offsets.uncovering(sim.periodic, V::DIM, 0.5 * sim.spacing)? {
+            Uncovering::Slid { axis, by } => {
+                format!("slid {by:.3e} m along {}, which is not periodic", ["x", "y", "z"][axis])
+            }
+            Uncovering::Away(by) => format!("moved {by:.3e} m away from the fluid"),
         };
         Some(format!(
             "wall `{}` has {what}, uncovering the fluid it bounded: for a surface that moves along itself while the wall stays in place, write `surface_velocity` instead of `velocity`",

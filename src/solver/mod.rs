@@ -69,6 +69,19 @@ pub struct WallConst<V: Vector> {
     pub origin: Span,
 }
 
+impl<V: Vector> WallConst<V> {
+    /// True where its body velocity varies in time.
+    pub fn moves_in_time(&self) -> bool {
+        self.motion.uses().time()
+    }
+
+    /// True where its particles' prescribed velocities change during the run: the body velocity
+    /// in time, the surface velocity in time, or in space on a wall that moves.
+    pub fn varies(&self) -> bool {
+        self.moves_in_time() || self.surface.uses().time() || (self.surface.uses().space() && !self.motion.is_zero())
+    }
+}
+
 /// The particle state, structure of arrays, in cell order: the lowered particles plus the fields
 /// the schedule computes. Fields of stages that are not scheduled stay empty.
 #[derive(Clone, Debug, Default)]
@@ -410,32 +423,22 @@ impl<V: Vector> Simulation<V> {
     /// wall particles whose fields vary (body velocity in time, surface velocity in time, or in
     /// space on a wall that moves) to body plus surface velocity at their place; then the fastest.
     pub(crate) fn refresh_walls(&mut self, t: f64) {
-        for w in self.walls.iter_mut().filter(|w| w.motion.uses().time()) {
+        for w in self.walls.iter_mut().filter(|w| w.moves_in_time()) {
             w.velocity = V::from_dvec3(w.motion.at(DVec3::ZERO, t));
         }
-        let varies: Vec<bool> = self
-            .walls
-            .iter()
-            .map(|w| {
-                w.motion.uses().time() || w.surface.uses().time() || (w.surface.uses().space() && !w.motion.is_zero())
-            })
-            .collect();
         // Fixed prescribed velocities need the fastest found once, at the start.
-        if t > 0.0 && !varies.iter().any(|v| *v) {
+        if t > 0.0 && !self.walls.iter().any(WallConst::varies) {
             return;
         }
         let s = &mut self.state;
         let walls = &self.walls;
-        {
-            let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
-            s.particles.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
-                let g = group[i] as usize;
-                if kind[i] == Kind::Wall && varies[g] {
-                    let w = &walls[g];
-                    *v = w.velocity + V::from_dvec3(w.surface.at(pos[i].to_dvec3(), t));
-                }
-            });
-        }
+        let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
+        s.particles.vel.par_iter_mut().enumerate().filter(|(i, _)| kind[*i] == Kind::Wall).for_each(|(i, v)| {
+            let w = &walls[group[i] as usize];
+            if w.varies() {
+                *v = w.velocity + V::from_dvec3(w.surface.at(pos[i].to_dvec3(), t));
+            }
+        });
         let particles = (0..s.len())
             .filter(|&i| s.particles.kind[i] == Kind::Wall)
             .map(|i| s.particles.vel[i].length())

@@ -174,17 +174,11 @@ impl<V: Vector> Simulation<V> {
         self.ran("kick_drift");
         // A wall moves with its velocity at mid-step (second order where it varies in time).
         let mid = self.time + 0.5 * dt;
-        let drift: Vec<V> =
-            self.walls
-                .iter()
-                .map(|w| {
-                    if w.motion.uses().time() {
-                        V::from_dvec3(w.motion.at(glam::DVec3::ZERO, mid))
-                    } else {
-                        w.velocity
-                    }
-                })
-                .collect();
+        let drift: Vec<V> = self
+            .walls
+            .iter()
+            .map(|w| if w.moves_in_time() { V::from_dvec3(w.motion.at(glam::DVec3::ZERO, mid)) } else { w.velocity })
+            .collect();
         let s = &mut self.state;
         let (min, max, periodic) = (self.domain_min, self.domain_max, self.periodic);
         let cells = &self.cells;

@@ -139,34 +139,29 @@ impl Env {
 
     /// The first name in `e` that stands for a variable, directly or through a binding.
     pub fn first_variable<'e>(&'e self, e: &'e Expr) -> Option<(&'e str, Span)> {
-        match &e.kind {
-            ExprKind::Number { .. } => None,
-            ExprKind::Name(id) => match self.bindings.get(&id.name) {
-                Some(b) if !b.value.uses().is_constant() => Some((id.name.as_str(), id.span)),
-                Some(_) => None,
-                None => Var::from_name(&id.name).map(|_| (id.name.as_str(), id.span)),
-            },
-            ExprKind::Neg(x) => self.first_variable(x),
-            ExprKind::Binary(_, a, b) => self.first_variable(a).or_else(|| self.first_variable(b)),
-            ExprKind::Tuple(items) | ExprKind::Call(_, items) => items.iter().find_map(|i| self.first_variable(i)),
-        }
+        self.first_use(e, None)
     }
 
-    /// Where `e` names the variable `name`, directly or through a binding.
-    pub fn first_variable_named(&self, e: &Expr, name: &str) -> Option<Span> {
+    /// Where `e` first names the variable `v`, directly or through a binding.
+    pub fn first_variable_named(&self, e: &Expr, v: Var) -> Option<Span> {
+        self.first_use(e, Some(v)).map(|(_, span)| span)
+    }
+
+    /// The first name in `e` that stands for `wanted` (any variable for `None`).
+    fn first_use<'e>(&'e self, e: &'e Expr, wanted: Option<Var>) -> Option<(&'e str, Span)> {
         match &e.kind {
             ExprKind::Number { .. } => None,
-            ExprKind::Name(id) => match self.bindings.get(&id.name) {
-                Some(b) => b.value.uses().vars().any(|v| v.name() == name).then_some(id.span),
-                None => (id.name == name && Var::from_name(name).is_some()).then_some(id.span),
-            },
-            ExprKind::Neg(x) => self.first_variable_named(x, name),
-            ExprKind::Binary(_, a, b) => {
-                self.first_variable_named(a, name).or_else(|| self.first_variable_named(b, name))
+            ExprKind::Name(id) => {
+                let uses = match self.bindings.get(&id.name) {
+                    Some(b) => b.value.uses(),
+                    None => Var::from_name(&id.name).map_or(Uses::NONE, Uses::of),
+                };
+                let found = wanted.map_or(!uses.is_constant(), |v| uses.has(v));
+                found.then_some((id.name.as_str(), id.span))
             }
-            ExprKind::Tuple(items) | ExprKind::Call(_, items) => {
-                items.iter().find_map(|i| self.first_variable_named(i, name))
-            }
+            ExprKind::Neg(x) => self.first_use(x, wanted),
+            ExprKind::Binary(_, a, b) => self.first_use(a, wanted).or_else(|| self.first_use(b, wanted)),
+            ExprKind::Tuple(items) | ExprKind::Call(_, items) => items.iter().find_map(|i| self.first_use(i, wanted)),
         }
     }
 

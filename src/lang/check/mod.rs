@@ -96,25 +96,20 @@ impl Cx {
         self.diags.push(d);
     }
 
+    /// The value, or the diagnostic recorded.
+    fn kept<T>(&mut self, r: Result<T, Diagnostic>) -> Option<T> {
+        r.map_err(|d| self.err(d)).ok()
+    }
+
     fn eval(&mut self, e: &Expr) -> Option<Value> {
-        match self.env.eval(e) {
-            Ok(v) => Some(v),
-            Err(d) => {
-                self.err(d);
-                None
-            }
-        }
+        let r = self.env.eval(e);
+        self.kept(r)
     }
 
     /// Evaluates an expression that may be a field of `x y z t`.
     fn field(&mut self, e: &Expr) -> Option<Sym> {
-        match self.env.field(e) {
-            Ok(v) => Some(v),
-            Err(d) => {
-                self.err(d);
-                None
-            }
-        }
+        let r = self.env.field(e);
+        self.kept(r)
     }
 
     /// Reads a block's settings: unknown keys get a "did you mean", repeated keys both spans.
@@ -289,7 +284,7 @@ impl Cx {
         }
         let field = VectorField::new(c);
         if let Some(v) = field.uses().vars().find(|v| !allowed.contains(v) || (*v == Var::Z && self.dim == 2)) {
-            let span = self.env.first_variable_named(e, v.name()).unwrap_or(e.span);
+            let span = self.env.first_variable_named(e, v).unwrap_or(e.span);
             let d = if v == Var::Z && self.dim == 2 && allowed.contains(&v) {
                 Diagnostic::error(Code::AxisNotInSpace, span, "a 2d space has no `z`", "not an axis here")
                     .with_help("write the field in `x`, `y` and `t`")

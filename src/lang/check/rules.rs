@@ -34,35 +34,31 @@ impl Cx {
     /// cavity written with `velocity (U, 0)` stopped at step 131 with `density_out_of_range` at the
     /// corner). Warned where the displacement over the run exceeds half a spacing.
     fn rule_wall_uncovers(&mut self, scene: &Scene) {
-        let dim = scene.dim();
+        use crate::geometry::Uncovering;
         let half = 0.5 * scene.particles.spacing;
         for w in &scene.walls {
-            let crate::geometry::Shape::HalfSpace { axis, below, .. } = w.shape else { continue };
             if w.velocity.is_zero() {
                 continue;
             }
-            // The largest displacement along each axis over the run, and the farthest away from the fluid.
-            let (mut along, mut away) = ([0.0f64; 3], 0.0f64);
-            for k in 0..=64 {
-                let d = w.velocity.integral(scene.run.until * k as f64 / 64.0);
-                for a in 0..dim {
-                    along[a] = along[a].max(d[a].abs());
-                }
-                away = away.max(if below { -d[axis] } else { d[axis] });
-            }
-            let axes = ["x", "y", "z"];
-            let sliding = (0..dim).find(|&a| a != axis && !scene.space.periodic[a] && along[a] > half);
-            let message = match sliding {
-                Some(a) => format!(
+            // The largest displacements over the run.
+            let Some(offsets) = (0..=64)
+                .map(|k| w.shape.wall_offsets(w.velocity.integral(scene.run.until * k as f64 / 64.0)))
+                .reduce(|a, b| Some(a?.max(b?)))
+                .flatten()
+            else {
+                continue;
+            };
+            let message = match offsets.uncovering(scene.space.periodic, scene.dim(), half) {
+                Some(Uncovering::Slid { axis, by }) => format!(
                     "wall `{}` slides {} along {}, which is not periodic: its particles leave the corner they close and uncover the fluid there",
                     w.name,
-                    fmt_si(along[a], Dim::LENGTH),
-                    axes[a]
+                    fmt_si(by, Dim::LENGTH),
+                    ["x", "y", "z"][axis]
                 ),
-                None if away > half => format!(
+                Some(Uncovering::Away(by)) => format!(
                     "wall `{}` moves {} away from the fluid: the gap it opens is empty space, with no particles to fill it",
                     w.name,
-                    fmt_si(away, Dim::LENGTH)
+                    fmt_si(by, Dim::LENGTH)
                 ),
                 None => continue,
             };

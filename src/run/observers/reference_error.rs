@@ -4,7 +4,7 @@
 use crate::io::Snapshot;
 use crate::lang::diagnostics::Diagnostic;
 use crate::math::Vector;
-use crate::physics::reference::{peak_speed, ReferenceKind};
+use crate::physics::reference::{self, peak_speed, ReferenceKind};
 use crate::run::observer::{decode, encode, Ctx, Observer};
 use crate::run::record::Record;
 use crate::solver::{measure, Simulation};
@@ -36,16 +36,12 @@ impl<V: Vector> Observer<V> for ReferenceError {
             // Against the tables: the largest deviation over the lid speed (`max_error`) and
             // their RMS (`error`) at this output; the samples kept for window averages.
             let samples = measure::ghia_samples(sim, reynolds, size);
-            let (max, rms) = crate::physics::reference::ghia_deviation(reynolds, lid_speed, &samples);
+            let deviation = reference::ghia_deviation(reynolds, lid_speed, &samples);
+            let (max, rms) = reference::largest_and_rms(&deviation);
             cx.record.push_error(
                 measure::ProfileError { t: sim.time, l2_rel: Some(rms), max_rel: max },
                 "not measurable (no fluid at a table point)",
             );
-            let deviation = crate::physics::reference::ghia_points(reynolds)
-                .iter()
-                .zip(&samples)
-                .map(|(p, s)| (s.is_finite()).then(|| s / lid_speed - p.3))
-                .collect();
             cx.record.centreline.push(crate::io::report::Centreline { t: sim.time, deviation });
             return Ok(());
         }
