@@ -481,6 +481,36 @@ impl VectorField {
     }
 }
 
+/// A scalar field in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarField {
+    node: Node,
+    uses: Uses,
+}
+
+impl ScalarField {
+    /// From its expression.
+    pub fn new(node: Node) -> Self {
+        let uses = node.uses();
+        ScalarField { node, uses }
+    }
+
+    /// The variables it depends on.
+    pub fn uses(&self) -> Uses {
+        self.uses
+    }
+
+    /// The value at `p` (m) and `t` (s).
+    pub fn at(&self, p: DVec3, t: f64) -> f64 {
+        self.node.eval(&[p.x, p.y, p.z, t])
+    }
+
+    /// The expression in SI, for the lowering's summary.
+    pub fn describe(&self) -> String {
+        self.node.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -230,3 +230,93 @@ fn the_documented_open_cases_lower() {
         assert!(lowered.is_ok(), "{}: {:?}", path.display(), lowered.err().map(|d| d.codes()));
     }
 }
+
+/// A periodic water box with the evolved pressure and the `extra` statements and run settings.
+fn evolved(extra: &str, run: &str) -> String {
+    format!(
+        r#"scenario "evolved" {{
+  let L = 1 mm
+  space 2d {{ box (0, 0) to (L, L)   periodic x y }}
+  particles {{ spacing L / 20 }}
+  phase water {{ density 1000 kg/m^3   viscosity 1e-3 Pa*s   eos linear {{ sound_speed 1 m/s }} }}
+  {extra}
+  run {{ until 1 ms   {run} }}
+}}"#
+    )
+}
+
+#[test]
+fn an_initial_pressure_starts_the_evolved_pressure() {
+    let l = lowered(&evolved("fill water { everywhere   pressure 2.5 Pa * cos(2 * pi * x / L) }", "pressure edac"));
+    assert!(l.schedule.has("pressure_evolution") && !l.schedule.has("equation_of_state"));
+    let sim = sdpd::solver::Simulation::new(&l).unwrap();
+    let s = &sim.state;
+    let pb = l.phases[0].eos.background_pressure;
+    assert!(pb > 0.0);
+    let mut seen = 0;
+    for i in (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid) {
+        let want = pb + 2.5 * (2.0 * std::f64::consts::PI * s.particles.pos[i].x / 1e-3).cos();
+        assert!((s.p[i] - want).abs() <= 1e-12 * pb, "{} against {want}", s.p[i]);
+        // The guard's density is the one the pressure stands for, not the summation's.
+        let rho = sim.compression_density(i);
+        assert!((rho - (1000.0 + (want - pb) / 1.0)).abs() < 1e-9, "{rho}");
+        seen += 1;
+    }
+    assert_eq!(seen, 400);
+}
+
+#[test]
+fn the_evolved_pressure_refuses_what_it_cannot_serve() {
+    let fill = "fill water { everywhere }";
+    for (text, what) in [
+        (evolved(fill, "pressure edac   density continuity"), "a second evolved density"),
+        (evolved(&format!("{fill}\n  thermal {{ temperature 300 K   seed 1 }}"), "pressure edac"), "thermal noise"),
+        (evolved("fill water { everywhere   pressure 1 Pa }", ""), "without `pressure edac`"),
+    ] {
+        let codes = refused(&text);
+        assert!(codes.iter().any(|(c, _)| *c == Code::IncompatibleSettings), "{what}: {codes:?}");
+    }
+    // The thermal case names the evolved pressure.
+    let thermal = refused(&evolved(&format!("{fill}\n  thermal {{ temperature 300 K   seed 1 }}"), "pressure edac"));
+    assert!(
+        thermal.iter().any(|(c, m)| *c == Code::IncompatibleSettings && m.contains("thermal noise")),
+        "{thermal:?}"
+    );
+}
+
+#[test]
+fn the_taylor_green_vortex_stops_with_its_density_and_holds_with_the_evolved_pressure() {
+    // Pressure off the summation density at c = 10 U: the strained lattice, not the flow, leaves
+    // the tolerance, at any resolution (here L/25), and the guard says so.
+    let l = common::lowered_2d("docs/cases/taylor_green.sdpd", &[("n", "25")]);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    let err = loop {
+        if let Err(d) = sim.step() {
+            break d;
+        }
+        assert!(sim.time < 3e-3, "the run did not stop");
+    };
+    assert_eq!(err.code, Code::DensityOutOfRange);
+    let help = err.help.unwrap_or_default();
+    assert!(help.contains("arrangement") && help.contains("pressure edac"), "{help}");
+    assert!(sim.time > 1e-3, "stopped at {}", sim.time);
+    // The same vortex with the evolved pressure (the shipped scenario), past the time the other
+    // stopped and through the largest excursion of its kinetic energy (1.2% high at 0.3 decay
+    // times, as the strained rows give way; 0.8% at one decay time, docs/validation.md §11).
+    let l = common::lowered_2d("scenarios/taylor_green.sdpd", &[]);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    let (k, nu, u) = (2.0 * std::f64::consts::PI / 1e-3, 1e-6, 0.1);
+    while sim.time < 2e-3 {
+        sim.step().unwrap();
+    }
+    let s = &sim.state;
+    let (mut e, mut exact) = (0.0, 0.0);
+    for i in (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid) {
+        let (x, y) = (s.particles.pos[i].x, s.particles.pos[i].y);
+        let d = u * (-2.0 * k * k * nu * sim.time).exp();
+        let want = DVec2::new(d * (k * x).sin() * (k * y).cos(), -d * (k * x).cos() * (k * y).sin());
+        e += s.particles.vel[i].length_squared();
+        exact += want.length_squared();
+    }
+    assert!((e / exact - 1.0).abs() < 0.015, "kinetic energy ratio {}", e / exact);
+}

@@ -2,7 +2,7 @@
 //! the span it came from (its origin), so later stages can point at the `.sdpd` text.
 
 use super::source::{Sources, Span};
-use crate::field::VectorField;
+use crate::field::{ScalarField, VectorField};
 use crate::geometry::Shape;
 pub use crate::physics::eos::{Eos, EosKind};
 pub use crate::physics::kernels::KernelKind;
@@ -43,6 +43,9 @@ pub struct Fill {
     pub shape: Shape,
     /// Initial velocity, m/s: a field of position.
     pub velocity: VectorField,
+    /// Initial pressure above the background pressure, Pa: a field of position, with its place
+    /// (`pressure edac` only: the equation of state reads pressure off the density).
+    pub pressure: Option<(ScalarField, Span)>,
     /// The statement.
     pub origin: Span,
 }
@@ -150,6 +153,22 @@ pub enum DensityMethod {
     Continuity,
 }
 
+/// How pressure is found.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum PressureMethod {
+    /// From the density, by each phase's equation of state.
+    Eos,
+    /// Evolved by the entropically damped artificial compressibility equation
+    /// `dp/dt = -ρ c² ∇·v + ν_e ∇²p` (Clausen 2013; Ramachandran & Puri 2019): the density
+    /// (by summation) gives only the particles' volumes.
+    Edac,
+}
+
+impl PressureMethod {
+    /// The language's names.
+    pub const NAMES: &'static [&'static str] = &["eos", "edac"];
+}
+
 /// Quantities `stop_if` can watch.
 pub const STOP_QUANTITIES: &[&str] = &["max_density_error", "kinetic_energy", "max_speed", "error"];
 
@@ -177,6 +196,10 @@ pub struct Run {
     pub integrator: Integrator,
     /// Density computation.
     pub density: DensityMethod,
+    /// Pressure computation.
+    pub pressure: PressureMethod,
+    /// The `pressure` setting, where the file has one.
+    pub pressure_origin: Option<Span>,
     /// Allowed relative density deviation from ρ0 before the run stops (default 5%).
     pub density_tolerance: f64,
     /// Transport-velocity formulation (Adami, Hu & Adams 2013): the background pressure moves

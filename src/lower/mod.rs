@@ -118,6 +118,9 @@ pub struct Lowered<V: Vector> {
     pub periodic: [bool; 3],
     /// Surface tension α per pair (a, b, α) where it is scheduled; `b = None` is empty space.
     pub surface_tension: Vec<(usize, Option<usize>, f64)>,
+    /// Each fluid particle's initial pressure above the background, Pa, in particle order, where
+    /// a fill sets one (empty otherwise).
+    pub initial_pressure: Vec<f64>,
     /// The stages of one step.
     pub schedule: Schedule,
     /// Time-step limits.
@@ -355,25 +358,32 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     let cell_volume = dx.powi(dim as i32);
     let mass: Vec<f64> = scene.phases.iter().map(|p| p.density * cell_volume).collect();
     let mut ps = ParticleSet::<V>::with_capacity(total);
+    let with_pressure = scene.fills.iter().any(|f| f.pressure.is_some());
+    let mut initial_pressure = Vec::new();
     let lat = &sampled.lattice;
     for (l, &c) in sampled.class.iter().enumerate() {
         if c != EMPTY && c & WALL_BIT == 0 {
             let ph = (c - 1) as usize;
             let p3 = lat.position(lat.split(l));
-            // The fill that placed this particle sets its initial velocity.
-            let v = scene
-                .fills
-                .iter()
-                .rev()
-                .find(|f| f.phase == ph && f.shape.contains(p3, dim))
-                .map(|f| (f.velocity.at(p3, 0.0), f.origin));
-            let v = match v {
+            // The fill that placed this particle sets its initial velocity (and pressure).
+            let fill = scene.fills.iter().rev().find(|f| f.phase == ph && f.shape.contains(p3, dim));
+            let v = match fill.map(|f| (f.velocity.at(p3, 0.0), f.origin)) {
                 Some((v, origin)) if !v.is_finite() => {
                     return Err(vec![not_finite(origin, "the fill's velocity", p3, dim)]);
                 }
                 Some((v, _)) => v,
                 None => DVec3::ZERO,
             };
+            if with_pressure {
+                let p = fill.and_then(|f| Some((f.pressure.as_ref()?.0.at(p3, 0.0), f.origin)));
+                match p {
+                    Some((p, origin)) if !p.is_finite() => {
+                        return Err(vec![not_finite(origin, "the fill's pressure", p3, dim)]);
+                    }
+                    Some((p, _)) => initial_pressure.push(p),
+                    None => initial_pressure.push(0.0),
+                }
+            }
             ps.push(Kind::Fluid, ph as u16, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
         }
     }
@@ -475,6 +485,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         periodic: sp.periodic,
         surface_tension,
         density_tolerance: scene.run.density_tolerance,
+        initial_pressure,
         schedule,
         time_step,
         memory,

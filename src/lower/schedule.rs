@@ -5,7 +5,7 @@
 //! from this list, so a term that is not here costs nothing at run time.
 
 use crate::geometry::Shape;
-use crate::lang::scene::{DensityMethod, Explicit, Integrator, Scene};
+use crate::lang::scene::{DensityMethod, Explicit, Integrator, PressureMethod, Scene};
 use crate::lang::source::Span;
 
 /// A per-particle field a stage needs, with its size.
@@ -48,6 +48,8 @@ pub enum Field {
     ViscousRenormalisation,
     /// Each wall particle's linear no-slip scale `β`, and its depth and surface normal (f64, d f64).
     NoSlipScale,
+    /// Pressure rate dp/dt of the evolved pressure (f64).
+    PressureRate,
 }
 
 impl Field {
@@ -59,7 +61,7 @@ impl Field {
             // last build, the wall flag and the cell key of the build.
             Field::NeighbourList => 4 * neighbours + 12 + 8 * dim + 1 + 4,
             Field::Acceleration | Field::HalfVelocity | Field::WallVelocity => 8 * dim,
-            Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure => 8,
+            Field::NumberDensity | Field::Density | Field::DensityRate | Field::Pressure | Field::PressureRate => 8,
             Field::ColourGradient => 8 * dim,
             Field::InterfaceStress => 8 * dim * dim,
             Field::SurfaceForce => 8 * dim,
@@ -97,6 +99,7 @@ impl Field {
             Field::BicgstabVectors => "bicgstab_vectors",
             Field::ViscousRenormalisation => "viscous_renormalisation",
             Field::NoSlipScale => "no_slip_scale",
+            Field::PressureRate => "pressure_rate",
         }
     }
 }
@@ -132,6 +135,10 @@ pub enum ForceTerm {
     SurfaceTension,
     /// `-α κ n / ρ` on a free surface (CSF in force form, Brackbill et al. 1992, Morris 2000).
     FreeSurfaceTension,
+    /// The local mean pressure taken out of the pressure term, with the evolved pressure
+    /// (Basa, Quinlan & Lastiwka 2009; Ramachandran & Puri 2019): see
+    /// `physics::terms::pressure_gradient::mean_pressure`.
+    MeanPressure,
     /// Constant acceleration g (scene and per phase).
     BodyForce,
     /// SDPD random pair forces (Español & Revenga 2003), counter-based stream.
@@ -154,6 +161,7 @@ impl ForceTerm {
             ForceTerm::Viscous(_) => "viscous",
             ForceTerm::SurfaceTension => "surface_tension",
             ForceTerm::FreeSurfaceTension => "free_surface_tension",
+            ForceTerm::MeanPressure => "mean_pressure",
             ForceTerm::BodyForce => "body_force",
             ForceTerm::ThermalNoise => "thermal_noise",
         }
@@ -176,6 +184,9 @@ pub enum Stage {
     Continuity,
     /// Pressure from density, per phase.
     EquationOfState,
+    /// The evolved pressure (`pressure edac`): `dp/dt = -ρ c² ∇·v + ν_e ∇²p`, `ν_e = α h c / 8`
+    /// (Ramachandran & Puri 2019), at the new positions, integrated by the trapezoidal rule.
+    PressureEvolution,
     /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours, the velocity
     /// as Adami's reflection or extrapolated linearly to each wall particle's depth.
     WallExtrapolation(NoSlip),
@@ -230,6 +241,7 @@ impl Stage {
             Stage::DensitySummation => "density_summation",
             Stage::Continuity => "continuity",
             Stage::EquationOfState => "equation_of_state",
+            Stage::PressureEvolution => "pressure_evolution",
             Stage::WallExtrapolation(_) => "wall_extrapolation",
             Stage::ColourGradient => "colour_gradient",
             Stage::Curvature => "curvature",
@@ -262,6 +274,7 @@ impl Stage {
             Stage::DensitySummation => vec![Field::NumberDensity, Field::Density],
             Stage::Continuity => vec![Field::Density, Field::DensityRate],
             Stage::EquationOfState => vec![Field::Pressure],
+            Stage::PressureEvolution => vec![Field::Pressure, Field::PressureRate],
             Stage::WallExtrapolation(NoSlip::Adami) => vec![Field::WallVelocity],
             Stage::WallExtrapolation(NoSlip::Linear) => vec![Field::WallVelocity, Field::NoSlipScale],
             Stage::ColourGradient => vec![Field::ColourGradient],
@@ -323,7 +336,10 @@ impl Schedule {
             DensityMethod::Summation => Stage::DensitySummation,
             DensityMethod::Continuity => Stage::Continuity,
         });
-        stages.push(Stage::EquationOfState);
+        stages.push(match scene.run.pressure {
+            PressureMethod::Eos => Stage::EquationOfState,
+            PressureMethod::Edac => Stage::PressureEvolution,
+        });
         let transport = rule_transport_velocity(scene, fluid_phases);
         let renormalised = rule_viscous_renormalisation(scene);
         let no_slip = rule_no_slip(scene, fluid_phases);
@@ -342,6 +358,9 @@ impl Schedule {
         let viscous =
             ForceTerm::Viscous(if renormalised.on { ViscousOperator::Renormalised } else { ViscousOperator::Standard });
         let mut terms = vec![ForceTerm::PressureGradient];
+        if scene.run.pressure == PressureMethod::Edac {
+            terms.push(ForceTerm::MeanPressure);
+        }
         if !implicit {
             terms.push(viscous);
         }

@@ -169,6 +169,11 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
     }
     let fluid_mass: f64 = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.mass[i]).sum();
     let _ = writeln!(o, "  fluid mass {} {}", e(fluid_mass), mass_unit);
+    if !l.initial_pressure.is_empty() {
+        let lo = l.initial_pressure.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = l.initial_pressure.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let _ = writeln!(o, "  initial pressure above p_b {} .. {} Pa (the fills' fields)", e(lo), e(hi));
+    }
     let _ = writeln!(o, "  checksum {:016x}", checksum(l));
 
     let _ = writeln!(o, "schedule");
@@ -184,6 +189,10 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             Stage::DensitySummation => format!("fluid <- {sources}  (number density, Hu & Adams 2006)"),
             Stage::Continuity => format!("fluid <- {sources}  (continuity equation)"),
             Stage::EquationOfState => format!("fluid: {}", phase_names.join(", ")),
+            Stage::PressureEvolution => format!(
+                "fluid <- {sources}  (dp/dt = -rho c^2 div v + nu_e lap p, nu_e = {} h c, Ramachandran & Puri 2019)",
+                crate::physics::terms::edac::ALPHA / 8.0
+            ),
             Stage::WallExtrapolation(crate::lower::schedule::NoSlip::Adami) => {
                 "walls <- fluid  (pressure and no-slip velocity, Adami et al. 2012)".to_string()
             }

@@ -154,7 +154,7 @@ pub(crate) fn max_density_error<V: Vector>(sim: &Simulation<V>) -> f64 {
     let s = &sim.state;
     (0..s.len())
         .filter(|&i| s.particles.kind[i] == Kind::Fluid)
-        .map(|i| (s.rho[i] / sim.phases[s.particles.group[i] as usize].rho0 - 1.0).abs())
+        .map(|i| (sim.compression_density(i) / sim.phases[s.particles.group[i] as usize].rho0 - 1.0).abs())
         .fold(0.0, f64::max)
 }
 

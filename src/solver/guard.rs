@@ -37,8 +37,11 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
         if !s.rho[i].is_finite() {
             return Some((i, Fault::NonFinite("density")));
         }
+        if !s.p[i].is_finite() {
+            return Some((i, Fault::NonFinite("pressure")));
+        }
         let rho0 = sim.phases[s.particles.group[i] as usize].rho0;
-        let err = s.rho[i] / rho0 - 1.0;
+        let err = sim.compression_density(i) / rho0 - 1.0;
         if err.abs() > tol {
             return Some((i, Fault::Density(err)));
         }
@@ -87,7 +90,15 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
             "the system's condition number grows with the step over the viscous limit; set a smaller `time_step fixed`",
         ));
     }
-    if sim.walls.is_empty() && sim.phases.iter().all(|p| p.g == V::ZERO) && sim.periodic[..dim].iter().all(|p| *p) {
+    // Taking the local mean pressure out of the pressure term (with the evolved pressure) makes
+    // the pair forces not quite antisymmetric: momentum then drifts at the discretisation's
+    // accuracy, which is no fault.
+    let antisymmetric = !sim.schedule.has_term(crate::lower::schedule::ForceTerm::MeanPressure);
+    if antisymmetric
+        && sim.walls.is_empty()
+        && sim.phases.iter().all(|p| p.g == V::ZERO)
+        && sim.periodic[..dim].iter().all(|p| *p)
+    {
         let m = sim.momentum();
         let scale: f64 = (0..s.len())
             .filter(|&i| s.particles.kind[i] == Kind::Fluid)
@@ -149,6 +160,16 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
              (c² >= 10 α / (ρ0 h)), or lower the surface tension",
             100.0 * stress / bulk
         )
+    } else if arrangement_not_flow(sim, ph.eos.sound_speed) {
+        format!(
+            "the sound speed {:.3e} m/s is {:.1} × the fastest speed {:.3e} m/s, so the flow does not compress the fluid \
+             this far: the particle arrangement does (rows the flow squeezes together at a stagnation point raise the \
+             summation density without compressing anything); `pressure edac` in `run` evolves the pressure from the \
+             velocity's divergence instead (see scenarios/taylor_green.sdpd)",
+            ph.eos.sound_speed,
+            ph.eos.sound_speed / sim.vmax.max(sim.vwall),
+            sim.vmax.max(sim.vwall)
+        )
     } else {
         format!(
             "the sound speed {:.3e} m/s is too low for the flow (weak compressibility needs c >= 10 × the fastest \
@@ -156,6 +177,16 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
             ph.eos.sound_speed
         )
     }
+}
+
+/// True where the pressure is read off the summation density while the sound speed is at least
+/// ten times the fastest speed (within 1%): then the flow's dynamic pressure compresses the fluid
+/// by about Mach² < 1%, and a density beyond the tolerance is the particles' arrangement (the
+/// Taylor-Green vortex at `c = 10 U` stopped so at 0.14 L/U, at every resolution and step).
+fn arrangement_not_flow<V: Vector>(sim: &Simulation<V>, sound_speed: f64) -> bool {
+    let summation = sim.schedule.has("density_summation") && !sim.schedule.has("pressure_evolution");
+    let fastest = sim.vmax.max(sim.vwall);
+    summation && fastest > 0.0 && sound_speed >= 9.9 * fastest
 }
 
 /// A bounding wall that has slid along a non-periodic axis of its own (or away from the fluid) by
@@ -205,8 +236,9 @@ fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
             Code::DensityOutOfRange,
             ph.eos_origin,
             format!(
-                "{at}: density {:.6e} kg/m³ is {:+.2}% from ρ0 = {:.4e}, beyond the {:.1}% tolerance",
-                s.rho[i],
+                "{at}: density {:.6e} kg/m³{} is {:+.2}% from ρ0 = {:.4e}, beyond the {:.1}% tolerance",
+                sim.compression_density(i),
+                if s.dp.is_empty() { "" } else { " (of its evolved pressure)" },
                 100.0 * err,
                 ph.rho0,
                 100.0 * sim.density_tolerance

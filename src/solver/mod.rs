@@ -27,6 +27,7 @@ use crate::lower::schedule::{ForceTerm, NoSlip, Schedule, Stage};
 use crate::lower::timestep::{Limit, K_B};
 use crate::lower::Lowered;
 use crate::math::Vector;
+use crate::physics::eos;
 use crate::physics::eos::Eos;
 use crate::physics::kernels::Kernel;
 use glam::DVec3;
@@ -107,6 +108,8 @@ pub struct State<V: Vector> {
     pub eta: Vec<f64>,
     /// dρ/dt of the last evaluation (continuity only).
     pub drho: Vec<f64>,
+    /// dp/dt of the last evaluation (evolved pressure only).
+    pub dp: Vec<f64>,
     /// Interface stress times V², Π V² (surface tension only).
     pub stress_v2: Vec<V::Mat>,
     /// Total colour gradient towards the other phases or empty space: the interface normal, of
@@ -127,9 +130,16 @@ pub struct State<V: Vector> {
 impl<V: Vector> State<V> {
     fn permute(&mut self, perm: &[u32]) {
         self.particles.permute(perm);
-        for v in
-            [&mut self.sigma, &mut self.rho, &mut self.p, &mut self.v2, &mut self.pv2, &mut self.eta, &mut self.drho]
-        {
+        for v in [
+            &mut self.sigma,
+            &mut self.rho,
+            &mut self.p,
+            &mut self.v2,
+            &mut self.pv2,
+            &mut self.eta,
+            &mut self.drho,
+            &mut self.dp,
+        ] {
             permute(v, perm);
         }
         for v in [
@@ -342,17 +352,30 @@ impl<V: Vector> Simulation<V> {
             }
         }
         let rho: Vec<f64> = (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect();
+        let evolved = scheduled(&Stage::PressureEvolution);
         let state = State {
             particles: p.clone(),
             sigma: (0..n).map(|i| rho[i] / p.mass[i]).collect(),
+            // The evolved pressure starts at rest, the equation of state's at ρ0; otherwise each
+            // step computes it before its first use.
+            p: if evolved {
+                (0..n)
+                    .map(|i| {
+                        let ph = &phases[p.eos_phase[i] as usize];
+                        eos::pressure(&ph.eos, ph.rho0, ph.rho0) + l.initial_pressure.get(i).copied().unwrap_or(0.0)
+                    })
+                    .collect()
+            } else {
+                vec![0.0; n]
+            },
             rho,
-            p: vec![0.0; n],
             acc: vec![V::ZERO; n],
             vdis: p.vel.clone(),
             v2: vec![0.0; n],
             pv2: vec![0.0; n],
             eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
             drho: if scheduled(&Stage::Continuity) { vec![0.0; n] } else { Vec::new() },
+            dp: if evolved { vec![0.0; n] } else { Vec::new() },
             stress_v2: if stress { vec![V::MAT_ZERO; n] } else { Vec::new() },
             colour: if capillary { vec![V::ZERO; n] } else { Vec::new() },
             surface_normal: if free_surface { vec![V::ZERO; n] } else { Vec::new() },
@@ -571,6 +594,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::DensitySummation => self.density_summation(),
                 Stage::Continuity => self.continuity(dt),
                 Stage::EquationOfState => self.equation_of_state(),
+                Stage::PressureEvolution => self.pressure_evolution(dt),
                 Stage::WallExtrapolation(no_slip) => self.wall_extrapolation(*no_slip),
                 Stage::ColourGradient => self.colour_gradient(),
                 Stage::Curvature => self.curvature(),
@@ -639,7 +663,7 @@ impl<V: Vector> Simulation<V> {
             + (p.group.capacity() + p.eos_phase.capacity()) * 2
             + (p.pos.capacity() + p.vel.capacity()) * v
             + p.mass.capacity() * 8;
-        let scalars = [&s.sigma, &s.rho, &s.p, &s.v2, &s.pv2, &s.eta, &s.drho, &s.no_slip_scale]
+        let scalars = [&s.sigma, &s.rho, &s.p, &s.v2, &s.pv2, &s.eta, &s.drho, &s.dp, &s.no_slip_scale]
             .iter()
             .map(|x| x.capacity() * 8)
             .sum::<usize>();
@@ -703,6 +727,19 @@ impl<V: Vector> Simulation<V> {
         } else {
             1.0
         }
+    }
+
+    /// Fluid particle `i`'s density as its compression stands: the density itself, or with the
+    /// evolved pressure the density its pressure stands for by the phase's equation of state (the
+    /// summation density then gives only the particle's volume, and its deviations measure the
+    /// arrangement, not the fluid's compression).
+    pub fn compression_density(&self, i: usize) -> f64 {
+        let s = &self.state;
+        if s.dp.is_empty() {
+            return s.rho[i];
+        }
+        let ph = &self.phases[s.particles.eos_phase[i] as usize];
+        eos::density(&ph.eos, ph.rho0, s.p[i])
     }
 
     /// Number of fluid particles.

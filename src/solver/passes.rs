@@ -13,7 +13,7 @@ use crate::physics::kernels::{Kernel, CHUNK};
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::{FourthMoment, MomentEntries};
 use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
-use crate::physics::terms::{colour_gradient, continuity, density_summation, Inputs};
+use crate::physics::terms::{colour_gradient, continuity, density_summation, edac, pressure_gradient, Inputs};
 use rayon::prelude::*;
 
 /// Particle `i`'s neighbours with the kernel computed where it is used: `each(i, f)` calls
@@ -160,9 +160,46 @@ fn colour_finish<V: Vector>(
 #[inline(always)]
 fn pressure_and_volume(ph: &super::PhaseConst<impl Vector>, rho: f64, sigma: f64, gauge: bool) -> (f64, f64, f64) {
     let p = eos::pressure(&ph.eos, ph.rho0, rho);
+    let (v2, pv2) = volume_terms(ph, p, sigma, gauge);
+    (p, v2, pv2)
+}
+
+/// A fluid particle's `(V², (p - p_b) V²)` from its pressure and number density.
+#[inline(always)]
+fn volume_terms(ph: &super::PhaseConst<impl Vector>, p: f64, sigma: f64, gauge: bool) -> (f64, f64) {
     let vol = 1.0 / sigma;
     let v2 = vol * vol;
-    (p, v2, (p - if gauge { ph.eos.background_pressure } else { 0.0 }) * v2)
+    (v2, (p - if gauge { ph.eos.background_pressure } else { 0.0 }) * v2)
+}
+
+/// The local mean pressure taken out of the pressure gradient (`ForceTerm::MeanPressure`): each
+/// fluid particle's `(p̄_i - p_g)/m_i Σ_j (V_i² + V_j²) W'_ij e_ij`, to be added to its acceleration,
+/// `p̄_i` the mean over `i` and its neighbours (`pressure_gradient`'s module doc), `p_g` the gauge
+/// the pressure term reads.
+fn mean_pressure_correction<V: Vector>(
+    st: &super::State<V>,
+    pairs: Pairs<'_, V>,
+    phases: &[super::PhaseConst<V>],
+    gauge: bool,
+) -> Vec<V> {
+    let (kind, p, v2, mass, eos_phase) =
+        (&st.particles.kind, &st.p, &st.v2, &st.particles.mass, &st.particles.eos_phase);
+    (0..st.len())
+        .into_par_iter()
+        .map(|i| {
+            if kind[i] != Kind::Fluid {
+                return V::ZERO;
+            }
+            let (mut sum, mut n, mut push) = (p[i], 1.0, V::ZERO);
+            pairs.each(i, |j, d, _, dwr| {
+                sum += p[j];
+                n += 1.0;
+                push += pressure_gradient::pair(v2[i], v2[j], dwr, d);
+            });
+            let pg = if gauge { phases[eos_phase[i] as usize].eos.background_pressure } else { 0.0 };
+            push * (-(sum / n - pg) / mass[i])
+        })
+        .collect()
 }
 
 impl<V: Vector> Simulation<V> {
@@ -372,6 +409,53 @@ impl<V: Vector> Simulation<V> {
                 (*p, *v2, *pv2) = pressure_and_volume(&phases[eos_phase[i] as usize], rho[i], sigma[i], gauge);
             },
         );
+    }
+
+    /// The evolved pressure (`pressure edac`, `physics::terms::edac`): `dp/dt` at the new
+    /// positions, with the end-of-step velocity estimate, the volumes of the summation just run and
+    /// the walls' pressures of the last extrapolation (wall neighbours enter with their own
+    /// velocity), then `p += dt/2 (ṗ_old + ṗ_new)` (trapezoidal, as the continuity equation), and
+    /// the volumes the pair terms read.
+    pub(super) fn pressure_evolution(&mut self, dt: f64) {
+        self.ran("pressure_evolution");
+        let (phases, h) = (&self.phases, self.kernel.h);
+        let st = &self.state;
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, mass, eos_phase) = (&st.particles.kind, &st.particles.mass, &st.particles.eos_phase);
+        let (sigma, rho, p, vd, wall_vel) = (&st.sigma, &st.rho, &st.p, &st.vdis, &st.particles.vel);
+        let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { wall_vel[j] };
+        let rates: Vec<f64> = (0..st.len())
+            .into_par_iter()
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return 0.0;
+                }
+                let vi2 = 1.0 / (sigma[i] * sigma[i]);
+                let (mut div, mut lap) = (0.0, 0.0);
+                pairs.each(i, |j, d, _, dwr| {
+                    let vol = 1.0 / sigma[j];
+                    div += edac::compression(vol, dwr, d, vd[i] - vel(j));
+                    lap += edac::damping(rho[i], rho[j], vi2, vol * vol, dwr, p[i], p[j]);
+                });
+                let c = phases[eos_phase[i] as usize].eos.sound_speed;
+                rho[i] * c * c * div + edac::diffusivity(h, c) * lap / mass[i]
+            })
+            .collect();
+        let gauge = self.transport;
+        let st = &mut self.state;
+        let (kind, eos_phase, sigma) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma);
+        st.p.par_iter_mut()
+            .zip(st.dp.par_iter_mut())
+            .zip(st.v2.par_iter_mut().zip(st.pv2.par_iter_mut()))
+            .enumerate()
+            .for_each(|(i, ((p, dp), (v2, pv2)))| {
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                *p += 0.5 * dt * (*dp + rates[i]);
+                *dp = rates[i];
+                (*v2, *pv2) = volume_terms(&phases[eos_phase[i] as usize], *p, sigma[i], gauge);
+            });
     }
 
     /// Adami (2012) walls: pressure, density and no-slip velocity from the fluid neighbours (a
@@ -682,6 +766,11 @@ impl<V: Vector> Simulation<V> {
         };
         let mut names = Vec::new();
         self.pairs = forces::accelerations(sel, &c, &mut st.acc, &mut st.shift, &mut names);
+        if terms.contains(&ForceTerm::MeanPressure) {
+            let correction = mean_pressure_correction(st, pairs, &self.phases, self.transport);
+            st.acc.par_iter_mut().zip(correction.par_iter()).for_each(|(a, c)| *a += *c);
+            names.insert(names.iter().position(|n| *n == "transport_velocity").unwrap_or(names.len()), "mean_pressure");
+        }
         self.ran("forces");
         for t in names {
             if t == "transport_velocity" {

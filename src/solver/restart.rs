@@ -30,6 +30,7 @@ pub struct Restart {
     pv2: Vec<f64>,
     eta: Vec<f64>,
     drho: Vec<f64>,
+    dp: Vec<f64>,
     colour: Vec<f64>,
     surface_normal: Vec<f64>,
     surface_acc: Vec<f64>,
@@ -89,6 +90,7 @@ impl<V: Vector> Simulation<V> {
             pv2: s.pv2.clone(),
             eta: s.eta.clone(),
             drho: s.drho.clone(),
+            dp: s.dp.clone(),
             colour: flat(&s.colour),
             surface_normal: flat(&s.surface_normal),
             surface_acc: flat(&s.surface_acc),
@@ -148,6 +150,7 @@ impl<V: Vector> Simulation<V> {
         s.pv2 = r.pv2.clone();
         s.eta = r.eta.clone();
         s.drho = r.drho.clone();
+        s.dp = r.dp.clone();
         s.colour = unflat(&r.colour);
         s.surface_normal = unflat(&r.surface_normal);
         s.surface_acc = unflat(&r.surface_acc);

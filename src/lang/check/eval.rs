@@ -96,7 +96,7 @@ pub struct Env {
 
 /// Where a field may stand, for the refusal elsewhere.
 pub const FIELD_PLACES: &str =
-    "a fill's `velocity`, a wall's `velocity` (of `t`) and `surface_velocity`, a `body_force` and a `reference exact` velocity";
+    "a fill's `velocity` and `pressure`, a wall's `velocity` (of `t`) and `surface_velocity`, a `body_force` and a `reference exact` velocity";
 
 impl Env {
     /// Evaluates an expression that must be a constant: one that names `x`, `y`, `z` or `t` is

@@ -10,7 +10,7 @@ mod phases;
 mod rules;
 mod run;
 
-use crate::field::{Var, VectorField};
+use crate::field::{ScalarField, Uses, Var, VectorField};
 use crate::geometry::{Aabb, Shape};
 use crate::lang::ast::*;
 use crate::lang::diagnostics::{closest, suggest, Code, Diagnostic, Severity};
@@ -283,7 +283,36 @@ impl Cx {
             return None;
         }
         let field = VectorField::new(c);
-        if let Some(v) = field.uses().vars().find(|v| !allowed.contains(v) || (*v == Var::Z && self.dim == 2)) {
+        self.variables_allowed(key, e, field.uses(), allowed).then_some(field)
+    }
+
+    /// A scalar field of dimension `want` that may vary with the variables `allowed` only.
+    fn scalar_field(&mut self, key: &str, e: &Expr, want: Dim, allowed: &[Var]) -> Option<ScalarField> {
+        let v = self.field(e)?;
+        let Sym::Scalar(node, d) = v else {
+            self.err(
+                Diagnostic::error(
+                    Code::WrongKind,
+                    e.span,
+                    format!("`{key}` expects a scalar, found a vector"),
+                    "a vector",
+                )
+                .with_help("give one value"),
+            );
+            return None;
+        };
+        if d != want && !(d.is_none() && node.constant() == Some(0.0)) {
+            self.dim_mismatch(key, e.span, want, d);
+            return None;
+        }
+        let field = ScalarField::new(node);
+        self.variables_allowed(key, e, field.uses(), allowed).then_some(field)
+    }
+
+    /// True where a field uses only the variables its place allows (and no `z` in 2D); otherwise
+    /// reports the first other variable.
+    fn variables_allowed(&mut self, key: &str, e: &Expr, uses: Uses, allowed: &[Var]) -> bool {
+        if let Some(v) = uses.vars().find(|v| !allowed.contains(v) || (*v == Var::Z && self.dim == 2)) {
             let span = self.env.first_variable_named(e, v).unwrap_or(e.span);
             let d = if v == Var::Z && self.dim == 2 && allowed.contains(&v) {
                 Diagnostic::error(Code::AxisNotInSpace, span, "a 2d space has no `z`", "not an axis here")
@@ -305,9 +334,9 @@ impl Cx {
                 .with_help(may)
             };
             self.err(d);
-            return None;
+            return false;
         }
-        Some(field)
+        true
     }
 
     /// An option set to one of two words, or left to the lowering's rule (`Some(None)`).
@@ -450,17 +479,23 @@ impl Cx {
                 StatementKind::Fill { phase, items } => {
                     let id = self.phase_id(phase, &phase_names);
                     let what = format!("fill {}", phase.name);
-                    let region = self.region(&what, items, st.span, &["velocity"]);
+                    let region = self.region(&what, items, st.span, &["velocity", "pressure"]);
                     let Some((shape, _, b)) = region else { continue };
                     let velocity = match b.get("velocity") {
                         Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &[Var::X, Var::Y, Var::Z]),
                         None => Some(VectorField::default()),
                     };
-                    if let (Some(phase), Some(velocity)) = (id, velocity) {
+                    let pressure = match b.get("pressure") {
+                        Some(s) => self
+                            .scalar_field("pressure", &s.value, Dim::PRESSURE, &[Var::X, Var::Y, Var::Z])
+                            .map(|f| Some((f, s.value.span))),
+                        None => Some(None),
+                    };
+                    if let (Some(phase), Some(velocity), Some(pressure)) = (id, velocity, pressure) {
                         if let Some(sp) = &space {
                             self.inside_space(&shape, sp, st.span, "fill");
                         }
-                        fills.push(Fill { phase, shape, velocity, origin: st.span });
+                        fills.push(Fill { phase, shape, velocity, pressure, origin: st.span });
                     }
                 }
                 StatementKind::Wall { name, items } => {

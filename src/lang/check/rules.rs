@@ -23,7 +23,9 @@ impl Cx {
         self.rule_free_surface_kernel(scene);
         if let Some(t) = &scene.thermal {
             self.rule_thermal_density(scene, t);
+            self.rule_thermal_edac(scene, t);
         }
+        self.rule_initial_pressure(scene);
         self.rule_plots(scene);
         self.rule_reference_mismatch(scene);
     }
@@ -94,6 +96,45 @@ impl Cx {
                         "weakly compressible flow needs the sound speed at ten times the fastest speed: raise `sound_speed` to at least {}",
                         fmt_si(10.0 * speed, Dim::VELOCITY)
                     )),
+                );
+            }
+        }
+    }
+
+    /// The random pair forces balance the viscous friction (fluctuation-dissipation), but nothing
+    /// balances the evolved pressure's damping, which would take the density modes' fluctuations
+    /// out of equilibrium: `pressure edac` is refused with noise.
+    fn rule_thermal_edac(&mut self, scene: &Scene, t: &crate::lang::scene::Thermal) {
+        if let (PressureMethod::Edac, Some(at)) = (scene.run.pressure, scene.run.pressure_origin) {
+            self.err(
+                Diagnostic::error(
+                    Code::IncompatibleSettings,
+                    at,
+                    "`pressure edac` damps the pressure with no fluctuation to balance it, so thermal noise would not reach equilibrium",
+                    "evolved, damped pressure",
+                )
+                .with_label(t.origin, "thermal noise")
+                .with_help("with a `thermal` block keep `pressure eos` (the default)"),
+            );
+        }
+    }
+
+    /// A fill's initial pressure needs the evolved pressure: the equation of state reads pressure
+    /// off the summation density, which the lattice fixes at ρ0, so the field would be dropped.
+    fn rule_initial_pressure(&mut self, scene: &Scene) {
+        if scene.run.pressure == PressureMethod::Edac {
+            return;
+        }
+        for f in &scene.fills {
+            if let Some((_, at)) = &f.pressure {
+                self.err(
+                    Diagnostic::error(
+                        Code::IncompatibleSettings,
+                        *at,
+                        "an initial pressure needs `pressure edac`: the equation of state finds pressure from the density",
+                        "initial pressure",
+                    )
+                    .with_help("add `pressure edac` to `run`, or remove the fill's `pressure`"),
                 );
             }
         }

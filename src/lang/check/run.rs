@@ -40,6 +40,7 @@ impl Cx {
                 "integrator",
                 "density",
                 "density_tolerance",
+                "pressure",
                 "transport_velocity",
                 "viscous_operator",
                 "no_slip",
@@ -139,6 +140,30 @@ impl Cx {
             }),
             None => Some(DensityMethod::Summation),
         };
+        let pressure = match b.get("pressure") {
+            Some(s) => self.word("pressure", &s.value, PressureMethod::NAMES, Code::UnknownChoice).map(|i| {
+                if i == 0 {
+                    PressureMethod::Eos
+                } else {
+                    PressureMethod::Edac
+                }
+            }),
+            None => Some(PressureMethod::Eos),
+        };
+        if let (Some(PressureMethod::Edac), Some(DensityMethod::Continuity), Some(p), Some(d)) =
+            (pressure, density, b.get("pressure"), b.get("density"))
+        {
+            self.err(
+                Diagnostic::error(
+                    Code::IncompatibleSettings,
+                    p.value.span,
+                    "`pressure edac` evolves the pressure itself; the density only gives volumes, by summation",
+                    "evolved pressure",
+                )
+                .with_label(d.value.span, "a second evolved density")
+                .with_help("remove `density continuity`"),
+            );
+        }
         let tol = match b.get("density_tolerance") {
             Some(s) => self.positive("density_tolerance", &s.value, Dim::NONE),
             None => Some(0.05),
@@ -151,6 +176,8 @@ impl Cx {
             time_step: time_step?,
             integrator: integrator?,
             density: density?,
+            pressure: pressure?,
+            pressure_origin: b.get("pressure").map(|s| s.value.span),
             density_tolerance: tol?,
             transport_velocity: transport_velocity?,
             renormalised_viscosity: renormalised_viscosity?,

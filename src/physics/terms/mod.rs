@@ -10,6 +10,7 @@ pub mod body_force;
 pub mod colour_gradient;
 pub mod continuity;
 pub mod density_summation;
+pub mod edac;
 pub mod pressure_gradient;
 pub mod surface_tension_csf;
 pub mod thermal_noise;

@@ -1,6 +1,15 @@
 //! Pressure gradient (Hu & Adams 2006; seed Eq. 7):
 //! `a_i = -(1/m_i) Σ_j (p_i V_i² + p_j V_j²) W'_ij e_ij`. Antisymmetric in i and j, so momentum is
 //! conserved pair by pair.
+//!
+//! With the evolved pressure (`pressure edac`) the local mean pressure is taken out first (Basa,
+//! Quinlan & Lastiwka 2009, as Ramachandran & Puri 2019 do for internal flows):
+//! `a_i = -(1/m_i) Σ_j ((p_i - p̄_i) V_i² + (p_j - p̄_i) V_j²) W'_ij e_ij`, `p̄_i` the mean of `p` over
+//! `i` and its neighbours. Where the particles are not a regular lattice `Σ_j (V_i² + V_j²) ∇W_ij`
+//! is not zero, and with the pressure level `p̄` in front of it that is a force of the arrangement,
+//! not of the flow; without it the Taylor-Green vortex keeps 0.87 of its kinetic energy at 0.13 L/U
+//! (0.4 at one decay time), with it 1.000-1.029 over the decay time. The price: the pair force is no
+//! longer antisymmetric, so momentum is conserved only to the discretisation's accuracy.
 
 use super::{Inputs, PairTerm};
 use crate::math::Vector;
