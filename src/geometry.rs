@@ -180,6 +180,52 @@ impl WallOffsets {
     }
 }
 
+/// A wall whose surface facing the fluid is one circle (2D): the shape a body-fitted placement
+/// can lay its particles along.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Round {
+    /// The circle's centre.
+    pub center: DVec3,
+    /// Its radius.
+    pub radius: f64,
+    /// True where the wall is the disc (an obstacle), false where it is all but the disc (a bore).
+    pub solid: bool,
+}
+
+impl Shape {
+    /// The circle a 2D wall's surface is: a `circle`, or `everywhere` (or a box holding it) minus
+    /// a `circle`. `None` for any other shape or in 3D.
+    pub fn round(&self, dim: usize) -> Option<Round> {
+        if dim != 2 {
+            return None;
+        }
+        match self {
+            Shape::Ball { center, radius } => Some(Round { center: *center, radius: *radius, solid: true }),
+            Shape::Difference(v) if v.len() == 2 => {
+                let Shape::Ball { center, radius } = v[1] else { return None };
+                let holds = match &v[0] {
+                    Shape::Everywhere => true,
+                    Shape::Box { min, max } => {
+                        (0..2).all(|a| min[a] < center[a] - radius && max[a] > center[a] + radius)
+                    }
+                    _ => false,
+                };
+                holds.then_some(Round { center, radius, solid: false })
+            }
+            _ => None,
+        }
+    }
+}
+
+impl Shape {
+    /// The point of the shape's boundary nearest to `p` (by the signed distance and its normal):
+    /// where a wall particle at `p` takes its surface's velocity, which Adami's no-slip reflects
+    /// about the surface. `p` itself for `everywhere`.
+    pub fn surface_point(&self, p: DVec3, dim: usize) -> DVec3 {
+        self.signed_distance(p, dim).map_or(p, |(d, n)| p - n * d)
+    }
+}
+
 impl Shape {
     /// For a half-space wall displaced by `d` from where it started: how far along its plane and
     /// away from the fluid it moved. `None` for the other shapes (obstacles uncover nothing the

@@ -320,3 +320,38 @@ fn the_taylor_green_vortex_stops_with_its_density_and_holds_with_the_evolved_pre
     }
     assert!((e / exact - 1.0).abs() < 0.015, "kinetic energy ratio {}", e / exact);
 }
+
+#[test]
+fn a_body_fitted_cylinder_lays_rings_and_takes_its_rim_speed() {
+    let l = common::lowered_2d("scenarios/circular_couette.sdpd", &[("n", "10")]);
+    let (r1, r2, w, dx) = (0.5e-3, 1e-3, 2.0, 0.5e-4);
+    let p = &l.particles;
+    let (mut inner, mut outer) = (0, 0);
+    for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Wall) {
+        let r = p.pos[i].length();
+        let (surface, depth) = if p.group[i] == 0 { (r1, r1 - r) } else { (r2, r - r2) };
+        // On a ring half a spacing, one and a half, ... into the wall.
+        let k = depth / dx - 0.5;
+        assert!((k - k.round()).abs() < 1e-9 && k.round() >= 0.0, "wall particle at r = {r}: depth {depth}");
+        // The turning cylinder's particles take the rim's speed, w R1, whatever their depth;
+        // the fixed bore's none.
+        let speed = p.vel[i].length();
+        let want = if p.group[i] == 0 { w * surface } else { 0.0 };
+        assert!((speed - want).abs() < 1e-12, "r = {r}: speed {speed} against {want}");
+        if p.group[i] == 0 {
+            inner += 1;
+        } else {
+            outer += 1;
+        }
+    }
+    // Three rings each: round(2π r / dx) particles per ring.
+    let ring = |r: f64| (std::f64::consts::TAU * r / dx).round() as usize;
+    assert_eq!(inner, (0..3).map(|k| ring(r1 - (k as f64 + 0.5) * dx)).sum::<usize>());
+    assert_eq!(outer, (0..3).map(|k| ring(r2 + (k as f64 + 0.5) * dx)).sum::<usize>());
+    // A box has no circle to follow.
+    let codes = refused(&scene(
+        10,
+        "fill water { everywhere }\n  wall post { box (0.4 mm, 0.4 mm) to (0.6 mm, 0.6 mm)   placement body_fitted }",
+    ));
+    assert!(codes.iter().any(|(c, m)| *c == Code::BadShape && m.contains("body_fitted")), "{codes:?}");
+}

@@ -75,6 +75,9 @@ pub struct Wall {
     pub layers: Layers,
     /// Where `layers` is written (for the too-few-layers error), else the statement.
     pub layers_span: Span,
+    /// Its particles on rings that follow its circular surface (`placement body_fitted`), not on
+    /// the lattice.
+    pub body_fitted: bool,
     /// The statement.
     pub origin: Span,
 }
@@ -502,12 +505,27 @@ impl Scene {
     /// sampled over the part of the space the wall's shape bounds (a turning cylinder's rim, not
     /// the box's far corner).
     pub fn wall_speed(&self, w: &Wall) -> f64 {
+        let field = w.velocity.plus(&w.surface_velocity);
+        // A circle's surface is where its particles take their velocity: sampled along it (the
+        // corners of its box turn 1.4 times as fast about its centre).
+        if let Some(round) = w.shape.round(self.dim()) {
+            let mut peak: f64 = 0.0;
+            for k in 0..=64 {
+                let t = self.run.until * k as f64 / 64.0;
+                for j in 0..64 {
+                    let th = std::f64::consts::TAU * j as f64 / 64.0;
+                    let at = round.center + glam::DVec3::new(th.cos(), th.sin(), 0.0) * round.radius;
+                    peak = peak.max(field.at(at, t).length());
+                }
+            }
+            return peak;
+        }
         let b = w.shape.bounds();
         let lo = b.min.max(self.space.min);
         let hi = b.max.min(self.space.max);
         let (lo, hi) =
             if (0..self.dim()).all(|a| lo[a] <= hi[a]) { (lo, hi) } else { (self.space.min, self.space.max) };
-        w.velocity.plus(&w.surface_velocity).peak(lo, hi, self.run.until)
+        field.peak(lo, hi, self.run.until)
     }
 
     /// Total body force on a phase: the scene's plus the phase's own.

@@ -78,6 +78,8 @@ pub struct WallInfo {
     pub count: usize,
     /// The region it occupies at t = 0 (it translates with `velocity`).
     pub shape: crate::geometry::Shape,
+    /// Its particles on rings along its circle rather than on the lattice.
+    pub body_fitted: bool,
     /// The `wall` statement.
     pub origin: crate::lang::source::Span,
 }
@@ -283,13 +285,26 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     let nphases = scene.phases.len();
     let mut fluid_count = vec![0usize; nphases];
     let mut wall_count = vec![0usize; scene.walls.len()];
+    // Body-fitted walls lay their particles on rings instead of the lattice's points.
+    let rings: Vec<Vec<(DVec3, f64)>> = scene
+        .walls
+        .iter()
+        .zip(&layers)
+        .map(|(w, &n)| match w.shape.round(dim).filter(|_| w.body_fitted) {
+            Some(round) => ring_particles(round, n, dx, scene),
+            None => Vec::new(),
+        })
+        .collect();
+    for (w, r) in rings.iter().enumerate() {
+        wall_count[w] += r.len();
+    }
     for (l, &c) in sampled.class.iter().enumerate() {
         if c == EMPTY {
             continue;
         }
         if c & WALL_BIT != 0 {
             let w = (c & !WALL_BIT) as usize;
-            if u32::from(sampled.fluid_distance[l]) <= layers[w] {
+            if !scene.walls[w].body_fitted && u32::from(sampled.fluid_distance[l]) <= layers[w] {
                 wall_count[w] += 1;
             }
         } else {
@@ -390,17 +405,29 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
     for (l, &c) in sampled.class.iter().enumerate() {
         if c & WALL_BIT != 0 {
             let w = (c & !WALL_BIT) as usize;
-            if u32::from(sampled.fluid_distance[l]) <= layers[w] {
+            if !scene.walls[w].body_fitted && u32::from(sampled.fluid_distance[l]) <= layers[w] {
                 let ix = lat.split(l);
                 let ph = nearest_phase(&sampled, ix, layers[w] as i64).unwrap_or(0);
                 let at = lat.position(ix);
                 let wall = &scene.walls[w];
-                let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(at, 0.0);
+                let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(wall.shape.surface_point(at, dim), 0.0);
                 if !v.is_finite() {
                     return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
                 }
                 ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), mass[ph]);
             }
+        }
+    }
+    for (w, ring) in rings.iter().enumerate() {
+        let wall = &scene.walls[w];
+        for &(at, arc) in ring {
+            let ph = nearest_phase(&sampled, lat.nearest(at), layers[w] as i64 + 2).unwrap_or(0);
+            let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(wall.shape.surface_point(at, dim), 0.0);
+            if !v.is_finite() {
+                return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
+            }
+            let m = scene.phases[ph].density * arc * dx;
+            ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), m);
         }
     }
 
@@ -459,6 +486,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             layers: layers[i],
             count: wall_count[i],
             shape: w.shape.clone(),
+            body_fitted: w.body_fitted,
             origin: w.origin,
         })
         .collect();
@@ -533,6 +561,44 @@ fn cube(lat: &sampling::Lattice, ix: [usize; 3], reach: i64) -> impl Iterator<It
             })
         })
     })
+}
+
+/// The particles of a body-fitted wall (2D): `layers` rings at depths `(k + ½) dx` below its
+/// circle, each with as many particles as whole spacings fit along it (every other ring turned by
+/// half a step, so that rows do not line up radially), with the arc each stands for; wrapped into
+/// the space on periodic axes. A ring that would fall within half a spacing of an obstacle's
+/// centre is one particle there.
+fn ring_particles(round: crate::geometry::Round, layers: u32, dx: f64, scene: &Scene) -> Vec<(DVec3, f64)> {
+    use std::f64::consts::TAU;
+    let sp = &scene.space;
+    let wrap = |mut p: DVec3| {
+        for a in 0..2 {
+            if sp.periodic[a] {
+                let len = sp.max[a] - sp.min[a];
+                p[a] = sp.min[a] + (p[a] - sp.min[a]).rem_euclid(len);
+            }
+        }
+        p
+    };
+    let mut out = Vec::new();
+    for k in 0..layers {
+        let depth = (k as f64 + 0.5) * dx;
+        let r = if round.solid { round.radius - depth } else { round.radius + depth };
+        if r < 0.5 * dx {
+            if r > -0.5 * dx {
+                out.push((wrap(round.center), dx));
+            }
+            break;
+        }
+        let n = ((TAU * r / dx).round() as usize).max(3);
+        let arc = TAU * r / n as f64;
+        let turn = 0.5 * (k % 2) as f64;
+        for j in 0..n {
+            let th = TAU * (j as f64 + turn) / n as f64;
+            out.push((wrap(round.center + DVec3::new(r * th.cos(), r * th.sin(), 0.0)), arc));
+        }
+    }
+    out
 }
 
 /// The phase of the nearest fluid point within `reach` lattice steps (ties: the first in `cube`'s

@@ -62,6 +62,16 @@ impl Lattice {
         p
     }
 
+    /// The point nearest to `p` (clamped to the lattice).
+    pub fn nearest(&self, p: DVec3) -> [usize; 3] {
+        let mut ix = [0usize; 3];
+        for a in 0..self.dim {
+            let k = ((p[a] - self.min[a]) / self.dx - 0.5).round() as i64 - self.lo[a];
+            ix[a] = k.clamp(0, self.n[a] as i64 - 1) as usize;
+        }
+        ix
+    }
+
     /// The neighbour `off` steps along `axis`, wrapping on periodic axes.
     pub fn step(&self, ix: [usize; 3], axis: usize, off: i64) -> Option<[usize; 3]> {
         let n = self.n[axis] as i64;

@@ -154,10 +154,11 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
     for (i, w) in l.walls.iter().enumerate() {
         let _ = writeln!(
             o,
-            "  wall {}: {} particles  layers {}  velocity {} m/s",
+            "  wall {}: {} particles  layers {}{}  velocity {} m/s",
             w.name,
             w.count,
             w.layers,
+            if w.body_fitted { " (body-fitted rings)" } else { "" },
             field3(&w.velocity, dim)
         );
         if !w.surface_velocity.is_zero() {

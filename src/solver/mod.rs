@@ -456,10 +456,16 @@ impl<V: Vector> Simulation<V> {
         let s = &mut self.state;
         let walls = &self.walls;
         let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
+        // Each particle takes its surface's velocity at the surface point nearest to it, in the
+        // wall's frame (it has moved by ∫ V dt).
+        let moved: Vec<DVec3> =
+            walls.iter().map(|w| if w.varies() { w.motion.integral(t) } else { DVec3::ZERO }).collect();
         s.particles.vel.par_iter_mut().enumerate().filter(|(i, _)| kind[*i] == Kind::Wall).for_each(|(i, v)| {
-            let w = &walls[group[i] as usize];
+            let g = group[i] as usize;
+            let w = &walls[g];
             if w.varies() {
-                *v = w.velocity + V::from_dvec3(w.surface.at(pos[i].to_dvec3(), t));
+                let at = w.shape.surface_point(pos[i].to_dvec3() - moved[g], V::DIM) + moved[g];
+                *v = w.velocity + V::from_dvec3(w.surface.at(at, t));
             }
         });
         let particles = (0..s.len())

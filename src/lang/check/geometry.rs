@@ -84,7 +84,8 @@ impl Cx {
 
     pub(super) fn wall(&mut self, name: &Ident, items: &[WallItem], span: Span, space: Option<&Space>) -> Option<Wall> {
         let what = format!("wall {}", name.name);
-        let (shape, shape_span, b) = self.region(&what, items, span, &["velocity", "surface_velocity", "layers"])?;
+        let (shape, shape_span, b) =
+            self.region(&what, items, span, &["velocity", "surface_velocity", "layers", "placement"])?;
         let velocity = match b.get("velocity") {
             Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &[Var::T]),
             None => Some(VectorField::default()),
@@ -117,6 +118,25 @@ impl Cx {
             }
             None => (Some(Layers::Auto), span),
         };
+        let body_fitted = match b.get("placement") {
+            Some(s) => self.word("placement", &s.value, &["lattice", "body_fitted"], Code::UnknownChoice).and_then(|i| {
+                if i == 1 && shape.round(self.dim).is_none() {
+                    self.err(
+                        Diagnostic::error(
+                            Code::BadShape,
+                            shape_span,
+                            "`placement body_fitted` lays the particles on rings along a circle, and this shape's surface is not one",
+                            "not a circle",
+                        )
+                        .with_label(s.value.span, "body-fitted")
+                        .with_help("in 2D write `circle (x, y) radius R` (an obstacle) or `difference { everywhere  circle (x, y) radius R }` (a bore); elsewhere `placement lattice`"),
+                    );
+                    return None;
+                }
+                Some(i == 1)
+            }),
+            None => Some(false),
+        };
         if let Some(sp) = space {
             self.periodic_wall(&shape, sp, shape_span, &what);
         }
@@ -127,6 +147,7 @@ impl Cx {
             surface_velocity: surface_velocity?,
             layers: layers?,
             layers_span,
+            body_fitted: body_fitted?,
             origin: span,
         })
     }
