@@ -355,3 +355,21 @@ fn a_body_fitted_cylinder_lays_rings_and_takes_its_rim_speed() {
     ));
     assert!(codes.iter().any(|(c, m)| *c == Code::BadShape && m.contains("body_fitted")), "{codes:?}");
 }
+
+#[test]
+fn the_cylinders_of_circular_couette_carry_the_exact_torque() {
+    // 4π η B per unit depth, B = w R1² R2² / (R2² - R1²): the turning cylinder held back, the fixed
+    // one dragged round. Measured at L/10 after two viscous times: 0.994 and 0.971 of it
+    // (L/20 at six viscous times: 0.996 and 0.987, docs/validation.md §11).
+    let l = common::lowered_2d("scenarios/circular_couette.sdpd", &[("n", "10")]);
+    let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
+    while sim.time < 0.5 {
+        sim.step_until(0.5).unwrap();
+    }
+    let (r1, r2, w, eta) = (0.5e-3, 1e-3, 2.0, 1e-3);
+    let exact = 4.0 * std::f64::consts::PI * eta * w * r1 * r1 * r2 * r2 / (r2 * r2 - r1 * r1);
+    let loads = sdpd::solver::measure::wall_loads(&sim);
+    let (inner, outer) = (loads[0].1.unwrap(), loads[1].1.unwrap());
+    assert!((inner / -exact - 1.0).abs() < 0.01, "inner cylinder: {inner:e} against {:e}", -exact);
+    assert!((outer / exact - 1.0).abs() < 0.035, "outer cylinder: {outer:e} against {exact:e}");
+}

@@ -153,6 +153,9 @@ pub struct Report {
     /// With a `reference exact`, the kinetic energy over the exact field's at every output.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub kinetic_energy_ratio: Vec<EnergyRatio>,
+    /// The force (and on round walls the torque) the fluid puts on each wall, at every output.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wall_loads: Vec<WallLoad>,
     /// The energy budget at every output time, with `plot energy`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -183,6 +186,21 @@ pub struct Centreline {
     pub t: f64,
     /// `(u_i - u_Ghia) / U` per table point (`None` where no fluid was there).
     pub deviation: Vec<Option<f64>>,
+}
+
+/// The load the fluid puts on one wall at one output, through the pair terms (pressure, and
+/// viscous in the standard form; `solver::measure::wall_loads`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallLoad {
+    /// Simulated time, s.
+    pub t: f64,
+    /// The wall.
+    pub wall: String,
+    /// Force, N (per unit depth in 2D: N/m).
+    pub force: Vec<f64>,
+    /// On a round wall (2D), the torque about its circle's centre, N·m (per unit depth: N), the
+    /// counter-clockwise sense positive.
+    pub torque: Option<f64>,
 }
 
 /// The fluid's kinetic energy over the exact field's, at the particles, at one output (with a

@@ -29,6 +29,8 @@ pub(crate) struct Record {
     pub(crate) centreline: Vec<crate::io::report::Centreline>,
     /// The kinetic energy over an exact reference's at every output.
     pub(crate) energy_ratio: Vec<crate::io::report::EnergyRatio>,
+    /// The walls' loads at every output.
+    pub(crate) wall_loads: Vec<crate::io::report::WallLoad>,
     pub(crate) outputs: Vec<String>,
     pub(crate) dt_first: Option<f64>,
     pub(crate) dt_min: f64,
@@ -59,6 +61,7 @@ impl Record {
             integrals: Vec::new(),
             centreline: Vec::new(),
             energy_ratio: Vec::new(),
+            wall_loads: Vec::new(),
             outputs: Vec::new(),
             dt_first: None,
             dt_min: f64::INFINITY,
@@ -123,6 +126,7 @@ impl Record {
             profile_integrals: self.integrals.clone(),
             centreline: self.centreline.clone(),
             kinetic_energy_ratio: self.energy_ratio.clone(),
+            wall_loads: self.wall_loads.clone(),
             energy: self.energy.clone(),
             thermal: self.thermal.clone(),
             implicit: sim.implicit_stats(),

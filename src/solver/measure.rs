@@ -397,3 +397,103 @@ impl AveragedProfileError {
         (den > 0.0).then(|| ProfileError { t, l2_rel: Some((num / den).sqrt()), max_rel: max / peak })
     }
 }
+
+/// The load the fluid puts on each wall through the pair terms at this moment: the force (per
+/// unit depth in 2D), and about the centre of a round wall's circle the torque (2D: its z
+/// component). `F_W = Σ_{w∈W} Σ_f F_{f→w}`, each pair's pressure term with the pressures the force
+/// pass read (with the evolved pressure, less the fluid particle's local mean, as the force pass
+/// takes it) and its viscous term in the standard form, with the fluid's velocity and the wall
+/// particle's no-slip `ṽ_w`: the force the step applies to the fluid, reversed.
+pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
+    use super::passes::Pairs;
+    use crate::lower::schedule::ForceTerm;
+    use crate::physics::terms::{pressure_gradient, viscous};
+    let s = &sim.state;
+    let pairs = Pairs::new(&sim.list, &sim.cells, &s.particles.pos, sim.kernel);
+    let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
+    // Each fluid particle's local mean gauge pressure, where the force pass takes it out.
+    let mean: Vec<f64> = if sim.schedule.has_term(ForceTerm::MeanPressure) {
+        (0..s.len())
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return 0.0;
+                }
+                let (mut sum, mut n) = (s.p[i], 1.0);
+                pairs.each(i, |j, _, _, _| {
+                    sum += s.p[j];
+                    n += 1.0;
+                });
+                let gauge = if sim.transport {
+                    sim.phases[s.particles.eos_phase[i] as usize].eos.background_pressure
+                } else {
+                    0.0
+                };
+                sum / n - gauge
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut loads = vec![(V::ZERO, 0.0); sim.walls.len()];
+    let centres: Vec<Option<glam::DVec3>> =
+        sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| r.center + w.motion.integral(sim.time))).collect();
+    // Fixed order (storage order, then each row's): the same sums for any thread count.
+    for w in (0..s.len()).filter(|&w| kind[w] == Kind::Wall) {
+        let g = group[w] as usize;
+        let mut f_on_wall = V::ZERO;
+        pairs.each(w, |f, d, _, dwr| {
+            if kind[f] != Kind::Fluid {
+                return;
+            }
+            // On the fluid particle from the wall particle, with `-d` = r_f - r_w.
+            let m = mean.get(f).copied().unwrap_or(0.0);
+            let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, -d);
+            let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
+            let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
+            f_on_wall -= pressure + friction;
+        });
+        loads[g].0 += f_on_wall;
+        if let (Some(c), Some(round)) = (centres[g], sim.walls[g].shape.round(V::DIM)) {
+            // The traction acts at the surface: the lever arm is the radius.
+            let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
+            let f = f_on_wall.to_dvec3();
+            loads[g].1 += r.x * f.y - r.y * f.x;
+        }
+    }
+    for (g, load) in loads.iter_mut().enumerate() {
+        if let Some(round) = sim.walls[g].shape.round(V::DIM) {
+            load.1 += rotation_torque(sim, g, round);
+        }
+    }
+    loads.into_iter().zip(centres).map(|((f, t), c)| (f, c.map(|_| t))).collect()
+}
+
+/// The torque the pair sum leaves out on a round wall turning at `Ω` (its surface velocity's mean
+/// angular speed along the circle): the pair terms' traction is the viscous operator's `η ∂u/∂n`,
+/// the fluid's stress `η (∇u + ∇uᵀ)·n`, and on a circle with no slip and no flow through it the
+/// difference is the tangential `-η u_θ / R` (the rotation's share of the velocity gradient, which
+/// moves no fluid but loads the wall): `∓ 2π η Ω R²` (an obstacle, fluid outside; a bore, inside).
+/// Without it a turning cylinder's torque in circular Couette flow came out at 0.60 of `4π η B`,
+/// the fixed one's at 1.00.
+fn rotation_torque<V: Vector>(sim: &Simulation<V>, g: usize, round: crate::geometry::Round) -> f64 {
+    let wall = &sim.walls[g];
+    let s = &sim.state;
+    let Some(w) = (0..s.len()).find(|&i| s.particles.kind[i] == Kind::Wall && s.particles.group[i] as usize == g)
+    else {
+        return 0.0;
+    };
+    let eta = sim.phases[s.particles.eos_phase[w] as usize].eta;
+    let centre = round.center + wall.motion.integral(sim.time);
+    let n = 64;
+    let omega = (0..n)
+        .map(|k| {
+            let th = std::f64::consts::TAU * k as f64 / n as f64;
+            let e = glam::DVec3::new(th.cos(), th.sin(), 0.0);
+            let u = wall.surface.at(centre + e * round.radius, sim.time);
+            (e.x * u.y - e.y * u.x) / round.radius
+        })
+        .sum::<f64>()
+        / n as f64;
+    let sign = if round.solid { -1.0 } else { 1.0 };
+    sign * std::f64::consts::TAU * eta * omega * round.radius * round.radius
+}

@@ -12,6 +12,7 @@ mod reference_error;
 #[cfg(feature = "hdf5")]
 mod snapshots;
 mod thermometer;
+mod wall_loads;
 
 use super::observer::Observer;
 use super::record::Record;
@@ -65,6 +66,9 @@ pub(crate) fn build<V: Vector>(
     }
     if let Some(t) = thermometer {
         list.push(Box::new(t));
+    }
+    if !l.walls.is_empty() {
+        list.push(Box::new(wall_loads::WallLoads));
     }
     let laplace = l.references.iter().find_map(|r| match r.kind {
         ReferenceKind::Laplace { radius, surface_tension } => Some((radius, surface_tension)),
