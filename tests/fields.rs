@@ -354,6 +354,12 @@ fn a_body_fitted_cylinder_lays_rings_and_takes_its_rim_speed() {
         "fill water { everywhere }\n  wall post { box (0.4 mm, 0.4 mm) to (0.6 mm, 0.6 mm)   placement body_fitted }",
     ));
     assert!(codes.iter().any(|(c, m)| *c == Code::BadShape && m.contains("body_fitted")), "{codes:?}");
+    // Rings beside lattice fluid need the evolved pressure.
+    let codes = refused(&scene(
+        20,
+        "fill water { everywhere }\n  wall post { circle (0.5 mm, 0.5 mm) radius 0.2 mm   placement body_fitted }",
+    ));
+    assert!(codes.iter().any(|(c, m)| *c == Code::IncompatibleSettings && m.contains("post")), "{codes:?}");
 }
 
 #[test]

@@ -65,7 +65,7 @@ catalogue! {
     PeriodicWall => "sdpd::check::periodic_wall", "A wall closes an axis that is also periodic.";
     SurfaceTensionSamePhase => "sdpd::check::surface_tension_same_phase", "Surface tension between a phase and itself.";
     SurfaceTensionNeverMeets => "sdpd::check::surface_tension_never_meets", "Surface tension for a phase pair that never meets.";
-    IncompatibleSettings => "sdpd::check::incompatible_settings", "Two settings that cannot go together (`pressure edac` with `density continuity` or a `thermal` block, a fill's `pressure` without `pressure edac`).";
+    IncompatibleSettings => "sdpd::check::incompatible_settings", "Two settings that cannot go together (`pressure edac` with `density continuity` or a `thermal` block, a fill's `pressure` or a body-fitted wall without `pressure edac`).";
     UnknownSet => "sdpd::check::unknown_set", "`--set NAME=VALUE` names no `let` binding of the scenario.";
     LowSoundSpeed => "sdpd::check::low_sound_speed", "Warning: the sound speed is too low for weak compressibility.";
     WallUncovers => "sdpd::check::wall_uncovers", "A bounding wall translates along an axis that is not periodic (or away from the fluid) and will uncover fluid.";

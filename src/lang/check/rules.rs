@@ -26,6 +26,7 @@ impl Cx {
             self.rule_thermal_edac(scene, t);
         }
         self.rule_initial_pressure(scene);
+        self.rule_body_fitted_pressure(scene);
         self.rule_plots(scene);
         self.rule_reference_mismatch(scene);
     }
@@ -137,6 +138,30 @@ impl Cx {
                     .with_help("add `pressure edac` to `run`, or remove the fill's `pressure`"),
                 );
             }
+        }
+    }
+
+    /// Body-fitted walls need the evolved pressure: the lattice fluid beside the rings sits at
+    /// distances from them the lattice decides, and its summation density is off by up to 13%
+    /// there (the cylinder array stopped at its first output, the circular Couette cell at its
+    /// first step), which the equation of state would read as pressure.
+    fn rule_body_fitted_pressure(&mut self, scene: &Scene) {
+        if scene.run.pressure == PressureMethod::Edac {
+            return;
+        }
+        for w in scene.walls.iter().filter(|w| w.body_fitted) {
+            self.err(
+                Diagnostic::error(
+                    Code::IncompatibleSettings,
+                    w.origin,
+                    format!(
+                        "wall `{}` is body-fitted, and the lattice fluid beside its rings has a summation density off by up to 13%, which the equation of state reads as pressure",
+                        w.name
+                    ),
+                    "body-fitted wall",
+                )
+                .with_help("add `pressure edac` to `run` (the density then gives only volumes), or `placement lattice`"),
+            );
         }
     }
 
