@@ -366,7 +366,7 @@ fn a_body_fitted_cylinder_lays_rings_and_takes_its_rim_speed() {
 fn the_cylinders_of_circular_couette_carry_the_exact_torque() {
     // 4π η B per unit depth, B = w R1² R2² / (R2² - R1²): the turning cylinder held back, the fixed
     // one dragged round. Measured at L/10 after two viscous times: 0.994 and 0.971 of it
-    // (L/20 at six viscous times: 0.996 and 0.987, docs/validation.md §11).
+    // (L/20 at six viscous times: 0.997 and 0.989, docs/validation.md §11).
     let l = common::lowered_2d("scenarios/circular_couette.sdpd", &[("n", "10")]);
     let mut sim = sdpd::solver::Simulation::new(&l).unwrap();
     while sim.time < 0.5 {

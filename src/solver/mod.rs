@@ -249,6 +249,9 @@ pub struct Simulation<V: Vector> {
     /// start, in the frame of its wall's shape, fixed since walls move rigidly (linear no-slip only;
     /// depth 0 where the shape has no surface: Adami's reflection there).
     wall_frame: Vec<(f64, glam::DVec3)>,
+    /// No wall moves as a body: the fluid's volume cannot change (the evolved pressure's mean
+    /// rate is then held at zero).
+    fixed_volume: bool,
 }
 
 /// The space's box as arrays.
@@ -434,6 +437,7 @@ impl<V: Vector> Simulation<V> {
             rates: Vec::new(),
             energy: None,
             transport,
+            fixed_volume: l.walls.iter().all(|w| w.velocity.is_zero()),
             wall_frame,
             dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),
         };

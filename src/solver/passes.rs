@@ -441,6 +441,19 @@ impl<V: Vector> Simulation<V> {
                 rho[i] * c * c * div + edac::diffusivity(h, c) * lap / mass[i]
             })
             .collect();
+        // Where no wall moves as a body the fluid's volume is fixed, and the rates' mean is the
+        // discrete divergence's round-off of a uniform compression that cannot happen: taken
+        // out, or the mean pressure drifts (the circular Couette cell at Re 2.5 by 5% of ρ c²
+        // in one second, which the walls' extrapolated densities then read).
+        let mut rates = rates;
+        if self.fixed_volume {
+            let fluid = (0..st.len()).filter(|&i| kind[i] == Kind::Fluid);
+            let (sum, n) = fluid.fold((0.0, 0usize), |(s, n), i| (s + rates[i], n + 1));
+            if n > 0 {
+                let mean = sum / n as f64;
+                rates.par_iter_mut().enumerate().filter(|(i, _)| kind[*i] == Kind::Fluid).for_each(|(_, r)| *r -= mean);
+            }
+        }
         let gauge = self.transport;
         let st = &mut self.state;
         let (kind, eos_phase, sigma) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma);
