@@ -271,7 +271,7 @@ fn the_evolved_pressure_refuses_what_it_cannot_serve() {
     for (text, what) in [
         (evolved(fill, "pressure edac   density continuity"), "a second evolved density"),
         (evolved(&format!("{fill}\n  thermal {{ temperature 300 K   seed 1 }}"), "pressure edac"), "thermal noise"),
-        (evolved("fill water { everywhere   pressure 1 Pa }", ""), "without `pressure edac`"),
+        (evolved("fill water { everywhere   pressure 1 Pa }", "pressure equation_of_state"), "without `pressure edac`"),
     ] {
         let codes = refused(&text);
         assert!(codes.iter().any(|(c, _)| *c == Code::IncompatibleSettings), "{what}: {codes:?}");
@@ -354,11 +354,13 @@ fn a_body_fitted_cylinder_lays_rings_and_takes_its_rim_speed() {
         "fill water { everywhere }\n  wall post { box (0.4 mm, 0.4 mm) to (0.6 mm, 0.6 mm)   placement body_fitted }",
     ));
     assert!(codes.iter().any(|(c, m)| *c == Code::BadShape && m.contains("body_fitted")), "{codes:?}");
-    // Rings beside lattice fluid need the evolved pressure.
-    let codes = refused(&scene(
-        20,
-        "fill water { everywhere }\n  wall post { circle (0.5 mm, 0.5 mm) radius 0.2 mm   placement body_fitted }",
-    ));
+    // Rings beside lattice fluid need the evolved pressure: the lowering's rule turns it on, and
+    // set against the rule it is refused.
+    let post =
+        "fill water { everywhere }\n  wall post { circle (0.5 mm, 0.5 mm) radius 0.2 mm   placement body_fitted }";
+    let l = lowered(&evolved(post, ""));
+    assert!(l.schedule.has("pressure_evolution"), "{:?}", l.schedule.choices);
+    let codes = refused(&evolved(post, "pressure equation_of_state"));
     assert!(codes.iter().any(|(c, m)| *c == Code::IncompatibleSettings && m.contains("post")), "{codes:?}");
 }
 
@@ -378,4 +380,25 @@ fn the_cylinders_of_circular_couette_carry_the_exact_torque() {
     let (inner, outer) = (loads[0].1.unwrap(), loads[1].1.unwrap());
     assert!((inner / -exact - 1.0).abs() < 0.01, "inner cylinder: {inner:e} against {:e}", -exact);
     assert!((outer / exact - 1.0).abs() < 0.035, "outer cylinder: {outer:e} against {exact:e}");
+}
+
+#[test]
+fn the_lowering_evolves_the_pressure_beside_a_turning_wall_only() {
+    let turning = "fill water { everywhere }\n  wall post { circle (0.5 mm, 0.5 mm) radius 0.2 mm   surface_velocity (-2 rad/s * (y - 0.5 mm), 2 rad/s * (x - 0.5 mm)) }";
+    let l = lowered(&evolved(turning, ""));
+    let choice = l.schedule.choices.iter().find(|c| c.option == "pressure").expect("the choice is printed");
+    assert!(choice.on && choice.explicit.is_none() && choice.why.contains("post"), "{choice:?}");
+    // A surface sliding uniformly (a lid's): the cavity fails with the evolved pressure, and
+    // keeps the equation of state.
+    let sliding = "fill water { everywhere }\n  wall post { circle (0.5 mm, 0.5 mm) radius 0.2 mm   surface_velocity (1 mm/s, 0) }";
+    let l = lowered(&evolved(sliding, ""));
+    assert!(l.schedule.has("equation_of_state") && !l.schedule.choices.iter().any(|c| c.option == "pressure"));
+    // Set against the rule: a warning that names the consequence.
+    let checked =
+        Scenario::parse("fields.sdpd", &evolved(turning, "pressure equation_of_state")).unwrap().check().unwrap();
+    let (_, warnings) = checked.lower_with(&sdpd::LowerOptions::default()).unwrap();
+    assert!(
+        warnings.iter().any(|d| d.code == Code::OptionAgainstRule && d.message.contains("pressure")),
+        "{warnings:?}"
+    );
 }

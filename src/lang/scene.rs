@@ -169,7 +169,7 @@ pub enum PressureMethod {
 
 impl PressureMethod {
     /// The language's names.
-    pub const NAMES: &'static [&'static str] = &["eos", "edac"];
+    pub const NAMES: &'static [&'static str] = &["equation_of_state", "edac"];
 }
 
 /// Quantities `stop_if` can watch.
@@ -526,6 +526,44 @@ impl Scene {
         let (lo, hi) =
             if (0..self.dim()).all(|a| lo[a] <= hi[a]) { (lo, hi) } else { (self.space.min, self.space.max) };
         field.peak(lo, hi, self.run.until)
+    }
+
+    /// The lowering's rule for the evolved pressure (`pressure edac`) where the file leaves it
+    /// unset: on where a fill sets an initial pressure, a wall is body-fitted, or a wall's surface
+    /// turns (its surface velocity varies along it: the lattice rows sliding past a curved wall
+    /// raise the summation density, and the circular Couette cell was 26-35% off with `equation_of_state`,
+    /// within 1.6% with `edac`), in scenes without a free surface, surface tension or noise; off
+    /// elsewhere (the lid-driven cavity fails with it). With the reason.
+    pub fn pressure_rule(&self) -> (bool, String) {
+        let rule = "rule: edac where a fill sets a pressure, a wall is body-fitted or a wall's surface turns";
+        let need = if self.fills.iter().any(|f| f.pressure.is_some()) {
+            Some("a fill sets an initial pressure".to_string())
+        } else if let Some(w) = self.walls.iter().find(|w| w.body_fitted) {
+            Some(format!("wall `{}` is body-fitted", w.name))
+        } else {
+            self.walls
+                .iter()
+                .find(|w| w.surface_velocity.uses().space())
+                .map(|w| format!("wall `{}`'s surface turns (circular Couette: 26-35% off with the equation of state, 1.6% with edac)", w.name))
+        };
+        let Some(need) = need else { return (false, format!("nothing needs it ({rule})")) };
+        if self.run.density == DensityMethod::Continuity {
+            (false, "not with a free surface (density continuity)".to_string())
+        } else if self.thermal.is_some() {
+            (false, "not with thermal noise".to_string())
+        } else if self.surface_tension.iter().any(|s| s.alpha > 0.0) {
+            (false, "not measured with surface tension".to_string())
+        } else {
+            (true, format!("{need} ({rule})"))
+        }
+    }
+
+    /// True where the pressure is evolved: as the file sets it, or by [`Scene::pressure_rule`].
+    pub fn evolved_pressure(&self) -> bool {
+        match self.run.pressure_origin {
+            Some(_) => self.run.pressure == PressureMethod::Edac,
+            None => self.pressure_rule().0,
+        }
     }
 
     /// Total body force on a phase: the scene's plus the phase's own.

@@ -336,10 +336,8 @@ impl Schedule {
             DensityMethod::Summation => Stage::DensitySummation,
             DensityMethod::Continuity => Stage::Continuity,
         });
-        stages.push(match scene.run.pressure {
-            PressureMethod::Eos => Stage::EquationOfState,
-            PressureMethod::Edac => Stage::PressureEvolution,
-        });
+        let pressure = rule_pressure(scene);
+        stages.push(if pressure.on { Stage::PressureEvolution } else { Stage::EquationOfState });
         let transport = rule_transport_velocity(scene, fluid_phases);
         let renormalised = rule_viscous_renormalisation(scene);
         let no_slip = rule_no_slip(scene, fluid_phases);
@@ -358,7 +356,7 @@ impl Schedule {
         let viscous =
             ForceTerm::Viscous(if renormalised.on { ViscousOperator::Renormalised } else { ViscousOperator::Standard });
         let mut terms = vec![ForceTerm::PressureGradient];
-        if scene.run.pressure == PressureMethod::Edac {
+        if pressure.on {
             terms.push(ForceTerm::MeanPressure);
         }
         if !implicit {
@@ -393,6 +391,11 @@ impl Schedule {
         let mut choices = vec![transport, renormalised];
         if rule_walls(scene) {
             choices.push(no_slip);
+        }
+        // Printed where the file sets it or the rule turns it on: elsewhere `equation_of_state` is the plain
+        // default.
+        if pressure.on || pressure.explicit.is_some() {
+            choices.push(pressure);
         }
         Schedule { stages, choices }
     }
@@ -613,6 +616,16 @@ fn rule_viscous_renormalisation(scene: &Scene) -> Choice {
 /// scenes without interface stress or thermal noise (where it was measured): Couette 0.0113% ->
 /// 0.0068%, two-layer Poiseuille 0.194% -> 0.149%, the seed channel 0.101-0.182% -> 0.057-0.136%.
 /// Not on curved walls: round a cylinder of five spacings' radius it left a small reverse flow.
+/// The evolved pressure, as the file sets it or by [`Scene::pressure_rule`].
+fn rule_pressure(scene: &Scene) -> Choice {
+    let (rule, why) = scene.pressure_rule();
+    let set =
+        scene.run.pressure_origin.map(|origin| Explicit { on: scene.run.pressure == PressureMethod::Edac, origin });
+    decide("pressure", ["equation_of_state", "edac"], set, rule, why, || {
+        "the summation density follows the lattice rows sliding past the turning wall (circular Couette: 26-35% of the rim speed off, against 1.6% with edac)".to_string()
+    })
+}
+
 fn rule_no_slip(scene: &Scene, fluid_phases: &[bool]) -> Choice {
     let flat = scene.walls.iter().all(|w| matches!(w.shape, Shape::HalfSpace { .. } | Shape::Box { .. }));
     let (rule, why) = if let Some(what) = unmeasured(scene, fluid_phases) {

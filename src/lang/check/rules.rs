@@ -115,7 +115,7 @@ impl Cx {
                     "evolved, damped pressure",
                 )
                 .with_label(t.origin, "thermal noise")
-                .with_help("with a `thermal` block keep `pressure eos` (the default)"),
+                .with_help("with a `thermal` block keep `pressure equation_of_state` (the default)"),
             );
         }
     }
@@ -123,7 +123,7 @@ impl Cx {
     /// A fill's initial pressure needs the evolved pressure: the equation of state reads pressure
     /// off the summation density, which the lattice fixes at ρ0, so the field would be dropped.
     fn rule_initial_pressure(&mut self, scene: &Scene) {
-        if scene.run.pressure == PressureMethod::Edac {
+        if scene.evolved_pressure() {
             return;
         }
         for f in &scene.fills {
@@ -146,7 +146,7 @@ impl Cx {
     /// there (the cylinder array stopped at its first output, the circular Couette cell at its
     /// first step), which the equation of state would read as pressure.
     fn rule_body_fitted_pressure(&mut self, scene: &Scene) {
-        if scene.run.pressure == PressureMethod::Edac {
+        if scene.evolved_pressure() {
             return;
         }
         for w in scene.walls.iter().filter(|w| w.body_fitted) {
