@@ -418,25 +418,16 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
                 if kind[i] != Kind::Fluid {
                     return 0.0;
                 }
-                let (mut sum, mut n) = (s.p[i], 1.0);
-                pairs.each(i, |j, _, _, _| {
-                    sum += s.p[j];
-                    n += 1.0;
-                });
-                let gauge = if sim.transport {
-                    sim.phases[s.particles.eos_phase[i] as usize].eos.background_pressure
-                } else {
-                    0.0
-                };
-                sum / n - gauge
+                super::passes::local_mean_pressure(s, pairs, &sim.phases, sim.transport, i).0
             })
             .collect()
     } else {
         Vec::new()
     };
     let mut loads = vec![(V::ZERO, 0.0); sim.walls.len()];
-    let centres: Vec<Option<glam::DVec3>> =
-        sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| r.center + w.motion.integral(sim.time))).collect();
+    // Each round wall's circle and its centre now (the wall has moved by ∫ V dt).
+    let rounds: Vec<Option<(crate::geometry::Round, glam::DVec3)>> =
+        sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| (r, r.center + w.motion.integral(sim.time)))).collect();
     // Fixed order (storage order, then each row's): the same sums for any thread count.
     for w in (0..s.len()).filter(|&w| kind[w] == Kind::Wall) {
         let g = group[w] as usize;
@@ -453,7 +444,7 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
             f_on_wall -= pressure + friction;
         });
         loads[g].0 += f_on_wall;
-        if let (Some(c), Some(round)) = (centres[g], sim.walls[g].shape.round(V::DIM)) {
+        if let Some((round, c)) = rounds[g] {
             // The traction acts at the surface: the lever arm is the radius.
             let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
             let f = f_on_wall.to_dvec3();
@@ -461,11 +452,11 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
         }
     }
     for (g, load) in loads.iter_mut().enumerate() {
-        if let Some(round) = sim.walls[g].shape.round(V::DIM) {
-            load.1 += rotation_torque(sim, g, round);
+        if let Some((round, centre)) = rounds[g] {
+            load.1 += rotation_torque(sim, g, round, centre);
         }
     }
-    loads.into_iter().zip(centres).map(|((f, t), c)| (f, c.map(|_| t))).collect()
+    loads.into_iter().zip(rounds).map(|((f, t), r)| (f, r.map(|_| t))).collect()
 }
 
 /// The torque the pair sum leaves out on a round wall turning at `Ω` (its surface velocity's mean
@@ -475,7 +466,12 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
 /// moves no fluid but loads the wall): `∓ 2π η Ω R²` (an obstacle, fluid outside; a bore, inside).
 /// Without it a turning cylinder's torque in circular Couette flow came out at 0.60 of `4π η B`,
 /// the fixed one's at 1.00.
-fn rotation_torque<V: Vector>(sim: &Simulation<V>, g: usize, round: crate::geometry::Round) -> f64 {
+fn rotation_torque<V: Vector>(
+    sim: &Simulation<V>,
+    g: usize,
+    round: crate::geometry::Round,
+    centre: glam::DVec3,
+) -> f64 {
     let wall = &sim.walls[g];
     let s = &sim.state;
     let Some(w) = (0..s.len()).find(|&i| s.particles.kind[i] == Kind::Wall && s.particles.group[i] as usize == g)
@@ -483,7 +479,6 @@ fn rotation_torque<V: Vector>(sim: &Simulation<V>, g: usize, round: crate::geome
         return 0.0;
     };
     let eta = sim.phases[s.particles.eos_phase[w] as usize].eta;
-    let centre = round.center + wall.motion.integral(sim.time);
     let n = 64;
     let omega = (0..n)
         .map(|k| {

@@ -182,24 +182,37 @@ fn mean_pressure_correction<V: Vector>(
     phases: &[super::PhaseConst<V>],
     gauge: bool,
 ) -> Vec<V> {
-    let (kind, p, v2, mass, eos_phase) =
-        (&st.particles.kind, &st.p, &st.v2, &st.particles.mass, &st.particles.eos_phase);
     (0..st.len())
         .into_par_iter()
         .map(|i| {
-            if kind[i] != Kind::Fluid {
+            if st.particles.kind[i] != Kind::Fluid {
                 return V::ZERO;
             }
-            let (mut sum, mut n, mut push) = (p[i], 1.0, V::ZERO);
-            pairs.each(i, |j, d, _, dwr| {
-                sum += p[j];
-                n += 1.0;
-                push += pressure_gradient::pair(v2[i], v2[j], dwr, d);
-            });
-            let pg = if gauge { phases[eos_phase[i] as usize].eos.background_pressure } else { 0.0 };
-            push * (-(sum / n - pg) / mass[i])
+            let (mean, push) = local_mean_pressure(st, pairs, phases, gauge, i);
+            push * (-mean / st.particles.mass[i])
         })
         .collect()
+}
+
+/// Fluid particle `i`'s local mean pressure over itself and its neighbours less the gauge the
+/// pressure term reads, and `Σ_j pressure_gradient::pair(V_i², V_j²)`, the push a unit pressure
+/// gives it: what the mean-pressure correction takes out, and the wall loads with it.
+pub(super) fn local_mean_pressure<V: Vector>(
+    st: &super::State<V>,
+    pairs: Pairs<'_, V>,
+    phases: &[super::PhaseConst<V>],
+    gauge: bool,
+    i: usize,
+) -> (f64, V) {
+    let (p, v2) = (&st.p, &st.v2);
+    let (mut sum, mut n, mut push) = (p[i], 1.0, V::ZERO);
+    pairs.each(i, |j, d, _, dwr| {
+        sum += p[j];
+        n += 1.0;
+        push += pressure_gradient::pair(v2[i], v2[j], dwr, d);
+    });
+    let pg = if gauge { phases[st.particles.eos_phase[i] as usize].eos.background_pressure } else { 0.0 };
+    (sum / n - pg, push)
 }
 
 impl<V: Vector> Simulation<V> {
@@ -434,7 +447,7 @@ impl<V: Vector> Simulation<V> {
                 let (mut div, mut lap) = (0.0, 0.0);
                 pairs.each(i, |j, d, _, dwr| {
                     let vol = 1.0 / sigma[j];
-                    div += edac::compression(vol, dwr, d, vd[i] - vel(j));
+                    div += continuity::term(vol, dwr, d, vd[i] - vel(j));
                     lap += edac::damping(rho[i], rho[j], vi2, vol * vol, dwr, p[i], p[j]);
                 });
                 let c = phases[eos_phase[i] as usize].eos.sound_speed;

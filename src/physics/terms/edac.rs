@@ -4,7 +4,7 @@
 //! `dp_i/dt = ρ_i c² Σ_j V_j v_ij · ∇_i W_ij + (ν_e/m_i) Σ_j ρ̄_ij (V_i² + V_j²) (W'_ij/r_ij) p_ij`,
 //!
 //! `ρ̄_ij = 2 ρ_i ρ_j / (ρ_i + ρ_j)`, `ν_e = α h c / 8`, `α = 0.5`. The first sum is `-ρ c² ∇·v`, the
-//! continuity equation's compression in pressure units; the second is `ν_e ∇²p` in the viscous
+//! continuity equation's compression in pressure units (its pair term, `continuity::term`); the second is `ν_e ∇²p` in the viscous
 //! term's form (Hu & Adams 2006), the entropy the damping adds, which takes acoustic noise out
 //! of the pressure.
 //!
@@ -14,21 +14,12 @@
 //! above the dynamic one (the Taylor-Green vortex stopped at 0.14 L/U). The evolved pressure answers
 //! only to the divergence of the velocity, so the density is left to give the particles' volumes.
 
-use crate::math::Vector;
-
 /// α of `ν_e = α h c / 8` (Ramachandran & Puri 2019 found 0.5 good from Re 0.0125 to 10⁴).
 pub const ALPHA: f64 = 0.5;
 
 /// The pressure diffusivity `ν_e = α h c / 8`, m²/s.
 pub fn diffusivity(h: f64, sound_speed: f64) -> f64 {
     ALPHA * h * sound_speed / 8.0
-}
-
-/// One neighbour's contribution to `Σ_j V_j v_ij · ∇_i W_ij` (`-∇·v`), with `dr = r_i - r_j`,
-/// `dv = v_i - v_j` and `dw_over_r = W'/r`.
-#[inline(always)]
-pub fn compression<V: Vector>(vol_j: f64, dw_over_r: f64, dr: V, dv: V) -> f64 {
-    vol_j * dw_over_r * dr.dot(dv)
 }
 
 /// One neighbour's contribution to `m_i ∇²p_i`: `ρ̄_ij (V_i² + V_j²) (W'/r) (p_i - p_j)`.
@@ -44,10 +35,7 @@ mod tests {
     use glam::DVec2;
 
     #[test]
-    fn converging_flow_raises_the_pressure_and_damping_levels_it() {
-        // i moves towards j (dv opposite to dr): -∇·v > 0 (W' < 0).
-        assert!(compression(1.0, -1.0, DVec2::new(1.0, 0.0), DVec2::new(-1.0, 0.0)) > 0.0);
-        assert_eq!(compression(1.0, -1.0, DVec2::new(1.0, 0.0), DVec2::ZERO), 0.0);
+    fn damping_levels_the_pressure_and_conserves_its_total() {
         // A higher pressure than the neighbour's falls; the pair exchanges equal and opposite
         // amounts (equal masses), so the damping conserves the total.
         let a = damping(1000.0, 1010.0, 1.0, 1.1, -2.0, 5.0, 3.0);
