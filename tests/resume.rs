@@ -90,6 +90,18 @@ fn a_killed_verlet_run_resumes_bit_identically() {
     );
 }
 
+/// An open channel: particles created and removed before and after the kill, new ids from the
+/// checkpoint's counter, the masses through the faces carried on.
+#[test]
+fn a_killed_open_run_resumes_bit_identically() {
+    kill_and_resume(
+        "open",
+        &["run", "scenarios/open_channel.sdpd", "--set", "spacing=L/10", "--set", "U=0.5 mm/s", "--until", "0.8"],
+        0.35,
+        &["report.json"],
+    );
+}
+
 #[test]
 fn a_killed_noisy_splitting_run_resumes_bit_identically() {
     kill_and_resume(

@@ -10,7 +10,6 @@ pub mod profile;
 pub mod report;
 pub mod xdmf;
 
-use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::solver::Simulation;
 
@@ -61,7 +60,7 @@ impl Snapshot {
             p: order.iter().map(|&i| s.p[i]).collect(),
             mass: order.iter().map(|&i| s.particles.mass[i]).collect(),
             id: order.iter().map(|&i| s.particles.id[i] as i32).collect(),
-            kind: order.iter().map(|&i| if s.particles.kind[i] == Kind::Fluid { 0 } else { 1 }).collect(),
+            kind: order.iter().map(|&i| s.particles.kind[i] as i32).collect(),
             phase: order.iter().map(|&i| s.particles.eos_phase[i] as i32).collect(),
         }
     }

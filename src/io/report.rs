@@ -86,7 +86,8 @@ pub struct ImplicitStats {
 /// Invariants measured at the end.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Invariants {
-    /// Relative change of total fluid mass (exactly 0: masses are fixed).
+    /// Relative change of total fluid mass less what the inlets and outlets let through
+    /// (exactly 0: masses are fixed).
     pub mass_change: f64,
     /// Total fluid momentum at the end.
     pub momentum: Vec<f64>,
@@ -156,6 +157,9 @@ pub struct Report {
     /// The force (and on round walls the torque) the fluid puts on each wall, at every output.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub wall_loads: Vec<WallLoad>,
+    /// The mass through each inlet and outlet at every output.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub open_boundaries: Vec<OpenFlux>,
     /// The energy budget at every output time, with `plot energy`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub energy: Vec<crate::solver::energy::EnergyPoint>,
@@ -201,6 +205,24 @@ pub struct WallLoad {
     /// On a round wall (2D), the torque about its circle's centre, N·m (per unit depth: N), the
     /// counter-clockwise sense positive.
     pub torque: Option<f64>,
+}
+
+/// The mass through one inlet or outlet by one output, and the fluid's inside.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpenFlux {
+    /// Simulated time, s.
+    pub t: f64,
+    /// The inlet or outlet.
+    pub opening: String,
+    /// Mass that entered the box through it so far, kg (kg/m per unit depth in 2D... times the
+    /// thickness: kg).
+    pub mass_in: f64,
+    /// Mass that left through it so far, kg.
+    pub mass_out: f64,
+    /// The net volume rate into the box since the previous output, m³/s (`None` at the first).
+    pub flow_rate_in: Option<f64>,
+    /// The fluid mass inside the box now, kg.
+    pub fluid_mass: f64,
 }
 
 /// The fluid's kinetic energy over the exact field's, at the particles, at one output (with a

@@ -384,6 +384,15 @@ pub enum StatementKind {
         /// Its entries.
         items: Vec<WallItem>,
     },
+    /// `inlet NAME { ... }` or `outlet NAME { ... }`: an open boundary.
+    Opening {
+        /// An outlet (else an inlet).
+        outlet: bool,
+        /// Its name.
+        name: Ident,
+        /// Its entries.
+        items: Vec<WallItem>,
+    },
     /// `body_force VECTOR`
     BodyForce(Expr),
     /// `surface_tension A B VALUE`

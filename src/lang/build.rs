@@ -89,6 +89,11 @@ impl Builder {
                 let name = self.ident(it.next().expect("grammar: wall name"));
                 StatementKind::Wall { name, items: self.region_items(it) }
             }
+            Rule::inlet | Rule::outlet => {
+                let outlet = rule == Rule::outlet;
+                let name = self.ident(it.next().expect("grammar: open boundary name"));
+                StatementKind::Opening { outlet, name, items: self.region_items(it) }
+            }
             Rule::body_force => StatementKind::BodyForce(self.expr(it.next().expect("grammar: force"))),
             Rule::surface_tension => {
                 let a = self.ident(it.next().expect("grammar: phase a"));
@@ -395,6 +400,8 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::kw_eos
             | Rule::kw_fill
             | Rule::kw_wall
+            | Rule::kw_inlet
+            | Rule::kw_outlet
             | Rule::kw_body_force
             | Rule::kw_surface_tension
             | Rule::kw_thermal

@@ -282,13 +282,15 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         | Rule::phase
         | Rule::fill
         | Rule::wall
+        | Rule::inlet
+        | Rule::outlet
         | Rule::body_force
         | Rule::surface_tension
         | Rule::thermal
         | Rule::run
         | Rule::output
         | Rule::reference
-        | Rule::expect => "a statement (let, space, particles, phase, fill, wall, body_force, surface_tension, thermal, run, output, reference, expect)",
+        | Rule::expect => "a statement (let, space, particles, phase, fill, wall, inlet, outlet, body_force, surface_tension, thermal, run, output, reference, expect)",
         Rule::bound => "a bound (`error < 0.5 %`)",
         Rule::measure => "a measure such as `error`",
         Rule::window => "`always` or `from TIME`",

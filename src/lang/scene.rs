@@ -82,6 +82,59 @@ pub struct Wall {
     pub origin: Span,
 }
 
+/// How an inlet prescribes its velocity.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InletVelocity {
+    /// A field of position and time, m/s.
+    Field(VectorField),
+    /// A profile across the opening along its inward normal: `parabolic` (Poiseuille's in 2D, the
+    /// product of two parabolas across a rectangular duct in 3D) or `uniform`, of a mean speed.
+    Profile {
+        /// Parabolic, else uniform.
+        parabolic: bool,
+        /// What sets its size.
+        rate: Rate,
+    },
+}
+
+/// The size of an inlet's profile.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Rate {
+    /// Mean speed across the opening, m/s.
+    MeanSpeed(f64),
+    /// Volume flow rate, m³/s (in 2D over the thickness `t_z`).
+    FlowRate(f64),
+    /// Flow rate per unit depth of a 2D scene, m²/s.
+    FlowRatePerDepth(f64),
+}
+
+/// An open boundary: a face of the space's box where fluid enters (`inlet`) or leaves (`outlet`)
+/// through a buffer of particles beyond the face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Opening {
+    /// Name.
+    pub name: String,
+    /// An outlet (else an inlet).
+    pub outlet: bool,
+    /// The axis the face is normal to.
+    pub axis: usize,
+    /// The inward normal's sign along `axis`: +1 where the buffer lies below the face.
+    pub inward: f64,
+    /// The face's coordinate on `axis`, m.
+    pub plane: f64,
+    /// The phase that enters (inlets).
+    pub phase: Option<PhaseId>,
+    /// The prescribed velocity (inlets; else the fluid's, extrapolated).
+    pub velocity: Option<InletVelocity>,
+    /// The time over which the prescribed velocity rises from zero, s (0: none).
+    pub ramp: f64,
+    /// The prescribed pressure above the background, Pa, a field of position and time (else the
+    /// fluid's, extrapolated).
+    pub pressure: Option<ScalarField>,
+    /// The statement.
+    pub origin: Span,
+}
+
 /// Surface tension between two phases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceTension {
@@ -471,6 +524,8 @@ pub struct Scene {
     pub fills: Vec<Fill>,
     /// Walls, in file order.
     pub walls: Vec<Wall>,
+    /// Open boundaries (inlets and outlets), in file order.
+    pub openings: Vec<Opening>,
     /// Scene body force, m/s²: a field of `x y z t`.
     pub body_force: VectorField,
     /// Surface tension pairs.
@@ -499,6 +554,69 @@ impl Scene {
     /// constant): the speed or acceleration the step-size and sound-speed rules take.
     pub fn peak(&self, f: &VectorField) -> f64 {
         f.peak(self.space.min, self.space.max, self.run.until)
+    }
+
+    /// The fastest speed an inlet prescribes (a profile's peak: 1.5 times its mean in 2D, 2.25
+    /// in 3D; a field's sampled over the face); 0 without inlets.
+    pub fn inlet_speed(&self) -> f64 {
+        self.openings.iter().filter(|o| !o.outlet).map(|o| self.inlet_speed_of(o)).fold(0.0, f64::max)
+    }
+
+    /// The fastest speed one opening prescribes (0 where it prescribes none).
+    pub fn inlet_speed_of(&self, o: &Opening) -> f64 {
+        let mut v: f64 = 0.0;
+        {
+            v = v.max(match &o.velocity {
+                Some(InletVelocity::Profile { parabolic, rate }) => {
+                    let across: f64 = (0..self.dim())
+                        .filter(|&a| a != o.axis)
+                        .map(|a| self.space.max[a] - self.space.min[a])
+                        .product();
+                    let mean = match *rate {
+                        Rate::MeanSpeed(u) => u,
+                        Rate::FlowRate(q) => {
+                            q / (across * if self.dim() == 2 { self.particles.thickness } else { 1.0 })
+                        }
+                        Rate::FlowRatePerDepth(q) => q / across,
+                    };
+                    mean * if *parabolic { 1.5f64.powi(self.dim() as i32 - 1) } else { 1.0 }
+                }
+                Some(InletVelocity::Field(f)) => {
+                    let (mut lo, mut hi) = (self.space.min, self.space.max);
+                    lo[o.axis] = o.plane;
+                    hi[o.axis] = o.plane;
+                    f.peak(lo, hi, self.run.until)
+                }
+                None => 0.0,
+            });
+        }
+        v
+    }
+
+    /// The largest pressure difference the open boundaries set up: between prescribed pressures
+    /// (sampled at the start), and the viscous drop `8 η u_max ℓ / w²` (Poiseuille's) a velocity
+    /// inlet drives down a channel as long as the box along its axis and as wide as the box's
+    /// narrowest extent across.
+    pub fn open_pressure_drop(&self) -> f64 {
+        let prescribed: Vec<f64> =
+            self.openings.iter().filter_map(|o| o.pressure.as_ref()).map(|f| f.at(self.space.min, 0.0)).collect();
+        let mut drop = if prescribed.len() > 1 {
+            prescribed.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - prescribed.iter().copied().fold(f64::INFINITY, f64::min)
+        } else {
+            prescribed.first().map_or(0.0, |p| p.abs())
+        };
+        let u = self.inlet_speed();
+        for o in self.openings.iter().filter(|o| !o.outlet && o.velocity.is_some()) {
+            let ell = self.space.max[o.axis] - self.space.min[o.axis];
+            let w = (0..self.dim())
+                .filter(|&a| a != o.axis)
+                .map(|a| self.space.max[a] - self.space.min[a])
+                .fold(f64::INFINITY, f64::min);
+            let eta = o.phase.map_or(0.0, |p| self.phases[p].viscosity);
+            drop = drop.max(8.0 * eta * u * ell / (w * w));
+        }
+        drop
     }
 
     /// The fastest a wall's fluid-facing surface moves: its body velocity plus its surface velocity,
@@ -535,9 +653,14 @@ impl Scene {
     /// within 1.6% with `edac`), in scenes without a free surface, surface tension or noise; off
     /// elsewhere (the lid-driven cavity fails with it). With the reason.
     pub fn pressure_rule(&self) -> (bool, String) {
-        let rule = "rule: edac where a fill sets a pressure, a wall is body-fitted or a wall's surface turns";
+        let rule = "rule: edac where a fill sets a pressure, a wall is body-fitted, a wall's surface turns or the scene has inlets or outlets";
         let need = if self.fills.iter().any(|f| f.pressure.is_some()) {
             Some("a fill sets an initial pressure".to_string())
+        } else if let Some(o) = self.openings.first() {
+            Some(format!(
+                "`{}` is open (the equation of state reads pressure off the particles' spacing, which the buffers keep at the lattice's: the pressure-driven channel ran 2-20% off, unsteady)",
+                o.name
+            ))
         } else if let Some(w) = self.walls.iter().find(|w| w.body_fitted) {
             Some(format!("wall `{}` is body-fitted", w.name))
         } else {

@@ -1,6 +1,7 @@
 //! Checked scene → lowered scene: the particle set, the force schedule, the time-step plan, the
 //! memory estimate, and the output plan. A pure, deterministic function of the scene.
 
+pub mod open;
 pub mod particles;
 pub mod sampling;
 pub mod schedule;
@@ -100,12 +101,14 @@ pub struct MemoryEstimate {
 pub struct Lowered<V: Vector> {
     /// `scenario "NAME"`.
     pub name: String,
-    /// The particles, fluid first, then walls.
+    /// The particles, fluid first, then walls, then the open boundaries' buffers.
     pub particles: ParticleSet<V>,
     /// Phases in file order.
     pub phases: Vec<PhaseInfo>,
     /// Walls in file order.
     pub walls: Vec<WallInfo>,
+    /// Open boundaries in file order.
+    pub openings: Vec<open::OpeningInfo>,
     /// Lattice spacing, m.
     pub spacing: f64,
     /// The kernel, with h.
@@ -227,7 +230,10 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         };
         layers.push(n);
     }
-    let ext = layers.iter().copied().max().unwrap_or(0) as usize;
+    let wall_ext = layers.iter().copied().max().unwrap_or(0) as usize;
+    // Open boundaries' buffers are as deep as the support; walls beside them keep their layers.
+    let buffer_layers = if scene.openings.is_empty() { 0 } else { needed as usize };
+    let ext = wall_ext + buffer_layers;
 
     // Refuse absurd lattices before allocating anything for them.
     let sp = &scene.space;
@@ -279,7 +285,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             return Err(diags);
         }
     }
-    let sampled = sampling::classify(scene, lattice, ext, &mut diags);
+    let sampled = sampling::classify(scene, lattice, wall_ext, buffer_layers, &mut diags);
 
     // Count what each fill and wall won.
     let nphases = scene.phases.len();
@@ -312,7 +318,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         }
     }
     let total_fluid: usize = fluid_count.iter().sum();
-    let total = total_fluid + wall_count.iter().sum::<usize>();
+    let total = total_fluid + wall_count.iter().sum::<usize>() + sampled.buffer.len();
     if total_fluid == 0 {
         let mut d = Diagnostic::error(
             Code::NoFluid,
@@ -430,6 +436,10 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), m);
         }
     }
+    let openings = match buffer_particles(scene, &sampled, buffer_layers, &mass, &mut ps) {
+        Ok(o) => o,
+        Err(d) => return Err(vec![d]),
+    };
 
     let min_real_mass = mass.iter().copied().fold(f64::INFINITY, f64::min) * if dim == 2 { pp.thickness } else { 1.0 };
     let time_step = timestep::plan(scene, &schedule, min_real_mass);
@@ -505,6 +515,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         particles: ps,
         phases,
         walls,
+        openings,
         spacing: dx,
         kernel: Kernel::new(pp.kernel, pp.h(), dim),
         thickness: pp.thickness,
@@ -603,6 +614,81 @@ fn ring_particles(round: crate::geometry::Round, layers: u32, dx: f64, scene: &S
 
 /// The phase of the nearest fluid point within `reach` lattice steps (ties: the first in `cube`'s
 /// order).
+/// Each opening's buffer particles (appended to `ps`, in lattice order) and its lowered form.
+fn buffer_particles<V: Vector>(
+    scene: &Scene,
+    sampled: &sampling::Sampled,
+    buffer_layers: usize,
+    mass: &[f64],
+    ps: &mut ParticleSet<V>,
+) -> Result<Vec<open::OpeningInfo>, Diagnostic> {
+    let (dim, dx, lat) = (scene.dim(), scene.particles.spacing, &sampled.lattice);
+    let reach = buffer_layers as i64 + 2;
+    let mut out = Vec::new();
+    for (b, o) in scene.openings.iter().enumerate() {
+        let points: Vec<usize> = sampled.buffer.iter().filter(|(_, k)| *k as usize == b).map(|(l, _)| *l).collect();
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for &l in &points {
+            let p = lat.position(lat.split(l));
+            lo = lo.min(p - DVec3::splat(0.5 * dx));
+            hi = hi.max(p + DVec3::splat(0.5 * dx));
+        }
+        if points.is_empty() {
+            return Err(Diagnostic::error(
+                Code::OpenBoundary,
+                o.origin,
+                format!("`{}` opens no part of its face: walls cover all of it", o.name),
+                "nothing open",
+            )
+            .with_help("leave a gap in the walls across this face for the channel"));
+        }
+        for a in (0..dim).filter(|&a| a != o.axis) {
+            if scene.space.periodic[a] {
+                lo[a] = scene.space.min[a];
+                hi[a] = scene.space.max[a];
+            }
+        }
+        // The phase beyond an outlet is the fluid's nearest to it.
+        let phase = match o.phase {
+            Some(p) => p,
+            None => points
+                .iter()
+                .find_map(|&l| {
+                    let mut ix = lat.split(l);
+                    ix[o.axis] = lat.nearest(
+                        lat.position(ix) + {
+                            let mut d = DVec3::ZERO;
+                            d[o.axis] = o.inward * (buffer_layers as f64 + 1.0) * dx;
+                            d
+                        },
+                    )[o.axis];
+                    nearest_phase(sampled, ix, reach)
+                })
+                .unwrap_or(0),
+        };
+        let depth = buffer_layers as f64 * dx;
+        let info = open::OpeningInfo::new(o, depth, phase, (lo, hi), points.len(), dim, scene.particles.thickness);
+        for &l in &points {
+            let at = lat.position(lat.split(l));
+            // Prescribed, or the fluid's start: the fill covering the point, else rest.
+            let v = info.velocity_at(at, 0.0, dim).unwrap_or_else(|| {
+                scene
+                    .fills
+                    .iter()
+                    .rev()
+                    .find(|f| f.phase == phase && f.shape.contains(at, dim))
+                    .map_or(DVec3::ZERO, |f| f.velocity.at(at, 0.0))
+            });
+            if !v.is_finite() {
+                return Err(not_finite(o.origin, "the velocity", at, dim));
+            }
+            ps.push(Kind::Open, b as u16, phase as u16, V::from_dvec3(at), V::from_dvec3(v), mass[phase]);
+        }
+        out.push(info);
+    }
+    Ok(out)
+}
+
 fn nearest_phase(s: &sampling::Sampled, ix: [usize; 3], reach: i64) -> Option<usize> {
     let lat = &s.lattice;
     let mut best: Option<(i64, usize)> = None;

@@ -17,7 +17,7 @@ pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
     *v = out;
 }
 
-/// Fluid or wall.
+/// Fluid, wall or open-boundary buffer.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum Kind {
@@ -25,6 +25,22 @@ pub enum Kind {
     Fluid = 0,
     /// Moves with its wall's prescribed velocity.
     Wall = 1,
+    /// In an inlet's or outlet's buffer beyond a face of the box: moves with its own prescribed
+    /// or extrapolated velocity, and its pressure is prescribed or extrapolated; the fluid sees
+    /// it as fluid of its phase (`eos_phase`).
+    Open = 2,
+}
+
+impl Kind {
+    /// From its number in snapshots and checkpoints.
+    pub fn from_u8(k: u8) -> Option<Kind> {
+        match k {
+            0 => Some(Kind::Fluid),
+            1 => Some(Kind::Wall),
+            2 => Some(Kind::Open),
+            _ => None,
+        }
+    }
 }
 
 /// Particles as parallel arrays.
@@ -34,7 +50,7 @@ pub struct ParticleSet<V: Vector> {
     pub id: Vec<u32>,
     /// Fluid or wall.
     pub kind: Vec<Kind>,
-    /// Phase index (fluid) or wall index (wall).
+    /// Phase index (fluid), wall index (wall) or opening index (open).
     pub group: Vec<u16>,
     /// The phase whose equation of state applies: its own for fluid, the nearest fluid's for a wall
     /// particle (Adami 2012 inverts the neighbouring fluid's EOS).

@@ -97,6 +97,8 @@ pub struct Sampled {
     pub fluid_distance: Vec<u8>,
     /// Points each fill won (after later fills and walls took theirs).
     pub fill_wins: Vec<usize>,
+    /// The buffer points of the open boundaries: lattice index and opening, in lattice order.
+    pub buffer: Vec<(usize, u16)>,
 }
 
 /// Builds the lattice for a scene with `ext` extra layers on non-periodic axes, or says why not.
@@ -123,12 +125,23 @@ pub fn lattice(scene: &Scene, ext: usize) -> Result<Lattice, (f64, usize)> {
 
 /// Classifies every lattice point. Overlapping walls with different velocities are reported once
 /// per pair.
-pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut Vec<Diagnostic>) -> Sampled {
+///
+/// An open boundary's buffer is the points beyond its face, up to `buffer_layers` deep, that lie
+/// across the box on the other axes and that no wall covers; walls keep their layers next to it.
+pub fn classify(
+    scene: &Scene,
+    lattice: Lattice,
+    max_layers: usize,
+    buffer_layers: usize,
+    diags: &mut Vec<Diagnostic>,
+) -> Sampled {
     let dim = scene.dim();
     let sp = &scene.space;
     let mut class = vec![EMPTY; lattice.len()];
     let mut overlaps: Vec<(usize, usize)> = Vec::new();
     let mut fill_wins = vec![0usize; scene.fills.len()];
+    let mut buffer = Vec::new();
+    let depth = buffer_layers as f64 * lattice.dx;
     // Points of the space that no wall covers: fluid may reach them later (a splash climbing a
     // wall) even where none is filled at t = 0, so walls keep their layers next to all of them.
     let mut open = vec![false; lattice.len()];
@@ -152,8 +165,17 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
             *c = WALL_BIT | w as u16;
             continue;
         }
-        let inside = (0..dim).all(|a| sp.periodic[a] || (p[a] >= sp.min[a] && p[a] < sp.max[a]));
+        let within = |a: usize| sp.periodic[a] || (p[a] >= sp.min[a] && p[a] < sp.max[a]);
+        let inside = (0..dim).all(within);
         if !inside {
+            let beyond = scene.openings.iter().position(|o| {
+                let out = (o.plane - p[o.axis]) * o.inward;
+                out > 0.0 && out < depth && (0..dim).all(|a| a == o.axis || within(a))
+            });
+            if let Some(b) = beyond {
+                buffer.push((l, b as u16));
+                open[l] = true;
+            }
             continue;
         }
         open[l] = true;
@@ -176,7 +198,7 @@ pub fn classify(scene: &Scene, lattice: Lattice, max_layers: usize, diags: &mut 
         );
     }
     let fluid_distance = fluid_distance(&lattice, &open, max_layers);
-    Sampled { lattice, class, fluid_distance, fill_wins }
+    Sampled { lattice, class, fluid_distance, fill_wins, buffer }
 }
 
 /// Chebyshev distance (in lattice steps, capped at `cap + 1`) from each point to the nearest open

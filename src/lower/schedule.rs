@@ -175,6 +175,10 @@ pub enum Stage {
     /// First half kick of the fluid, drift of every particle (walls with their velocity), periodic
     /// wrap.
     KickDrift(Integrator),
+    /// Open boundaries: buffer particles that crossed their face into the box become fluid (a
+    /// copy starts a buffer depth further out), fluid that crossed out becomes buffer, buffer
+    /// beyond the depth is removed; the mass through each face is counted.
+    OpenBoundaries,
     /// Verlet neighbour lists (rebuilt, particles re-sorted by cell, once some particle moved half
     /// the skin).
     NeighbourSearch,
@@ -187,6 +191,9 @@ pub enum Stage {
     /// The evolved pressure (`pressure edac`): `dp/dt = -ρ c² ∇·v + ν_e ∇²p`, `ν_e = α h c / 8`
     /// (Ramachandran & Puri 2019), at the new positions, integrated by the trapezoidal rule.
     PressureEvolution,
+    /// The buffers' pressure and velocity: prescribed (a field or a profile), or the fluid's by a
+    /// Shepard average of the neighbours in the box (zero gradient across the face).
+    BufferValues,
     /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours, the velocity
     /// as Adami's reflection or extrapolated linearly to each wall particle's depth.
     WallExtrapolation(NoSlip),
@@ -237,11 +244,13 @@ impl Stage {
     pub fn name(&self) -> &'static str {
         match self {
             Stage::KickDrift(_) => "kick_drift",
+            Stage::OpenBoundaries => "open_boundaries",
             Stage::NeighbourSearch => "neighbour_search",
             Stage::DensitySummation => "density_summation",
             Stage::Continuity => "continuity",
             Stage::EquationOfState => "equation_of_state",
             Stage::PressureEvolution => "pressure_evolution",
+            Stage::BufferValues => "buffer_values",
             Stage::WallExtrapolation(_) => "wall_extrapolation",
             Stage::ColourGradient => "colour_gradient",
             Stage::Curvature => "curvature",
@@ -290,6 +299,7 @@ impl Stage {
             Stage::Dissipation(_) => vec![Field::PairFriction, Field::SolverVectors],
             Stage::TransportVelocity => vec![Field::TransportShift],
             Stage::ViscousRenormalisation => vec![Field::ViscousRenormalisation],
+            Stage::OpenBoundaries | Stage::BufferValues => Vec::new(),
         }
     }
 
@@ -297,7 +307,7 @@ impl Stage {
     /// the drift and the dissipative step, which change velocities): the initial evaluation at
     /// t = 0 runs these.
     pub fn evaluates(&self) -> bool {
-        !matches!(self, Stage::KickDrift(_) | Stage::Kick(_) | Stage::Dissipation(_))
+        !matches!(self, Stage::KickDrift(_) | Stage::OpenBoundaries | Stage::Kick(_) | Stage::Dissipation(_))
     }
 }
 
@@ -331,7 +341,12 @@ pub struct Choice {
 impl Schedule {
     /// The schedule for a scene: one inclusion rule per term.
     pub fn for_scene(scene: &Scene, fluid_phases: &[bool]) -> Schedule {
-        let mut stages = vec![Stage::KickDrift(scene.run.integrator), Stage::NeighbourSearch];
+        let open = !scene.openings.is_empty();
+        let mut stages = vec![Stage::KickDrift(scene.run.integrator)];
+        if open {
+            stages.push(Stage::OpenBoundaries);
+        }
+        stages.push(Stage::NeighbourSearch);
         stages.push(match scene.run.density {
             DensityMethod::Summation => Stage::DensitySummation,
             DensityMethod::Continuity => Stage::Continuity,
@@ -341,6 +356,9 @@ impl Schedule {
         let transport = rule_transport_velocity(scene, fluid_phases);
         let renormalised = rule_viscous_renormalisation(scene);
         let no_slip = rule_no_slip(scene, fluid_phases);
+        if open {
+            stages.push(Stage::BufferValues);
+        }
         if rule_walls(scene) {
             stages.push(Stage::WallExtrapolation(if no_slip.on { NoSlip::Linear } else { NoSlip::Adami }));
         }
@@ -543,15 +561,17 @@ pub fn driving_stress(scene: &Scene) -> f64 {
     let extent = |a: usize| sp.max[a] - sp.min[a];
     let across = (0..sp.dim).filter(|&a| !sp.periodic[a]).map(extent).fold(f64::INFINITY, f64::min);
     let ell = if across.is_finite() { across } else { (0..sp.dim).map(extent).fold(f64::INFINITY, f64::min) };
-    let mut u: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
+    let mut u: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max).max(scene.inlet_speed());
     for r in &scene.references {
         u = u.max(r.kind.peak_speed().unwrap_or(0.0));
     }
+    // An open boundary's pressure drop drives the flow as a body force would.
+    let open = scene.open_pressure_drop();
     (0..scene.phases.len())
         .map(|p| {
             let ph = &scene.phases[p];
             let g = scene.peak(&scene.body_force_on(p));
-            (ph.density * g * ell).max(ph.viscosity * u / ell).max(ph.density * u * u)
+            (ph.density * g * ell).max(ph.viscosity * u / ell).max(ph.density * u * u).max(open)
         })
         .fold(0.0, f64::max)
 }

@@ -111,7 +111,12 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         if dim == 2 { format!("  thickness {} m", e(l.thickness)) } else { String::new() }
     );
     let nf = p.kind.iter().filter(|k| **k == Kind::Fluid).count();
-    let _ = writeln!(o, "particles {}: {} fluid + {} wall", p.len(), nf, p.len() - nf);
+    let nb = p.kind.iter().filter(|k| **k == Kind::Open).count();
+    if nb == 0 {
+        let _ = writeln!(o, "particles {}: {} fluid + {} wall", p.len(), nf, p.len() - nf);
+    } else {
+        let _ = writeln!(o, "particles {}: {} fluid + {} wall + {} buffer", p.len(), nf, p.len() - nf - nb, nb);
+    }
     let bbox = |kind: Kind, group: u16| {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
@@ -168,6 +173,40 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             let _ = writeln!(o, "    bbox {} m", bbox(Kind::Wall, i as u16));
         }
     }
+    for (i, b) in l.openings.iter().enumerate() {
+        let face = format!(
+            "{} {} = {} m",
+            if b.inward > 0.0 { "below" } else { "above" },
+            ["x", "y", "z"][b.axis],
+            e(b.plane)
+        );
+        let velocity = match &b.velocity {
+            crate::lower::open::BufferVelocity::Extrapolated => "the fluid's (extrapolated)".to_string(),
+            crate::lower::open::BufferVelocity::Field(f) => format!("{} m/s", field3(f, dim)),
+            crate::lower::open::BufferVelocity::Profile { parabolic, mean } => {
+                format!("{} along the normal, mean {} m/s", if *parabolic { "parabolic" } else { "uniform" }, e(*mean))
+            }
+        };
+        let pressure = match &b.pressure {
+            Some(f) => format!("{} Pa above p_b", f.describe()),
+            None => "the fluid's (extrapolated)".to_string(),
+        };
+        let _ = writeln!(
+            o,
+            "  {} {}: {face}, {} buffer particles of {}, {} m deep",
+            if b.outlet { "outlet" } else { "inlet" },
+            b.name,
+            b.count,
+            l.phases[b.phase].name,
+            e(b.depth)
+        );
+        let _ = writeln!(o, "    section {} .. {} m", vec3(b.section_min, dim), vec3(b.section_max, dim));
+        let ramp = if b.ramp > 0.0 { format!(", rising over {} s", e(b.ramp)) } else { String::new() };
+        let _ = writeln!(o, "    velocity {velocity}{ramp}; pressure {pressure}");
+        if b.count > 0 {
+            let _ = writeln!(o, "    bbox {} m", bbox(Kind::Open, i as u16));
+        }
+    }
     let fluid_mass: f64 = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.mass[i]).sum();
     let _ = writeln!(o, "  fluid mass {} {}", e(fluid_mass), mass_unit);
     if !l.initial_pressure.is_empty() {
@@ -182,6 +221,12 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
     let sources = if l.walls.is_empty() { "fluid" } else { "fluid, walls" };
     for (n, st) in l.schedule.stages.iter().enumerate() {
         let detail = match st {
+            Stage::OpenBoundaries => {
+                "buffer -> fluid across the faces (a copy starts one depth out), fluid -> buffer, buffer beyond its depth removed".to_string()
+            }
+            Stage::BufferValues => {
+                "buffers <- fluid: prescribed velocity or pressure, the other extrapolated (Shepard average, zero gradient)".to_string()
+            }
             Stage::NeighbourSearch => format!(
                 "cell list, cells {} m{}",
                 e(l.kernel.support()),

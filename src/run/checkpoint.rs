@@ -21,7 +21,7 @@ pub(crate) struct Checkpoint<R> {
 }
 
 /// The checkpoint file's first bytes.
-const MAGIC: &[u8] = b"sdpd checkpoint 3\n";
+const MAGIC: &[u8] = b"sdpd checkpoint 4\n";
 
 /// A checkpoint that cannot be continued.
 pub(crate) fn error(path: &Path, e: impl std::fmt::Display, origin: Span) -> Diagnostic {

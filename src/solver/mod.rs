@@ -14,6 +14,7 @@ pub mod forces;
 pub mod guard;
 pub mod measure;
 pub mod neighbours;
+pub mod open;
 mod passes;
 pub mod restart;
 
@@ -252,6 +253,12 @@ pub struct Simulation<V: Vector> {
     /// No wall moves as a body: the fluid's volume cannot change (the evolved pressure's mean
     /// rate is then held at zero).
     fixed_volume: bool,
+    /// The open boundaries.
+    openings: Vec<crate::lower::open::OpeningInfo>,
+    /// Mass through each opening so far.
+    flux: Vec<open::Flux>,
+    /// The id the next particle an inlet creates takes.
+    next_id: u32,
 }
 
 /// The space's box as arrays.
@@ -376,7 +383,9 @@ impl<V: Vector> Simulation<V> {
             vdis: p.vel.clone(),
             v2: vec![0.0; n],
             pv2: vec![0.0; n],
-            eta: (0..n).map(|i| if p.kind[i] == Kind::Fluid { phases[p.group[i] as usize].eta } else { 0.0 }).collect(),
+            eta: (0..n)
+                .map(|i| if p.kind[i] == Kind::Wall { 0.0 } else { phases[p.eos_phase[i] as usize].eta })
+                .collect(),
             drho: if scheduled(&Stage::Continuity) { vec![0.0; n] } else { Vec::new() },
             dp: if evolved { vec![0.0; n] } else { Vec::new() },
             stress_v2: if stress { vec![V::MAT_ZERO; n] } else { Vec::new() },
@@ -437,7 +446,10 @@ impl<V: Vector> Simulation<V> {
             rates: Vec::new(),
             energy: None,
             transport,
-            fixed_volume: l.walls.iter().all(|w| w.velocity.is_zero()),
+            fixed_volume: l.walls.iter().all(|w| w.velocity.is_zero()) && l.openings.is_empty(),
+            openings: l.openings.clone(),
+            flux: vec![open::Flux::default(); l.openings.len()],
+            next_id: p.id.iter().map(|&i| i + 1).max().unwrap_or(0),
             wall_frame,
             dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),
         };
@@ -600,6 +612,8 @@ impl<V: Vector> Simulation<V> {
             match stage {
                 // `new` refused the integrators the solver does not run.
                 Stage::KickDrift(_) => self.kick_drift(dt),
+                Stage::OpenBoundaries => self.open_boundaries(),
+                Stage::BufferValues => self.buffer_values(),
                 Stage::NeighbourSearch => self.neighbour_search(),
                 Stage::DensitySummation => self.density_summation(),
                 Stage::Continuity => self.continuity(dt),

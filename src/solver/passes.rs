@@ -110,9 +110,10 @@ impl<V: Vector, const K: usize> std::ops::AddAssign for Sides<V, K> {
 /// Neighbour `b`'s term (at `d = r_a - r_b`) in the colour gradient towards `side`: `b`'s phase,
 /// or, towards empty space (`None`), minus every neighbour's (the deficit of the own colour).
 #[inline(always)]
-fn side_term<V: Vector>(side: Option<u16>, kind: &[Kind], group: &[u16], sigma: &[f64], b: usize, d: V, dwr: f64) -> V {
+fn side_term<V: Vector>(side: Option<u16>, kind: &[Kind], phase: &[u16], sigma: &[f64], b: usize, d: V, dwr: f64) -> V {
+    // A buffer particle counts as fluid of its phase (`eos_phase`, the phase of fluid too).
     match side {
-        Some(l) if kind[b] == Kind::Fluid && group[b] == l => colour_gradient::term(sigma[b], dwr, d),
+        Some(l) if kind[b] != Kind::Wall && phase[b] == l => colour_gradient::term(sigma[b], dwr, d),
         Some(_) => V::ZERO,
         None => -colour_gradient::term(sigma[b], dwr, d),
     }
@@ -250,8 +251,11 @@ impl<V: Vector> Simulation<V> {
                     let transport = if shift.is_empty() { *v } else { *v + shift[i] * (0.5 * dt) };
                     *x += transport * dt;
                     *vd = *v + *a * (0.5 * dt);
-                } else {
+                } else if *k == Kind::Wall {
                     *x += drift[*g as usize] * dt;
+                } else {
+                    // A buffer particle moves with its own prescribed or extrapolated velocity.
+                    *x += *v * dt;
                 }
                 for (ax, _) in periodic.iter().enumerate().take(V::DIM).filter(|(_, p)| **p) {
                     let lo = min.get(ax);
@@ -593,7 +597,8 @@ impl<V: Vector> Simulation<V> {
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
+        // A fluid particle's group is its phase, and a buffer particle's phase is its `eos_phase`.
+        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.v2);
         let n = st.len();
         // Particle `a`'s terms from `b` at `d = r_a - r_b`, one per side of `a`'s phase (a named
         // inline fn: a closure called twice a pair was not inlined into the sweep).
@@ -635,7 +640,8 @@ impl<V: Vector> Simulation<V> {
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.group, &st.sigma, &st.v2);
+        // A fluid particle's group is its phase, and a buffer particle's phase is its `eos_phase`.
+        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.v2);
         let n = st.len();
         let one = |i: usize| {
             if kind[i] != Kind::Fluid {

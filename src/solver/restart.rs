@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub struct Restart {
     dim: usize,
     id: Vec<u32>,
-    wall: Vec<bool>,
+    kind: Vec<u8>,
     group: Vec<u16>,
     eos_phase: Vec<u16>,
     pos: Vec<f64>,
@@ -47,6 +47,8 @@ pub struct Restart {
     iterations: u64,
     max_iterations: u32,
     unconverged: u64,
+    next_id: u32,
+    flux: Vec<super::open::Flux>,
 }
 
 fn flat<V: Vector>(v: &[V]) -> Vec<f64> {
@@ -74,7 +76,7 @@ impl<V: Vector> Simulation<V> {
         Restart {
             dim: V::DIM,
             id: s.particles.id.clone(),
-            wall: s.particles.kind.iter().map(|k| *k == Kind::Wall).collect(),
+            kind: s.particles.kind.iter().map(|k| *k as u8).collect(),
             group: s.particles.group.clone(),
             eos_phase: s.particles.eos_phase.clone(),
             pos: flat(&s.particles.pos),
@@ -107,6 +109,8 @@ impl<V: Vector> Simulation<V> {
             iterations: d.iterations,
             max_iterations: d.max_iterations,
             unconverged: d.unconverged,
+            next_id: self.next_id,
+            flux: self.flux.clone(),
         }
     }
 
@@ -114,11 +118,15 @@ impl<V: Vector> Simulation<V> {
     /// are rebuilt from the positions they were built at, in the stored particle order, which
     /// reproduces them exactly; an `Err` says the state does not belong to this scene.
     pub fn restore(&mut self, r: &Restart) -> Result<(), String> {
-        let n = self.state.len();
+        // Open boundaries change the particle count: the checkpoint's count is the one to hold.
+        let open = !self.openings.is_empty();
+        let n = if open { r.id.len() } else { self.state.len() };
         let d = V::DIM;
         let sized = |v: &[f64], per: usize| v.len() == n * per;
         if r.dim != d
             || r.id.len() != n
+            || r.kind.len() != n
+            || r.flux.len() != self.flux.len()
             || !sized(&r.pos, d)
             || !sized(&r.vel, d)
             || !sized(&r.built, d)
@@ -131,12 +139,28 @@ impl<V: Vector> Simulation<V> {
         ids.sort_unstable();
         let mut own = self.state.particles.id.clone();
         own.sort_unstable();
-        if ids != own {
+        if !open && ids != own {
             return Err("the checkpoint's particle ids are not the scene's".into());
         }
+        let kind: Option<Vec<Kind>> = r.kind.iter().map(|&k| Kind::from_u8(k)).collect();
+        let Some(kind) = kind else {
+            return Err("the checkpoint holds a particle kind this version does not know".into());
+        };
         let s = &mut self.state;
         s.particles.id = r.id.clone();
-        s.particles.kind = r.wall.iter().map(|w| if *w { Kind::Wall } else { Kind::Fluid }).collect();
+        s.particles.kind = kind;
+        // The fields a step recomputes before reading them, at the checkpoint's count.
+        for v in [&mut s.no_slip_scale] {
+            if !v.is_empty() {
+                v.resize(n, 1.0);
+            }
+        }
+        if !s.stress_v2.is_empty() {
+            s.stress_v2.resize(n, V::MAT_ZERO);
+        }
+        if !s.renormalisation.is_empty() {
+            s.renormalisation.resize(n, V::MAT_IDENTITY);
+        }
         s.particles.group = r.group.clone();
         s.particles.eos_phase = r.eos_phase.clone();
         s.particles.vel = unflat(&r.vel);
@@ -179,6 +203,8 @@ impl<V: Vector> Simulation<V> {
         dis.iterations = r.iterations;
         dis.max_iterations = r.max_iterations;
         dis.unconverged = r.unconverged;
+        self.next_id = r.next_id;
+        self.flux = r.flux.clone();
         Ok(())
     }
 }

@@ -5,6 +5,7 @@
 mod eval;
 mod expect;
 mod geometry;
+mod open;
 mod output;
 mod phases;
 mod rules;
@@ -472,6 +473,7 @@ impl Cx {
 
         let mut fills = Vec::new();
         let mut walls: Vec<Wall> = Vec::new();
+        let mut openings: Vec<Opening> = Vec::new();
         let mut references = Vec::new();
         let mut surface_tension: Vec<SurfaceTension> = Vec::new();
         for st in sts {
@@ -515,6 +517,39 @@ impl Cx {
                     }
                     if let Some(w) = self.wall(name, items, st.span, space.as_ref()) {
                         walls.push(w);
+                    }
+                }
+                StatementKind::Opening { outlet, name, items } => {
+                    if let Some(prev) = openings.iter().find(|o| o.name == name.name) {
+                        let prev = prev.origin;
+                        self.err(
+                            Diagnostic::error(
+                                Code::DuplicateName,
+                                name.span,
+                                format!("a second inlet or outlet called `{}`", name.name),
+                                "again here",
+                            )
+                            .with_label(prev, "first here")
+                            .with_help("give each inlet and outlet its own name"),
+                        );
+                        continue;
+                    }
+                    if let Some(o) = self.opening(*outlet, name, items, st.span, space.as_ref(), &phase_names) {
+                        if let Some(prev) = openings.iter().find(|p| (p.axis, p.inward) == (o.axis, o.inward)) {
+                            let prev = prev.origin;
+                            self.err(
+                                Diagnostic::error(
+                                    Code::OpenBoundary,
+                                    st.span,
+                                    "a second inlet or outlet on the same face of the box",
+                                    "the same face",
+                                )
+                                .with_label(prev, "first here")
+                                .with_help("one face holds one open boundary: make the channel ends separate faces of the space"),
+                            );
+                            continue;
+                        }
+                        openings.push(o);
                     }
                 }
                 StatementKind::Reference { kind, settings } => {
@@ -622,6 +657,7 @@ impl Cx {
             phases,
             fills,
             walls,
+            openings,
             body_force,
             surface_tension,
             thermal,

@@ -29,6 +29,7 @@ impl Cx {
         self.rule_body_fitted_pressure(scene);
         self.rule_plots(scene);
         self.rule_reference_mismatch(scene);
+        self.rule_open_boundaries(scene);
     }
 
     /// A bounding wall (a half-space) that translates along one of its own axes that is not
@@ -168,9 +169,36 @@ impl Cx {
     /// Weak compressibility: the sound speed at ten times the fastest speed the scene names (walls,
     /// references' peak speeds), so that the density varies by less than 1%.
     fn rule_low_sound_speed(&mut self, scene: &Scene) {
-        let mut v_ref: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
+        let mut v_ref: f64 =
+            scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max).max(scene.inlet_speed());
         for r in &scene.references {
             v_ref = v_ref.max(r.kind.peak_speed().unwrap_or(0.0));
+        }
+        // An open boundary's pressure drop compresses the fluid by Δp / (ρ0 c²): held under 1%.
+        let drop = scene.open_pressure_drop();
+        for p in &scene.phases {
+            let bulk = p.density * p.eos.sound_speed * p.eos.sound_speed;
+            if drop > 0.01 * bulk * (1.0 + 1e-9) {
+                let c = (100.0 * drop / p.density).sqrt();
+                self.err(
+                    Diagnostic::warning(
+                        Code::LowSoundSpeed,
+                        p.eos_origin,
+                        format!(
+                            "phase `{}`: the open boundaries' pressure drop {} is {:.1}% of ρ0 c² = {}",
+                            p.name,
+                            fmt_si(drop, Dim::PRESSURE),
+                            100.0 * drop / bulk,
+                            fmt_si(bulk, Dim::PRESSURE)
+                        ),
+                        "this equation of state",
+                    )
+                    .with_help(format!(
+                        "the pressure along the channel would compress the fluid by that much; raise `sound_speed` to at least {} (ρ0 c² >= 100 Δp)",
+                        fmt_si(c, Dim::VELOCITY)
+                    )),
+                );
+            }
         }
         for p in &scene.phases {
             if v_ref > 0.0 && p.eos.sound_speed < 10.0 * v_ref * (1.0 - 1e-9) {
@@ -428,7 +456,9 @@ impl Cx {
             match r.kind {
                 ReferenceKind::Poiseuille { width, force, viscosity } => {
                     checks.push(("width", width, height, Dim::LENGTH));
-                    if let Some(g) = scene.body_force.as_constant() {
+                    // With open boundaries the flow is driven by their pressure drop, which the
+                    // checker cannot state as a force in general: the force is left unchecked.
+                    if let Some(g) = scene.body_force.as_constant().filter(|_| scene.openings.is_empty()) {
                         checks.push(("force", force, g.x, Dim::ACCELERATION));
                     }
                     if single {

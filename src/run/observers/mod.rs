@@ -4,6 +4,7 @@ mod drop_shape;
 mod energy;
 mod error_plot;
 mod expectations;
+mod open_flux;
 mod pictures;
 mod probes;
 mod profiles;
@@ -69,6 +70,9 @@ pub(crate) fn build<V: Vector>(
     }
     if !l.walls.is_empty() {
         list.push(Box::new(wall_loads::WallLoads));
+    }
+    if !l.openings.is_empty() {
+        list.push(Box::new(open_flux::OpenFluxes));
     }
     let laplace = l.references.iter().find_map(|r| match r.kind {
         ReferenceKind::Laplace { radius, surface_tension } => Some((radius, surface_tension)),

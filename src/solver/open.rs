@@ -1,0 +1,281 @@
+//! Open boundaries: the buffer transfers after the drift, and the buffers' pressure and velocity
+//! before the walls read them (`lower::open` describes the buffers).
+//!
+//! Transfers run in slot order on one thread and give new particles ids in that order, so a
+//! run is the same for any thread count; any change of the particle count makes the pair lists
+//! stale, and the neighbour search that follows rebuilds them.
+
+use super::passes::Pairs;
+use super::Simulation;
+use crate::lower::open::OpeningInfo;
+use crate::lower::particles::Kind;
+use crate::math::Vector;
+use crate::physics::eos;
+use rayon::prelude::*;
+
+/// Mass through one opening so far: in across the face into the box, and out.
+#[derive(Copy, Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Flux {
+    /// Mass that entered the box (buffer particles that became fluid), kg (per unit depth in 2D).
+    pub mass_in: f64,
+    /// Mass that left the box (fluid that became buffer).
+    pub mass_out: f64,
+}
+
+impl<V: Vector> super::State<V> {
+    /// Keeps the particles for which `keep` holds, in their order.
+    fn retain(&mut self, keep: &[bool]) {
+        let perm: Vec<u32> = (0..self.len() as u32).filter(|&i| keep[i as usize]).collect();
+        self.permute(&perm);
+    }
+
+    /// Appends a copy of particle `i` at `pos` with a new `id` (every field the schedule
+    /// allocated, in step).
+    fn push_copy(&mut self, i: usize, id: u32, pos: V) {
+        let p = &mut self.particles;
+        p.id.push(id);
+        p.kind.push(p.kind[i]);
+        p.group.push(p.group[i]);
+        p.eos_phase.push(p.eos_phase[i]);
+        p.pos.push(pos);
+        p.vel.push(p.vel[i]);
+        p.mass.push(p.mass[i]);
+        fn dup<T: Copy>(v: &mut Vec<T>, i: usize) {
+            if !v.is_empty() {
+                v.push(v[i]);
+            }
+        }
+        for v in [
+            &mut self.sigma,
+            &mut self.rho,
+            &mut self.p,
+            &mut self.v2,
+            &mut self.pv2,
+            &mut self.eta,
+            &mut self.drho,
+            &mut self.dp,
+            &mut self.no_slip_scale,
+        ] {
+            dup(v, i);
+        }
+        for v in [
+            &mut self.acc,
+            &mut self.vdis,
+            &mut self.colour,
+            &mut self.surface_normal,
+            &mut self.surface_acc,
+            &mut self.shift,
+        ] {
+            dup(v, i);
+        }
+        dup(&mut self.stress_v2, i);
+        dup(&mut self.renormalisation, i);
+    }
+}
+
+impl<V: Vector> Simulation<V> {
+    /// The buffer transfers (the schedule's `open_boundaries`).
+    pub(super) fn open_boundaries(&mut self) {
+        self.ran("open_boundaries");
+        let n = self.state.len();
+        let mut keep = vec![true; n];
+        let mut spawn: Vec<(usize, V, u16)> = Vec::new();
+        let mut removed = false;
+        for (i, kept) in keep.iter_mut().enumerate() {
+            let st = &mut self.state;
+            let at = st.particles.pos[i].to_dvec3();
+            match st.particles.kind[i] {
+                Kind::Open => {
+                    let b = st.particles.group[i] as usize;
+                    let o = &self.openings[b];
+                    let inside = o.inside(at);
+                    if inside >= 0.0 {
+                        // Into the box: fluid of its phase; a copy starts one depth further out.
+                        let phase = st.particles.eos_phase[i];
+                        st.particles.kind[i] = Kind::Fluid;
+                        st.particles.group[i] = phase;
+                        st.eta[i] = self.phases[phase as usize].eta;
+                        self.flux[b].mass_in += st.particles.mass[i];
+                        let mut copy = st.particles.pos[i];
+                        copy.set(o.axis, copy.get(o.axis) - o.inward * o.depth);
+                        spawn.push((i, copy, b as u16));
+                    } else if inside < -o.depth {
+                        *kept = false;
+                        removed = true;
+                    }
+                }
+                Kind::Fluid => {
+                    if let Some(b) = self.openings.iter().position(|o| o.inside(at) < 0.0) {
+                        st.particles.kind[i] = Kind::Open;
+                        st.particles.group[i] = b as u16;
+                        self.flux[b].mass_out += st.particles.mass[i];
+                    }
+                }
+                Kind::Wall => {}
+            }
+        }
+        if spawn.is_empty() && !removed {
+            return;
+        }
+        // The copies are buffer particles of the opening their original came through, where its
+        // lane has room: a particle that crossed in after crossing out (fluid jittering across the
+        // face beside a wall, or a flow turning back) found its lane full, and a copy would crowd
+        // it by one particle each time.
+        let mut added = false;
+        let cells = &self.cells;
+        let room2 = 0.25 * self.spacing * self.spacing;
+        for (i, pos, b) in spawn {
+            let st = &self.state;
+            let crowded = (0..st.len()).any(|j| {
+                keep.get(j).copied().unwrap_or(true)
+                    && st.particles.kind[j] == Kind::Open
+                    && st.particles.group[j] == b
+                    && cells.delta(st.particles.pos[j], pos).length_squared() < room2
+            });
+            if crowded {
+                continue;
+            }
+            let id = self.next_id;
+            self.next_id += 1;
+            self.state.push_copy(i, id, pos);
+            let k = self.state.len() - 1;
+            self.state.particles.kind[k] = Kind::Open;
+            self.state.particles.group[k] = b;
+            keep.push(true);
+            added = true;
+        }
+        if !added && !removed {
+            return;
+        }
+        if removed {
+            self.state.retain(&keep);
+        }
+        self.stale = true;
+    }
+
+    /// The buffers' pressure and velocity (the schedule's `buffer_values`): each prescribed one
+    /// at the particle's place and the clock; each extrapolated one as the fluid's Shepard average
+    /// at the buffer's first row (within one spacing of the face), carried along the normal to the
+    /// rest of the buffer by a kernel average across (zero gradient through the face). The
+    /// velocity average includes the walls' no-slip velocities, so that a profile is not biased
+    /// up next to a wall.
+    pub(super) fn buffer_values(&mut self) {
+        self.ran("buffer_values");
+        let (t, dim, dx) = (self.clock, V::DIM, self.spacing);
+        let gauge = self.transport;
+        let st = &self.state;
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, pos) = (&st.particles.kind, &st.particles.group, &st.particles.pos);
+        let openings = &self.openings;
+        let buffer: Vec<usize> = (0..st.len()).filter(|&i| kind[i] == Kind::Open).collect();
+        // The prescribed pressure above the background's at a buffer particle.
+        let prescribed = |i: usize, o: &OpeningInfo| {
+            let ph = &self.phases[st.particles.eos_phase[i] as usize];
+            o.pressure.as_ref().map(|f| ph.eos.background_pressure + f.at(pos[i].to_dvec3(), t))
+        };
+        // The first row's Shepard averages: (weight, pressure or its gradient, velocity). Where the
+        // pressure is prescribed, the buffer continues the fluid's pressure linearly through the
+        // prescribed value at the face, `p = p_set - g d` at depth `d`, with the gradient `g =
+        // (p̄ - p_set) / x̄` from the fluid's mean pressure `p̄` at its mean distance `x̄` inside: a
+        // constant buffer pressure flattens the gradient the fluid next to the face sees, and the
+        // pressure-driven channel 10 widths long ran 2% slow.
+        let first: Vec<(usize, f64, f64, V)> = buffer
+            .par_iter()
+            .filter(|&&i| -openings[group[i] as usize].inside(pos[i].to_dvec3()) < dx)
+            .map(|&i| {
+                let o = &openings[group[i] as usize];
+                let (mut w, mut wp, mut wx, mut wv, mut wv_all) = (0.0, 0.0, 0.0, V::ZERO, 0.0);
+                pairs.each(i, |j, _, wij, _| match kind[j] {
+                    Kind::Fluid => {
+                        w += wij;
+                        wp += wij * st.p[j];
+                        wx += wij * o.inside(pos[j].to_dvec3());
+                        wv += st.vdis[j] * wij;
+                        wv_all += wij;
+                    }
+                    Kind::Wall => {
+                        wv += st.vdis[j] * wij;
+                        wv_all += wij;
+                    }
+                    Kind::Open => {}
+                });
+                if w <= 0.0 {
+                    return (i, 0.0, 0.0, st.vdis[i]);
+                }
+                let q = match prescribed(i, o) {
+                    Some(p_set) => (wp / w - p_set) / (wx / w).max(0.25 * dx),
+                    None => wp / w,
+                };
+                (i, w, q, wv / wv_all)
+            })
+            .collect();
+        let kernel = self.kernel;
+        let values: Vec<(usize, f64, V)> = buffer
+            .par_iter()
+            .map(|&i| {
+                let o: &OpeningInfo = &openings[group[i] as usize];
+                let at = pos[i].to_dvec3();
+                let across = |j: usize| {
+                    let mut d = pos[j].to_dvec3() - at;
+                    d[o.axis] = 0.0;
+                    d.length()
+                };
+                // The kernel average across of the first row's values, in its fixed order.
+                let (mut w, mut wq, mut wv) = (0.0, 0.0, V::ZERO);
+                for &(j, wj, qj, vj) in &first {
+                    if group[j] != group[i] || wj <= 0.0 {
+                        continue;
+                    }
+                    let k = kernel.w(across(j));
+                    w += k;
+                    wq += k * qj;
+                    wv += vj * k;
+                }
+                let carried = (w > 0.0).then(|| (wq / w, wv / w));
+                let p = match (prescribed(i, o), carried) {
+                    (Some(p_set), Some((g, _))) => p_set + g * o.inside(at),
+                    (Some(p_set), None) => p_set,
+                    (None, Some((p, _))) => p,
+                    (None, None) => st.p[i],
+                };
+                let v_x = carried.map_or(st.particles.vel[i], |c| c.1);
+                let v = o.velocity_at(at, t, dim).map_or(v_x, V::from_dvec3);
+                (i, p, v)
+            })
+            .collect();
+        let st = &mut self.state;
+        for (i, p, v) in values {
+            let ph = &self.phases[st.particles.eos_phase[i] as usize];
+            let rho = eos::density(&ph.eos, ph.rho0, p);
+            let vol = st.particles.mass[i] / rho;
+            st.p[i] = p;
+            st.rho[i] = rho;
+            st.sigma[i] = rho / st.particles.mass[i];
+            st.v2[i] = vol * vol;
+            st.pv2[i] = (p - if gauge { ph.eos.background_pressure } else { 0.0 }) * vol * vol;
+            st.particles.vel[i] = v;
+            st.vdis[i] = v;
+        }
+    }
+
+    /// Mass through each opening so far.
+    pub fn fluxes(&self) -> &[Flux] {
+        &self.flux
+    }
+
+    /// The net mass the openings let in so far (in minus out; per unit depth in 2D).
+    pub fn net_inflow(&self) -> f64 {
+        self.flux.iter().map(|f| f.mass_in - f.mass_out).sum()
+    }
+
+    /// The fluid mass inside (per unit depth in 2D; fixed-order sum).
+    pub fn fluid_mass(&self) -> f64 {
+        let s = &self.state;
+        (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid).map(|i| s.particles.mass[i]).sum()
+    }
+
+    /// The openings.
+    pub fn openings(&self) -> &[OpeningInfo] {
+        &self.openings
+    }
+}
