@@ -72,7 +72,7 @@ pub fn viscous_limit_binds(scene: &Scene) -> bool {
 pub fn plan(scene: &Scene, schedule: &Schedule, min_mass: f64) -> TimeStepPlan {
     let surface_tension = schedule.has_surface_tension();
     let h = scene.particles.h();
-    let mut v_max: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max);
+    let mut v_max: f64 = scene.walls.iter().map(|w| scene.wall_speed(w)).fold(0.0, f64::max).max(scene.inlet_speed());
     for r in &scene.references {
         v_max = v_max.max(r.kind.peak_speed().unwrap_or(0.0));
     }
