@@ -139,6 +139,9 @@ fn misplaced_or_overspecified_openings_are_refused() {
     assert!(
         codes(&base("inlet a { below x = 0  phase water  velocity (1 mm/s * (1 - exp(-t / 1 ms)), 0) }")).is_empty()
     );
+    // A non-reflecting outlet adjusts a prescribed pressure.
+    assert!(codes(&base("outlet a { above x = 10 * L  non_reflecting on }")).contains(&Code::MissingSetting));
+    assert!(codes(&base("outlet a { above x = 10 * L  pressure 0 Pa  non_reflecting on }")).is_empty());
     // Open boundaries with thermal noise are refused.
     let noisy = base("inlet a { below x = 0  phase water  pressure 1 Pa }  thermal { temperature 300 K  seed 1 }");
     assert!(codes(&noisy).contains(&Code::IncompatibleSettings));
@@ -161,4 +164,61 @@ fn a_velocity_inlet_that_would_compress_the_fluid_is_warned() {
     assert!(!ramped.warnings.iter().any(|d| d.message.contains("u / c")));
     assert!(ramped.warnings.iter().any(|d| d.message.contains("pressure drop")));
     assert!(!s.check().unwrap().warnings.iter().any(|d| d.code == Code::LowSoundSpeed));
+}
+
+/// The pressure pulse of docs/cases/pressure_pulse.sdpd at L/10: the half that reaches the right
+/// outlet comes back inverted at nearly its full size from a fixed pressure, and with
+/// `non_reflecting on` at a few percent of it.
+#[test]
+fn a_non_reflecting_outlet_lets_a_pressure_pulse_through() {
+    let text = std::fs::read_to_string("docs/cases/pressure_pulse.sdpd").unwrap();
+    let dir = std::env::temp_dir().join(format!("sdpd-open-pulse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let reflected = |non_reflecting: bool| -> (f64, f64) {
+        let name = if non_reflecting { "nr" } else { "fixed" };
+        let file = dir.join(format!("{name}.sdpd"));
+        let line = "outlet right { above x = len   pressure 0 Pa }";
+        assert!(text.contains(line));
+        let body = if non_reflecting {
+            text.replace(line, "outlet right { above x = len   pressure 0 Pa   non_reflecting on }")
+        } else {
+            text.clone()
+        };
+        std::fs::write(&file, body).unwrap();
+        let out = dir.join(name);
+        let (code, _, err) = common::sdpd(&[
+            "run",
+            file.to_str().unwrap(),
+            "--set",
+            "spacing=L/10",
+            "--until",
+            "0.019",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        // The probe at 3/4 of the length: the incident half at 2.5 mm / c, its reflection from
+        // the right end at 7.5 mm / c (c = 0.5 m/s).
+        let csv = std::fs::read_to_string(out.join("probe1_p.csv")).unwrap();
+        let series: Vec<(f64, f64)> = csv
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let mut f = l.split(',');
+                Some((f.next()?.parse().ok()?, f.next()?.parse().ok()?))
+            })
+            .collect();
+        let base = series[0].1;
+        let window = |a: f64, b: f64| series.iter().filter(move |(t, _)| *t > a && *t < b).map(move |(_, p)| p - base);
+        let incident = window(0.002, 0.008).fold(0.0, f64::max);
+        let back = window(0.012, 0.018).fold(0.0, |m: f64, p| if p.abs() > m.abs() { p } else { m });
+        (incident, back)
+    };
+    let (incident, fixed) = reflected(false);
+    let (_, through) = reflected(true);
+    assert!(incident > 0.5, "the incident half reaches the probe: {incident}");
+    assert!(fixed < -0.5 * incident, "a fixed pressure reflects the pulse inverted: {fixed} of {incident}");
+    assert!(through.abs() < 0.1 * fixed.abs(), "non-reflecting: {through} against {fixed}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

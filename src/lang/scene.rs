@@ -128,6 +128,8 @@ pub struct Opening {
     pub velocity: Option<InletVelocity>,
     /// The time over which the prescribed velocity rises from zero, s (0: none).
     pub ramp: f64,
+    /// A pressure outlet that lets plane pressure waves through (`non_reflecting on`).
+    pub non_reflecting: bool,
     /// The prescribed pressure above the background, Pa, a field of position and time (else the
     /// fluid's, extrapolated).
     pub pressure: Option<ScalarField>,

@@ -49,6 +49,8 @@ pub struct OpeningInfo {
     pub velocity: BufferVelocity,
     /// The time over which a prescribed velocity rises from zero, s (0: none).
     pub ramp: f64,
+    /// The prescribed pressure follows the outgoing plane wave (`non_reflecting on`).
+    pub non_reflecting: bool,
     /// Prescribed pressure above the background, Pa (else the fluid's, extrapolated).
     pub pressure: Option<ScalarField>,
     /// The section's lower corner on the face (the buffer's extent across, half a spacing out).
@@ -97,12 +99,24 @@ impl OpeningInfo {
             phase,
             velocity,
             ramp: o.ramp,
+            non_reflecting: o.non_reflecting,
             pressure: o.pressure.clone(),
             section_min: lo,
             section_max: hi,
             count,
             origin: o.origin,
         }
+    }
+
+    /// How long the non-reflecting outlet's mean outflow takes to follow the flow: twenty acoustic
+    /// times across the opening (`w / c`), long beside a pressure pulse, short beside the flow's
+    /// own changes.
+    pub fn relaxation(&self, sound_speed: f64, dim: usize) -> f64 {
+        let w = (0..dim)
+            .filter(|&a| a != self.axis)
+            .map(|a| self.section_max[a] - self.section_min[a])
+            .fold(f64::INFINITY, f64::min);
+        20.0 * w / sound_speed
     }
 
     /// How far `p` lies inside the box from the face (negative in the buffer), m.

@@ -259,6 +259,9 @@ pub struct Simulation<V: Vector> {
     flux: Vec<open::Flux>,
     /// The id the next particle an inlet creates takes.
     next_id: u32,
+    /// Each non-reflecting outlet's running mean of its outflow speed (`None` before the first
+    /// evaluation).
+    outflow_mean: Vec<Option<f64>>,
 }
 
 /// The space's box as arrays.
@@ -449,6 +452,7 @@ impl<V: Vector> Simulation<V> {
             fixed_volume: l.walls.iter().all(|w| w.velocity.is_zero()) && l.openings.is_empty(),
             openings: l.openings.clone(),
             flux: vec![open::Flux::default(); l.openings.len()],
+            outflow_mean: vec![None; l.openings.len()],
             next_id: p.id.iter().map(|&i| i + 1).max().unwrap_or(0),
             wall_frame,
             dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),

@@ -168,18 +168,13 @@ impl<V: Vector> Simulation<V> {
         let (kind, group, pos) = (&st.particles.kind, &st.particles.group, &st.particles.pos);
         let openings = &self.openings;
         let buffer: Vec<usize> = (0..st.len()).filter(|&i| kind[i] == Kind::Open).collect();
-        // The prescribed pressure above the background's at a buffer particle.
-        let prescribed = |i: usize, o: &OpeningInfo| {
-            let ph = &self.phases[st.particles.eos_phase[i] as usize];
-            o.pressure.as_ref().map(|f| ph.eos.background_pressure + f.at(pos[i].to_dvec3(), t))
-        };
-        // The first row's Shepard averages: (weight, pressure or its gradient, velocity). Where the
+        // The first row's Shepard averages: (weight, pressure, mean distance inside, velocity). Where the
         // pressure is prescribed, the buffer continues the fluid's pressure linearly through the
         // prescribed value at the face, `p = p_set - g d` at depth `d`, with the gradient `g =
         // (p̄ - p_set) / x̄` from the fluid's mean pressure `p̄` at its mean distance `x̄` inside: a
         // constant buffer pressure flattens the gradient the fluid next to the face sees, and the
         // pressure-driven channel 10 widths long ran 2% slow.
-        let first: Vec<(usize, f64, f64, V)> = buffer
+        let first: Vec<(usize, f64, f64, f64, V)> = buffer
             .par_iter()
             .filter(|&&i| -openings[group[i] as usize].inside(pos[i].to_dvec3()) < dx)
             .map(|&i| {
@@ -200,15 +195,47 @@ impl<V: Vector> Simulation<V> {
                     Kind::Open => {}
                 });
                 if w <= 0.0 {
-                    return (i, 0.0, 0.0, st.vdis[i]);
+                    return (i, 0.0, 0.0, 0.0, st.vdis[i]);
                 }
-                let q = match prescribed(i, o) {
-                    Some(p_set) => (wp / w - p_set) / (wx / w).max(0.25 * dx),
-                    None => wp / w,
-                };
-                (i, w, q, wv / wv_all)
+                (i, w, wp / w, (wx / w).max(0.25 * dx), wv / wv_all)
             })
             .collect();
+        // A non-reflecting outlet adds the outgoing plane wave's pressure to the prescribed one,
+        // `ρ0 c (ū_n - <ū_n>)`: `ū_n` the first row's mean outflow speed, `<ū_n>` its running mean
+        // (`OpeningInfo::relaxation`). An outgoing wave `p' = ρ0 c u'` then meets its own
+        // pressure in the buffer instead of the fixed one that turns it back inverted.
+        let mut wave = vec![0.0; openings.len()];
+        for (b, o) in openings.iter().enumerate().filter(|(_, o)| o.non_reflecting) {
+            let (mut n, mut sum) = (0usize, 0.0);
+            for &(j, wj, _, _, vj) in &first {
+                if group[j] as usize == b && wj > 0.0 {
+                    n += 1;
+                    sum -= o.inward * vj.get(o.axis);
+                }
+            }
+            if n == 0 {
+                continue;
+            }
+            let u = sum / n as f64;
+            let ph = &self.phases[o.phase];
+            let tau = o.relaxation(ph.eos.sound_speed, dim);
+            let mean = match self.outflow_mean[b] {
+                Some(m) => m + (u - m) * (self.dt / tau).min(1.0),
+                None => u,
+            };
+            self.outflow_mean[b] = Some(mean);
+            wave[b] = ph.rho0 * ph.eos.sound_speed * (u - mean);
+        }
+        let st = &self.state;
+        let (group, pos) = (&st.particles.group, &st.particles.pos);
+        // The prescribed pressure at a buffer particle (with the background's, and the outgoing
+        // wave's where non-reflecting).
+        let prescribed = |i: usize, o: &OpeningInfo| {
+            let ph = &self.phases[st.particles.eos_phase[i] as usize];
+            o.pressure
+                .as_ref()
+                .map(|f| ph.eos.background_pressure + f.at(pos[i].to_dvec3(), t) + wave[group[i] as usize])
+        };
         let kernel = self.kernel;
         let values: Vec<(usize, f64, V)> = buffer
             .par_iter()
@@ -222,10 +249,12 @@ impl<V: Vector> Simulation<V> {
                 };
                 // The kernel average across of the first row's values, in its fixed order.
                 let (mut w, mut wq, mut wv) = (0.0, 0.0, V::ZERO);
-                for &(j, wj, qj, vj) in &first {
+                for &(j, wj, pj, xj, vj) in &first {
                     if group[j] != group[i] || wj <= 0.0 {
                         continue;
                     }
+                    // The gradient through the face value where the pressure is prescribed.
+                    let qj = prescribed(j, o).map_or(pj, |p_set| (pj - p_set) / xj);
                     let k = kernel.w(across(j));
                     w += k;
                     wq += k * qj;

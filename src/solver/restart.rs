@@ -49,6 +49,7 @@ pub struct Restart {
     unconverged: u64,
     next_id: u32,
     flux: Vec<super::open::Flux>,
+    outflow_mean: Vec<Option<f64>>,
 }
 
 fn flat<V: Vector>(v: &[V]) -> Vec<f64> {
@@ -111,6 +112,7 @@ impl<V: Vector> Simulation<V> {
             unconverged: d.unconverged,
             next_id: self.next_id,
             flux: self.flux.clone(),
+            outflow_mean: self.outflow_mean.clone(),
         }
     }
 
@@ -205,6 +207,9 @@ impl<V: Vector> Simulation<V> {
         dis.unconverged = r.unconverged;
         self.next_id = r.next_id;
         self.flux = r.flux.clone();
+        if r.outflow_mean.len() == self.outflow_mean.len() {
+            self.outflow_mean = r.outflow_mean.clone();
+        }
         Ok(())
     }
 }

@@ -18,8 +18,11 @@ impl Cx {
     ) -> Option<Opening> {
         let word = if outlet { "outlet" } else { "inlet" };
         let what = format!("{word} {}", name.name);
-        let keys: &[&'static str] =
-            if outlet { &["pressure"] } else { &["phase", "velocity", "mean_speed", "flow_rate", "pressure", "ramp"] };
+        let keys: &[&'static str] = if outlet {
+            &["pressure", "non_reflecting"]
+        } else {
+            &["phase", "velocity", "mean_speed", "flow_rate", "pressure", "ramp"]
+        };
         let (shape, shape_span, b) = self.region(&what, items, span, keys)?;
         let sp = space?;
         // The face: a half-space beyond a face of the box, on an axis that is not periodic.
@@ -67,6 +70,25 @@ impl Cx {
         let pressure = match b.get("pressure") {
             Some(s) => Some(self.scalar_field("pressure", &s.value, Dim::PRESSURE, &vars)?),
             None => None,
+        };
+        let non_reflecting = match b.get("non_reflecting") {
+            Some(s) => {
+                let on = self.word("non_reflecting", &s.value, &["off", "on"], Code::UnknownChoice)? == 1;
+                if on && pressure.is_none() {
+                    self.err(
+                        Diagnostic::error(
+                            Code::MissingSetting,
+                            s.key.span,
+                            format!("`non_reflecting` adjusts a prescribed pressure, and `{what}` prescribes none"),
+                            "no pressure to adjust",
+                        )
+                        .with_help("add `pressure 0 Pa` (above the background pressure)"),
+                    );
+                    return None;
+                }
+                on
+            }
+            None => false,
         };
         let mut phase = None;
         let mut velocity = None;
@@ -142,6 +164,7 @@ impl Cx {
             phase,
             velocity,
             ramp,
+            non_reflecting,
             pressure,
             origin: span,
         })
