@@ -128,9 +128,25 @@ pub struct State<V: Vector> {
     pub no_slip_scale: Vec<f64>,
 }
 
+/// An operation on every per-particle array of the state, whatever its element type (the
+/// arrays a schedule does not need are empty; the operation keeps them so).
+pub(crate) trait EachField {
+    /// Applies to one array.
+    fn apply<T: Copy>(&mut self, v: &mut Vec<T>);
+}
+
 impl<V: Vector> State<V> {
-    fn permute(&mut self, perm: &[u32]) {
-        self.particles.permute(perm);
+    /// Applies `op` to every per-particle array, the particle set's included: the one list of
+    /// them, so that reordering, appending and removing particles cannot miss a field.
+    pub(crate) fn each_field(&mut self, op: &mut impl EachField) {
+        let p = &mut self.particles;
+        op.apply(&mut p.id);
+        op.apply(&mut p.kind);
+        op.apply(&mut p.group);
+        op.apply(&mut p.eos_phase);
+        op.apply(&mut p.pos);
+        op.apply(&mut p.vel);
+        op.apply(&mut p.mass);
         for v in [
             &mut self.sigma,
             &mut self.rho,
@@ -140,8 +156,9 @@ impl<V: Vector> State<V> {
             &mut self.eta,
             &mut self.drho,
             &mut self.dp,
+            &mut self.no_slip_scale,
         ] {
-            permute(v, perm);
+            op.apply(v);
         }
         for v in [
             &mut self.acc,
@@ -151,11 +168,20 @@ impl<V: Vector> State<V> {
             &mut self.surface_acc,
             &mut self.shift,
         ] {
-            permute(v, perm);
+            op.apply(v);
         }
-        permute(&mut self.stress_v2, perm);
-        permute(&mut self.renormalisation, perm);
-        permute(&mut self.no_slip_scale, perm);
+        op.apply(&mut self.stress_v2);
+        op.apply(&mut self.renormalisation);
+    }
+
+    fn permute(&mut self, perm: &[u32]) {
+        struct Permute<'a>(&'a [u32]);
+        impl EachField for Permute<'_> {
+            fn apply<T: Copy>(&mut self, v: &mut Vec<T>) {
+                permute(v, self.0);
+            }
+        }
+        self.each_field(&mut Permute(perm));
     }
 
     /// Number of particles.

@@ -6,7 +6,7 @@
 //! stale, and the neighbour search that follows rebuilds them.
 
 use super::passes::Pairs;
-use super::Simulation;
+use super::{EachField, Simulation};
 use crate::lower::open::OpeningInfo;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
@@ -32,44 +32,18 @@ impl<V: Vector> super::State<V> {
     /// Appends a copy of particle `i` at `pos` with a new `id` (every field the schedule
     /// allocated, in step).
     fn push_copy(&mut self, i: usize, id: u32, pos: V) {
-        let p = &mut self.particles;
-        p.id.push(id);
-        p.kind.push(p.kind[i]);
-        p.group.push(p.group[i]);
-        p.eos_phase.push(p.eos_phase[i]);
-        p.pos.push(pos);
-        p.vel.push(p.vel[i]);
-        p.mass.push(p.mass[i]);
-        fn dup<T: Copy>(v: &mut Vec<T>, i: usize) {
-            if !v.is_empty() {
-                v.push(v[i]);
+        struct Copy(usize);
+        impl EachField for Copy {
+            fn apply<T: std::marker::Copy>(&mut self, v: &mut Vec<T>) {
+                if !v.is_empty() {
+                    v.push(v[self.0]);
+                }
             }
         }
-        for v in [
-            &mut self.sigma,
-            &mut self.rho,
-            &mut self.p,
-            &mut self.v2,
-            &mut self.pv2,
-            &mut self.eta,
-            &mut self.drho,
-            &mut self.dp,
-            &mut self.no_slip_scale,
-        ] {
-            dup(v, i);
-        }
-        for v in [
-            &mut self.acc,
-            &mut self.vdis,
-            &mut self.colour,
-            &mut self.surface_normal,
-            &mut self.surface_acc,
-            &mut self.shift,
-        ] {
-            dup(v, i);
-        }
-        dup(&mut self.stress_v2, i);
-        dup(&mut self.renormalisation, i);
+        self.each_field(&mut Copy(i));
+        let k = self.len() - 1;
+        self.particles.id[k] = id;
+        self.particles.pos[k] = pos;
     }
 }
 
