@@ -198,6 +198,14 @@ fn a_non_reflecting_outlet_lets_a_pressure_pulse_through() {
             "--quiet",
         ]);
         assert_eq!(code, 0, "{err}");
+        // The report counts the buffers apart from the walls, and the mass through each face.
+        let report = std::fs::read_to_string(out.join("report.json")).unwrap();
+        let buffers: usize = report
+            .split("\"buffer\": ")
+            .nth(1)
+            .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next()?.parse().ok())
+            .unwrap_or(0);
+        assert!(buffers > 0 && report.contains("\"open_boundaries\""), "{report}");
         // The probe at 3/4 of the length: the incident half at 2.5 mm / c, its reflection from
         // the right end at 7.5 mm / c (c = 0.5 m/s).
         let csv = std::fs::read_to_string(out.join("probe1_p.csv")).unwrap();

@@ -47,8 +47,15 @@ pub struct Counts {
     pub fluid: usize,
     /// Wall particles.
     pub wall: usize,
+    /// Open boundaries' buffer particles at the end (their count varies).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub buffer: usize,
     /// All particles.
     pub total: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Time-step statistics.

@@ -105,7 +105,14 @@ impl Record {
             scenario: l.name.clone(),
             file: opts.file.clone(),
             dimension: V::DIM,
-            particles: Counts { fluid, wall: total - fluid, total },
+            particles: {
+                // With open boundaries the counts are the end's; without, the fluid's is the start's.
+                let kinds = &sim.state.particles.kind;
+                let buffer = kinds.iter().filter(|k| **k == Kind::Open).count();
+                let wall = kinds.iter().filter(|k| **k == Kind::Wall).count();
+                let fluid = if buffer > 0 || !l.openings.is_empty() { total - wall - buffer } else { fluid };
+                Counts { fluid, wall, buffer, total }
+            },
             threads: self.threads,
             steps: sim.steps,
             simulated_time: sim.time,
