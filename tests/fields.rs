@@ -402,3 +402,42 @@ fn the_lowering_evolves_the_pressure_beside_a_turning_wall_only() {
         "{warnings:?}"
     );
 }
+
+/// `rotation W about (xc, yc)` is the turning surface `(-W (y - yc), W (x - xc))`: the circular
+/// Couette cell written either way lowers to the same particles with the same velocities; `about`
+/// without `rotation`, or the other way round, is a missing setting.
+#[test]
+fn a_rotation_about_a_point_is_the_turning_surface_field() {
+    let text = std::fs::read_to_string("scenarios/circular_couette.sdpd").unwrap();
+    let field = "surface_velocity (-w * y, w * x)";
+    assert!(text.contains(field));
+    let lower =
+        |t: &str| match Scenario::parse("c.sdpd", t).unwrap().set("n", "10").unwrap().check().unwrap().lower().unwrap()
+        {
+            AnyLowered::D2(l) => l,
+            AnyLowered::D3(_) => unreachable!(),
+        };
+    let a = lower(&text);
+    let b = lower(&text.replace(field, "rotation w   about (0, 0)"));
+    assert_eq!(a.particles.pos, b.particles.pos);
+    let max = a.particles.vel.iter().map(|v| v.length()).fold(0.0, f64::max);
+    assert!(max > 0.0);
+    for (u, v) in a.particles.vel.iter().zip(&b.particles.vel) {
+        assert!((*u - *v).length() <= 1e-12 * max, "{u:?} vs {v:?}");
+    }
+    // Off-centre, and in rpm: 60 rpm about (1 mm, 0) turns at 2π rad/s around that point.
+    let c = lower(&text.replace(field, "rotation 60 rpm   about (1 mm, 0)"));
+    let rim = (0..c.particles.len()).find(|&i| c.particles.kind[i] == Kind::Wall && c.particles.group[i] == 0).unwrap();
+    let (p, v) = (c.particles.pos[rim], c.particles.vel[rim]);
+    let w = 2.0 * std::f64::consts::PI;
+    // Each wall particle takes the surface's velocity at its nearest surface point.
+    let s = p * (0.5e-3 / p.length());
+    assert!((v - DVec2::new(-w * s.y, w * (s.x - 1e-3))).length() < 1e-9, "{v:?}");
+    for bad in ["rotation w", "about (0, 0)"] {
+        let d = match Scenario::parse("c.sdpd", &text.replace(field, bad)).unwrap().check() {
+            Err(d) => d,
+            Ok(_) => panic!("{bad} was accepted"),
+        };
+        assert!(d.items.iter().any(|d| d.code == Code::MissingSetting), "{bad}");
+    }
+}

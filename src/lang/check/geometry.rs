@@ -84,8 +84,12 @@ impl Cx {
 
     pub(super) fn wall(&mut self, name: &Ident, items: &[WallItem], span: Span, space: Option<&Space>) -> Option<Wall> {
         let what = format!("wall {}", name.name);
-        let (shape, shape_span, b) =
-            self.region(&what, items, span, &["velocity", "surface_velocity", "layers", "placement"])?;
+        let (shape, shape_span, b) = self.region(
+            &what,
+            items,
+            span,
+            &["velocity", "surface_velocity", "rotation", "about", "layers", "placement"],
+        )?;
         let velocity = match b.get("velocity") {
             Some(s) => self.vector_field("velocity", &s.value, Dim::VELOCITY, &[Var::T]),
             None => Some(VectorField::default()),
@@ -95,6 +99,35 @@ impl Cx {
                 self.vector_field("surface_velocity", &s.value, Dim::VELOCITY, &[Var::X, Var::Y, Var::Z, Var::T])
             }
             None => Some(VectorField::default()),
+        };
+        // `rotation W   about (xc, yc)`: the surface turning at W about the point (in 3D about the
+        // z axis through it), `(-W (y - yc), W (x - xc))`, added to any `surface_velocity`.
+        let rotation = match (b.get("rotation"), b.get("about")) {
+            (Some(r), Some(a)) => {
+                let w = self.scalar("rotation", &r.value, Dim::FREQUENCY);
+                let c = self.vector("about", &a.value, Dim::LENGTH);
+                match (w, c) {
+                    (Some(w), Some(c)) => Some(Some(rotation_field(w, c))),
+                    _ => None,
+                }
+            }
+            (Some(_), None) => {
+                self.missing(span, &what, "about", Some(Dim::LENGTH));
+                None
+            }
+            (None, Some(a)) => {
+                self.err(
+                    Diagnostic::error(Code::MissingSetting, a.key.span, format!("`about` names the centre of a rotation, and `{what}` has no `rotation`"), "about what?")
+                        .with_help("add `rotation 10 rad/s` (the surface's angular speed, counter-clockwise positive), or remove `about`"),
+                );
+                None
+            }
+            (None, None) => Some(None),
+        };
+        let surface_velocity = match (surface_velocity, rotation) {
+            (Some(s), Some(Some(r))) => Some(s.plus(&r)),
+            (s, Some(None)) => s,
+            _ => None,
         };
         let (layers, layers_span) = match b.get("layers") {
             Some(s) => {
@@ -277,4 +310,16 @@ impl Cx {
             }
         }
     }
+}
+
+/// The surface velocity of a rotation at `w` (rad/s, counter-clockwise) about the z axis through
+/// `c`: `(-w (y - c_y), w (x - c_x), 0)`.
+fn rotation_field(w: f64, c: glam::DVec3) -> VectorField {
+    use crate::field::{Node, Op};
+    let arm = |v: Var, at: f64| Node::bin(Op::Sub, Node::Var(v), Node::Const(at));
+    VectorField::new(vec![
+        Node::bin(Op::Mul, Node::Const(-w), arm(Var::Y, c.y)),
+        Node::bin(Op::Mul, Node::Const(w), arm(Var::X, c.x)),
+        Node::Const(0.0),
+    ])
 }
