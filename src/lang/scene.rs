@@ -108,6 +108,18 @@ pub enum Rate {
     FlowRatePerDepth(f64),
 }
 
+impl Rate {
+    /// The mean speed across an opening of area `across` (its width in 2D), m/s; `depth` is the
+    /// out-of-plane thickness in 2D (1 in 3D), over which a volume rate spreads.
+    pub fn mean_speed(self, across: f64, depth: f64) -> f64 {
+        match self {
+            Rate::MeanSpeed(u) => u,
+            Rate::FlowRate(q) => q / (across * depth),
+            Rate::FlowRatePerDepth(q) => q / across,
+        }
+    }
+}
+
 /// An open boundary: a face of the space's box where fluid enters (`inlet`) or leaves (`outlet`)
 /// through a buffer of particles beyond the face.
 #[derive(Clone, Debug, PartialEq)]
@@ -566,33 +578,21 @@ impl Scene {
 
     /// The fastest speed one opening prescribes (0 where it prescribes none).
     pub fn inlet_speed_of(&self, o: &Opening) -> f64 {
-        let mut v: f64 = 0.0;
-        {
-            v = v.max(match &o.velocity {
-                Some(InletVelocity::Profile { parabolic, rate }) => {
-                    let across: f64 = (0..self.dim())
-                        .filter(|&a| a != o.axis)
-                        .map(|a| self.space.max[a] - self.space.min[a])
-                        .product();
-                    let mean = match *rate {
-                        Rate::MeanSpeed(u) => u,
-                        Rate::FlowRate(q) => {
-                            q / (across * if self.dim() == 2 { self.particles.thickness } else { 1.0 })
-                        }
-                        Rate::FlowRatePerDepth(q) => q / across,
-                    };
-                    mean * if *parabolic { 1.5f64.powi(self.dim() as i32 - 1) } else { 1.0 }
-                }
-                Some(InletVelocity::Field(f)) => {
-                    let (mut lo, mut hi) = (self.space.min, self.space.max);
-                    lo[o.axis] = o.plane;
-                    hi[o.axis] = o.plane;
-                    f.peak(lo, hi, self.run.until)
-                }
-                None => 0.0,
-            });
+        match &o.velocity {
+            Some(InletVelocity::Profile { parabolic, rate }) => {
+                let across: f64 =
+                    (0..self.dim()).filter(|&a| a != o.axis).map(|a| self.space.max[a] - self.space.min[a]).product();
+                let depth = if self.dim() == 2 { self.particles.thickness } else { 1.0 };
+                rate.mean_speed(across, depth) * if *parabolic { 1.5f64.powi(self.dim() as i32 - 1) } else { 1.0 }
+            }
+            Some(InletVelocity::Field(f)) => {
+                let (mut lo, mut hi) = (self.space.min, self.space.max);
+                lo[o.axis] = o.plane;
+                hi[o.axis] = o.plane;
+                f.peak(lo, hi, self.run.until)
+            }
+            None => 0.0,
         }
-        v
     }
 
     /// The largest pressure difference the open boundaries set up: between prescribed pressures

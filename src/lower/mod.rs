@@ -648,23 +648,11 @@ fn buffer_particles<V: Vector>(
                 hi[a] = scene.space.max[a];
             }
         }
-        // The phase beyond an outlet is the fluid's nearest to it.
+        // The phase beyond an outlet is the fluid's nearest to it (within the buffer's depth and
+        // two spacings).
         let phase = match o.phase {
             Some(p) => p,
-            None => points
-                .iter()
-                .find_map(|&l| {
-                    let mut ix = lat.split(l);
-                    ix[o.axis] = lat.nearest(
-                        lat.position(ix) + {
-                            let mut d = DVec3::ZERO;
-                            d[o.axis] = o.inward * (buffer_layers as f64 + 1.0) * dx;
-                            d
-                        },
-                    )[o.axis];
-                    nearest_phase(sampled, ix, reach)
-                })
-                .unwrap_or(0),
+            None => points.iter().find_map(|&l| nearest_phase(sampled, lat.split(l), reach)).unwrap_or(0),
         };
         let depth = buffer_layers as f64 * dx;
         let info = open::OpeningInfo::new(o, depth, phase, (lo, hi), points.len(), dim, scene.particles.thickness);

@@ -8,7 +8,7 @@
 //! an outlet takes back fluid that returns and an inlet gives up fluid that backs out.
 
 use crate::field::{ScalarField, VectorField};
-use crate::lang::scene::{InletVelocity, Opening, Rate};
+use crate::lang::scene::{InletVelocity, Opening};
 use crate::lang::source::Span;
 use glam::DVec3;
 
@@ -64,8 +64,8 @@ pub struct OpeningInfo {
 }
 
 impl OpeningInfo {
-    /// From the checked opening, its section and phase; `area` turns a flow rate into a mean
-    /// speed (the section's area, times the thickness in 2D for a volume rate).
+    /// From the checked opening, its buffer's depth, phase, section and count; a flow rate
+    /// becomes a mean speed over the section (times the thickness in 2D for a volume rate).
     pub fn new(
         o: &Opening,
         depth: f64,
@@ -80,14 +80,10 @@ impl OpeningInfo {
         let velocity = match &o.velocity {
             None => BufferVelocity::Extrapolated,
             Some(InletVelocity::Field(f)) => BufferVelocity::Field(f.clone()),
-            Some(InletVelocity::Profile { parabolic, rate }) => {
-                let mean = match *rate {
-                    Rate::MeanSpeed(u) => u,
-                    Rate::FlowRate(q) => q / (across * if dim == 2 { thickness } else { 1.0 }),
-                    Rate::FlowRatePerDepth(q) => q / across,
-                };
-                BufferVelocity::Profile { parabolic: *parabolic, mean }
-            }
+            Some(InletVelocity::Profile { parabolic, rate }) => BufferVelocity::Profile {
+                parabolic: *parabolic,
+                mean: rate.mean_speed(across, if dim == 2 { thickness } else { 1.0 }),
+            },
         };
         OpeningInfo {
             name: o.name.clone(),
@@ -148,23 +144,6 @@ impl OpeningInfo {
                 let mut v = DVec3::ZERO;
                 v[self.axis] = self.inward * mean * shape;
                 Some(v)
-            }
-        }
-    }
-
-    /// The peak speed it prescribes over its section up to `until` (sampled), for the sound
-    /// speed and step rules.
-    pub fn peak_speed(&self, until: f64, dim: usize) -> f64 {
-        match &self.velocity {
-            BufferVelocity::Extrapolated => 0.0,
-            BufferVelocity::Profile { parabolic, mean } => {
-                mean * if *parabolic { 1.5f64.powi(dim as i32 - 1) } else { 1.0 }
-            }
-            BufferVelocity::Field(f) => {
-                let (mut lo, mut hi) = (self.section_min, self.section_max);
-                lo[self.axis] = self.plane;
-                hi[self.axis] = self.plane;
-                f.peak(lo, hi, until)
             }
         }
     }

@@ -110,7 +110,7 @@ impl Record {
                 let kinds = &sim.state.particles.kind;
                 let buffer = kinds.iter().filter(|k| **k == Kind::Open).count();
                 let wall = kinds.iter().filter(|k| **k == Kind::Wall).count();
-                let fluid = if buffer > 0 || !l.openings.is_empty() { total - wall - buffer } else { fluid };
+                let fluid = if l.openings.is_empty() { fluid } else { total - wall - buffer };
                 Counts { fluid, wall, buffer, total }
             },
             threads: self.threads,

@@ -98,14 +98,13 @@ impl<V: Vector> Simulation<V> {
         let mut added = false;
         let cells = &self.cells;
         let room2 = 0.25 * self.spacing * self.spacing;
+        // The buffer particles that stay, the copies joining them as they are made.
+        let mut buffer: Vec<usize> =
+            (0..n).filter(|&j| keep[j] && self.state.particles.kind[j] == Kind::Open).collect();
         for (i, pos, b) in spawn {
-            let st = &self.state;
-            let crowded = (0..st.len()).any(|j| {
-                keep.get(j).copied().unwrap_or(true)
-                    && st.particles.kind[j] == Kind::Open
-                    && st.particles.group[j] == b
-                    && cells.delta(st.particles.pos[j], pos).length_squared() < room2
-            });
+            let p = &self.state.particles;
+            let crowded =
+                buffer.iter().any(|&j| p.group[j] == b && cells.delta(p.pos[j], pos).length_squared() < room2);
             if crowded {
                 continue;
             }
@@ -116,6 +115,7 @@ impl<V: Vector> Simulation<V> {
             self.state.particles.kind[k] = Kind::Open;
             self.state.particles.group[k] = b;
             keep.push(true);
+            buffer.push(k);
             added = true;
         }
         if !added && !removed {

@@ -152,10 +152,8 @@ impl<V: Vector> Simulation<V> {
         s.particles.id = r.id.clone();
         s.particles.kind = kind;
         // The fields a step recomputes before reading them, at the checkpoint's count.
-        for v in [&mut s.no_slip_scale] {
-            if !v.is_empty() {
-                v.resize(n, 1.0);
-            }
+        if !s.no_slip_scale.is_empty() {
+            s.no_slip_scale.resize(n, 1.0);
         }
         if !s.stress_v2.is_empty() {
             s.stress_v2.resize(n, V::MAT_ZERO);

@@ -153,6 +153,20 @@ impl Cx {
         Block { map }
     }
 
+    /// A second `what` (a phase, a wall, an inlet or outlet) called like the one at `first`.
+    fn second_name(&mut self, what: &str, name: &Ident, first: Span) {
+        self.err(
+            Diagnostic::error(
+                Code::DuplicateName,
+                name.span,
+                format!("a second {what} called `{}`", name.name),
+                "again here",
+            )
+            .with_label(first, "first here")
+            .with_help(format!("give each {} its own name", what.replace(" or ", " and "))),
+        );
+    }
+
     fn missing(&mut self, at: Span, what: &str, key: &str, want: Option<Dim>) {
         let hint =
             want.and_then(example).map(|e| format!("add `{key} {e}`")).unwrap_or_else(|| format!("add `{key} ...`"));
@@ -503,16 +517,7 @@ impl Cx {
                 StatementKind::Wall { name, items } => {
                     if let Some(prev) = walls.iter().find(|w| w.name == name.name) {
                         let prev = prev.origin;
-                        self.err(
-                            Diagnostic::error(
-                                Code::DuplicateName,
-                                name.span,
-                                format!("a second wall called `{}`", name.name),
-                                "again here",
-                            )
-                            .with_label(prev, "first here")
-                            .with_help("give each wall its own name"),
-                        );
+                        self.second_name("wall", name, prev);
                         continue;
                     }
                     if let Some(w) = self.wall(name, items, st.span, space.as_ref()) {
@@ -522,16 +527,7 @@ impl Cx {
                 StatementKind::Opening { outlet, name, items } => {
                     if let Some(prev) = openings.iter().find(|o| o.name == name.name) {
                         let prev = prev.origin;
-                        self.err(
-                            Diagnostic::error(
-                                Code::DuplicateName,
-                                name.span,
-                                format!("a second inlet or outlet called `{}`", name.name),
-                                "again here",
-                            )
-                            .with_label(prev, "first here")
-                            .with_help("give each inlet and outlet its own name"),
-                        );
+                        self.second_name("inlet or outlet", name, prev);
                         continue;
                     }
                     if let Some(o) = self.opening(*outlet, name, items, st.span, space.as_ref(), &phase_names) {

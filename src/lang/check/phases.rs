@@ -14,16 +14,7 @@ impl Cx {
             };
             if let Some(prev) = seen.get(&name.name) {
                 let prev = *prev;
-                self.err(
-                    Diagnostic::error(
-                        Code::DuplicateName,
-                        name.span,
-                        format!("a second phase called `{}`", name.name),
-                        "again here",
-                    )
-                    .with_label(prev, "first here")
-                    .with_help("give each phase its own name"),
-                );
+                self.second_name("phase", name, prev);
                 continue;
             }
             seen.insert(name.name.clone(), name.span);
