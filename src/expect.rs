@@ -92,6 +92,10 @@ pub(crate) fn series(
     energy: &[crate::io::report::EnergyRatio],
 ) -> Vec<(f64, f64)> {
     let drop = |f: fn(&DropShape) -> f64| interface.iter().map(|s| (s.t, f(s))).collect();
+    // A drop off the wall at an output has no cap: NaN there, which fails any bound.
+    let sessile = |f: fn(&crate::solver::measure::Sessile) -> f64| {
+        interface.iter().map(|s| (s.t, s.sessile.as_ref().map_or(f64::NAN, f))).collect()
+    };
     match m {
         Measure::Error => errors.iter().filter_map(|e| e.l2_rel.map(|v| (e.t, v))).collect(),
         Measure::MaxError => errors.iter().map(|e| (e.t, e.max_rel)).collect(),
@@ -100,6 +104,9 @@ pub(crate) fn series(
         Measure::RadiusSpread => drop(|s| s.radius_spread),
         Measure::SpuriousSpeed => drop(|s| s.spurious_speed),
         Measure::Drops => drop(|s| s.components as f64),
+        Measure::ContactAngleError => sessile(|c| (c.contact_angle_deg - c.target_deg).abs().to_radians()),
+        Measure::CapHeightError => sessile(|c| (c.height / c.exact_height - 1.0).abs()),
+        Measure::CapBaseError => sessile(|c| (c.base / c.exact_base - 1.0).abs()),
         Measure::FluxMismatch => flux_mismatch(integrals),
         Measure::KineticEnergyRatio => energy.iter().filter_map(|e| e.ratio.map(|r| (e.t, r))).collect(),
         _ => Vec::new(),

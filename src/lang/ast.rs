@@ -184,6 +184,17 @@ pub enum WallItem {
     Shape(Shape),
     /// `velocity (..)`, `layers auto`.
     Setting(Setting),
+    /// `contact_angle water oil 60 deg`.
+    ContactAngle {
+        /// The phase the angle is measured through.
+        a: Ident,
+        /// The other phase, or `empty`.
+        b: Ident,
+        /// The angle.
+        value: Expr,
+        /// The whole entry.
+        span: Span,
+    },
 }
 
 /// One entry of a `run` block.

@@ -207,6 +207,14 @@ impl Builder {
     fn region_items<'i>(&self, it: impl Iterator<Item = Pair<'i, Rule>>) -> Vec<WallItem> {
         it.map(|item| match item.as_rule() {
             Rule::shape => WallItem::Shape(self.shape(item)),
+            Rule::contact_angle => {
+                let span = self.span(&item);
+                let mut it = inner(item);
+                let a = self.ident(it.next().expect("grammar: contact angle phase"));
+                let b = self.ident(it.next().expect("grammar: contact angle second phase"));
+                let value = self.expr(it.next().expect("grammar: contact angle value"));
+                WallItem::ContactAngle { a, b, value, span }
+            }
             _ => WallItem::Setting(self.setting(item)),
         })
         .collect()
@@ -404,6 +412,7 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::kw_outlet
             | Rule::kw_body_force
             | Rule::kw_surface_tension
+            | Rule::kw_contact_angle
             | Rule::kw_thermal
             | Rule::kw_run
             | Rule::kw_stop_if

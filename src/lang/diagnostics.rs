@@ -66,6 +66,7 @@ catalogue! {
     SurfaceTensionSamePhase => "sdpd::check::surface_tension_same_phase", "Surface tension between a phase and itself.";
     SurfaceTensionNeverMeets => "sdpd::check::surface_tension_never_meets", "Surface tension for a phase pair that never meets.";
     OpenBoundary => "sdpd::check::open_boundary", "An inlet or outlet that is not the half-space beyond a face of the space's box on an axis that is not periodic, a second one on the same face, or one whose face walls close entirely.";
+    ContactAngle => "sdpd::check::contact_angle", "A contact angle outside (0, 180) degrees, for phases without a surface tension between them, against empty space, outside a wall, or contradicting the wall's other angles by Young's law.";
     IncompatibleSettings => "sdpd::check::incompatible_settings", "Two settings that cannot go together (`pressure edac` with `density continuity` or a `thermal` block, a fill's `pressure` or a body-fitted wall without `pressure edac`, an inlet's velocity with its pressure, open boundaries with thermal noise or `integrator splitting`).";
     UnknownSet => "sdpd::check::unknown_set", "`--set NAME=VALUE` names no `let` binding of the scenario.";
     LowSoundSpeed => "sdpd::check::low_sound_speed", "Warning: the sound speed is too low for weak compressibility.";

@@ -40,6 +40,13 @@ pub enum Measure {
     SpuriousSpeed,
     /// Connected regions of the drop phase.
     Drops,
+    /// A sessile drop's `|θ - θ_wall|`, radians (written in degrees: `< 3 deg`).
+    ContactAngleError,
+    /// A sessile drop's `|h/h_cap - 1|`: its height against the cap of its volume at the wall's
+    /// angle.
+    CapHeightError,
+    /// The same of its base radius.
+    CapBaseError,
     /// The largest relative difference between the profiles' integrals (section fluxes) at an
     /// output time.
     FluxMismatch,
@@ -59,7 +66,7 @@ pub enum Measure {
 
 impl Measure {
     /// Every measure with its name as written.
-    const TABLE: [(Measure, &'static str); 21] = [
+    const TABLE: [(Measure, &'static str); 24] = [
         (Measure::Error, "error"),
         (Measure::MaxError, "max_error"),
         (Measure::MassChange, "mass_change"),
@@ -75,6 +82,9 @@ impl Measure {
         (Measure::RadiusSpread, "radius_spread"),
         (Measure::SpuriousSpeed, "spurious_speed"),
         (Measure::Drops, "drops"),
+        (Measure::ContactAngleError, "contact_angle_error"),
+        (Measure::CapHeightError, "cap_height_error"),
+        (Measure::CapBaseError, "cap_base_error"),
         (Measure::FluxMismatch, "flux_mismatch"),
         (Measure::MeanFluxMismatch, "mean_flux_mismatch"),
         (Measure::MeanMaxError, "mean_max_error"),
@@ -120,6 +130,9 @@ impl Measure {
                 | Measure::RadiusSpread
                 | Measure::SpuriousSpeed
                 | Measure::Drops
+                | Measure::ContactAngleError
+                | Measure::CapHeightError
+                | Measure::CapBaseError
                 | Measure::FluxMismatch
                 | Measure::MeanFluxMismatch
                 | Measure::MeanMaxError

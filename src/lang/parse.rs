@@ -312,6 +312,7 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::plot => "`plot`",
         Rule::quantity => "a quantity such as `u.x`",
         Rule::setting => "a setting (`name value`)",
+        Rule::contact_angle | Rule::kw_contact_angle => "`contact_angle PHASE PHASE ANGLE`",
         Rule::shape
         | Rule::box_shape
         | Rule::circle

@@ -78,8 +78,77 @@ pub struct Wall {
     /// Its particles on rings that follow its circular surface (`placement body_fitted`), not on
     /// the lattice.
     pub body_fitted: bool,
+    /// The angles at which interfaces meet it (`contact_angle water oil 60 deg`); none: neutral
+    /// wetting, 90 degrees.
+    pub contact_angles: Vec<ContactAngle>,
     /// The statement.
     pub origin: Span,
+}
+
+/// The angle at which the interface between two phases meets a wall, measured through the first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactAngle {
+    /// The phase the angle is measured through.
+    pub a: PhaseId,
+    /// The other phase.
+    pub b: PhaseId,
+    /// The angle, radians, in (0, π).
+    pub theta: f64,
+    /// The entry.
+    pub origin: Span,
+}
+
+impl Wall {
+    /// The wall's tension with each phase, N/m, from its contact angles by Young's law: for an
+    /// angle `θ` through `a` against `b` with surface tension `α`, `γ_b - γ_a = α cos θ`. Each
+    /// group of phases linked by angles has its least tension zero (only differences act at a
+    /// contact line); a phase without an angle has none. `Err(k)`: angle `k` contradicts the
+    /// others (three phases whose angles do not close).
+    pub fn adhesion(&self, phases: usize, tensions: &[SurfaceTension]) -> Result<Vec<f64>, usize> {
+        let alpha = |a: PhaseId, b: PhaseId| {
+            tensions.iter().find(|s| (s.a, s.b) == (a, Some(b)) || (s.a, s.b) == (b, Some(a))).map_or(0.0, |s| s.alpha)
+        };
+        let mut gamma: Vec<Option<f64>> = vec![None; phases];
+        let mut group = vec![usize::MAX; phases];
+        // Propagate from each unvisited phase of an angle until nothing changes: few phases, few
+        // angles, so the quadratic sweep is nothing.
+        for (start, c) in self.contact_angles.iter().enumerate() {
+            if gamma[c.a].is_some() {
+                continue;
+            }
+            gamma[c.a] = Some(0.0);
+            group[c.a] = start;
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for (k, e) in self.contact_angles.iter().enumerate() {
+                    let jump = alpha(e.a, e.b) * e.theta.cos();
+                    match (gamma[e.a], gamma[e.b]) {
+                        (Some(ga), None) => {
+                            (gamma[e.b], group[e.b], changed) = (Some(ga + jump), start, true);
+                        }
+                        (None, Some(gb)) => {
+                            (gamma[e.a], group[e.a], changed) = (Some(gb - jump), start, true);
+                        }
+                        (Some(ga), Some(gb)) => {
+                            if (gb - ga - jump).abs() > 1e-9 * alpha(e.a, e.b).max(f64::MIN_POSITIVE) {
+                                return Err(k);
+                            }
+                        }
+                        (None, None) => {}
+                    }
+                }
+            }
+        }
+        let mut out = vec![0.0; phases];
+        for (p, g) in gamma.iter().enumerate() {
+            let Some(g) = g else { continue };
+            let least =
+                (0..phases).filter(|&q| group[q] == group[p]).filter_map(|q| gamma[q]).fold(f64::INFINITY, f64::min);
+            out[p] = g - least;
+        }
+        Ok(out)
+    }
 }
 
 /// How an inlet prescribes its velocity.
@@ -694,5 +763,54 @@ impl Scene {
     /// Total body force on a phase: the scene's plus the phase's own.
     pub fn body_force_on(&self, phase: PhaseId) -> VectorField {
         self.body_force.plus(&self.phases[phase].body_force)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wall(angles: &[(PhaseId, PhaseId, f64)]) -> Wall {
+        Wall {
+            name: "w".into(),
+            shape: Shape::Everywhere,
+            velocity: VectorField::default(),
+            surface_velocity: VectorField::default(),
+            layers: Layers::Auto,
+            layers_span: Span::default(),
+            body_fitted: false,
+            contact_angles: angles
+                .iter()
+                .map(|&(a, b, deg)| ContactAngle { a, b, theta: deg.to_radians(), origin: Span::default() })
+                .collect(),
+            origin: Span::default(),
+        }
+    }
+
+    fn tension(a: PhaseId, b: PhaseId, alpha: f64) -> SurfaceTension {
+        SurfaceTension { a, b: Some(b), alpha, origin: Span::default() }
+    }
+
+    /// Young's law: `γ_b - γ_a = α cos θ`, the least tension zero, in either order of the pair.
+    #[test]
+    fn young_fixes_the_walls_tensions_up_to_a_constant() {
+        let st = [tension(0, 1, 2.0)];
+        let g = wall(&[(0, 1, 60.0)]).adhesion(2, &st).unwrap();
+        assert!(g[0].abs() < 1e-12 && (g[1] - 1.0).abs() < 1e-12, "{g:?}");
+        let g = wall(&[(1, 0, 60.0)]).adhesion(2, &st).unwrap();
+        assert!((g[0] - 1.0).abs() < 1e-12 && g[1].abs() < 1e-12, "{g:?}");
+        let g = wall(&[(0, 1, 120.0)]).adhesion(3, &st).unwrap();
+        assert!((g[0] - 1.0).abs() < 1e-12 && g[1].abs() < 1e-12 && g[2] == 0.0, "{g:?}");
+        assert_eq!(wall(&[]).adhesion(2, &st).unwrap(), vec![0.0, 0.0]);
+    }
+
+    /// Three phases: angles that close around the triangle are accepted, others refused.
+    #[test]
+    fn three_phases_angles_must_close() {
+        let st = [tension(0, 1, 1.0), tension(1, 2, 1.0), tension(0, 2, 1.0)];
+        // γ1 - γ0 = cos 60 = 0.5, γ2 - γ1 = cos 60 = 0.5, so γ2 - γ0 = 1: θ02 = 0.
+        let ok = wall(&[(0, 1, 60.0), (1, 2, 60.0), (0, 2, 1e-7)]).adhesion(3, &st);
+        assert!(ok.is_ok(), "{ok:?}");
+        assert_eq!(wall(&[(0, 1, 60.0), (1, 2, 60.0), (0, 2, 90.0)]).adhesion(3, &st), Err(2));
     }
 }

@@ -81,6 +81,9 @@ pub struct WallInfo {
     pub shape: crate::geometry::Shape,
     /// Its particles on rings along its circle rather than on the lattice.
     pub body_fitted: bool,
+    /// Its tension with each phase, N/m, from its contact angles (`Wall::adhesion`); empty where
+    /// it has no angle or surface tension is not scheduled (neutral wetting: it takes no part).
+    pub adhesion: Vec<f64>,
     /// The `wall` statement.
     pub origin: crate::lang::source::Span,
 }
@@ -497,6 +500,11 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             count: wall_count[i],
             shape: w.shape.clone(),
             body_fitted: w.body_fitted,
+            // A wall with angles mirrors the interface stress even where they are all 90 degrees.
+            adhesion: match w.adhesion(scene.phases.len(), &scene.surface_tension) {
+                Ok(g) if st_scheduled && !w.contact_angles.is_empty() => g,
+                _ => Vec::new(),
+            },
             origin: w.origin,
         })
         .collect();

@@ -197,8 +197,12 @@ pub enum Stage {
     /// Adami (2012): wall pressure and no-slip velocity from the fluid neighbours, the velocity
     /// as Adami's reflection or extrapolated linearly to each wall particle's depth.
     WallExtrapolation(NoSlip),
-    /// `∇C^{kl}` per pair of phases (or against empty space), then the interface stress Π.
-    ColourGradient,
+    /// `∇C^{kl}` per pair of phases (or against empty space), then the interface stress Π; with
+    /// `wetting`, the walls' tensions with the phases from their contact angles added to it.
+    ColourGradient {
+        /// Some wall has contact angles (`wall_adhesion`).
+        wetting: bool,
+    },
     /// Free surfaces: unit normals, curvature `κ = ∇·n̂` and the CSF force `-α κ n / ρ`.
     Curvature,
     /// Each particle's viscous renormalisation tensor `A_i` from the fourth moment of its
@@ -252,7 +256,7 @@ impl Stage {
             Stage::PressureEvolution => "pressure_evolution",
             Stage::BufferValues => "buffer_values",
             Stage::WallExtrapolation(_) => "wall_extrapolation",
-            Stage::ColourGradient => "colour_gradient",
+            Stage::ColourGradient { .. } => "colour_gradient",
             Stage::Curvature => "curvature",
             Stage::Forces(_) => "forces",
             Stage::TransportVelocity => "transport_velocity",
@@ -271,6 +275,7 @@ impl Stage {
             }
             Stage::WallExtrapolation(NoSlip::Adami) => vec!["no_slip_adami"],
             Stage::WallExtrapolation(NoSlip::Linear) => vec!["no_slip_linear"],
+            Stage::ColourGradient { wetting: true } => vec!["wall_adhesion"],
             _ => Vec::new(),
         };
         (self.name(), terms)
@@ -286,7 +291,7 @@ impl Stage {
             Stage::PressureEvolution => vec![Field::Pressure, Field::PressureRate],
             Stage::WallExtrapolation(NoSlip::Adami) => vec![Field::WallVelocity],
             Stage::WallExtrapolation(NoSlip::Linear) => vec![Field::WallVelocity, Field::NoSlipScale],
-            Stage::ColourGradient => vec![Field::ColourGradient],
+            Stage::ColourGradient { .. } => vec![Field::ColourGradient],
             Stage::Curvature => vec![Field::SurfaceForce],
             Stage::Forces(terms) => {
                 let mut f = vec![Field::Acceleration];
@@ -365,7 +370,10 @@ impl Schedule {
         let surface_tension = rule_surface_tension(scene, fluid_phases);
         let free_surface = rule_free_surface_tension(scene, fluid_phases);
         if surface_tension || free_surface {
-            stages.push(Stage::ColourGradient);
+            // Contact angles act where an interface between phases meets a wall.
+            let wetting =
+                surface_tension && rule_walls(scene) && scene.walls.iter().any(|w| !w.contact_angles.is_empty());
+            stages.push(Stage::ColourGradient { wetting });
         }
         if free_surface {
             stages.push(Stage::Curvature);

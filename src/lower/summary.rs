@@ -245,7 +245,7 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
             Stage::WallExtrapolation(crate::lower::schedule::NoSlip::Linear) => {
                 "walls <- fluid  (pressure, Adami et al. 2012; no-slip velocity extrapolated linearly to each wall particle's depth)".to_string()
             }
-            Stage::ColourGradient => {
+            Stage::ColourGradient { wetting } => {
                 let pairs: Vec<String> = l
                     .surface_tension
                     .iter()
@@ -254,7 +254,25 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                         format!("{}/{} alpha {} N/m", l.phases[*a].name, b, e(*al))
                     })
                     .collect();
-                format!("fluid <- other phases: {}", pairs.join(", "))
+                let mut line = format!("fluid <- other phases: {}", pairs.join(", "));
+                if *wetting {
+                    // Each wall's tensions with the phases it has angles for (Young's law).
+                    let walls: Vec<String> = l
+                        .walls
+                        .iter()
+                        .filter(|w| !w.adhesion.is_empty())
+                        .map(|w| {
+                            let g: Vec<String> =
+                                w.adhesion.iter().zip(&l.phases).map(|(g, p)| format!("{} {}", p.name, e(*g))).collect();
+                            format!("{} ({} N/m)", w.name, g.join(", "))
+                        })
+                        .collect();
+                    line.push_str(&format!(
+                        "; wetting: fluid <- walls (tensions along them, Young), walls <- fluid (its stress mirrored) {}",
+                        walls.join(", ")
+                    ));
+                }
+                line
             }
             Stage::Curvature => {
                 "fluid <- fluid, walls  (free surface: n̂, κ = ∇·n̂, force -α κ n / ρ; Morris 2000)".to_string()

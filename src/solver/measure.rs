@@ -161,6 +161,31 @@ pub struct DropShape {
     /// Connected regions of the drop's particles (neighbours closer than 1.5 spacings): 1 while
     /// the drop holds together.
     pub components: usize,
+    /// Where the drop sits on a wall with a contact angle for its pair: its cap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sessile: Option<Sessile>,
+}
+
+/// A drop sitting on a flat wall: a circle (sphere) fitted to its interface clear of the wall's
+/// band, against the spherical cap of the same volume at the wall's contact angle.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct Sessile {
+    /// The wall it sits on.
+    pub wall: String,
+    /// The contact angle of the fitted cap, through the drop, degrees.
+    pub contact_angle_deg: f64,
+    /// The wall's angle for the drop's pair (Young's law from its tensions), degrees.
+    pub target_deg: f64,
+    /// Cap height above the wall's surface, m.
+    pub height: f64,
+    /// Base radius (half-width in 2D) on the wall, m.
+    pub base: f64,
+    /// The height of the cap of the drop's volume at the target angle, m.
+    pub exact_height: f64,
+    /// Its base radius, m.
+    pub exact_base: f64,
+    /// Interface points the fit used.
+    pub points: usize,
 }
 
 /// Measures the drop of a scene with surface tension: the phase on the inside of the first
@@ -298,7 +323,117 @@ pub fn drop_shape<V: Vector>(
         moment_difference: mxx - myy,
         spurious_speed: if alpha > 0.0 { umax * eta / alpha } else { f64::NAN },
         components,
+        sessile: outside.and_then(|o| sessile(sim, drop, o, &members, alpha)),
     })
+}
+
+/// The cap of a drop of phase `drop` (particles `members`) in `outside` on the wall with a contact
+/// angle for the pair that it comes closest to, if it comes within a kernel support.
+fn sessile<V: Vector>(
+    sim: &Simulation<V>,
+    drop: usize,
+    outside: usize,
+    members: &[usize],
+    alpha: f64,
+) -> Option<Sessile> {
+    let s = &sim.state;
+    let d = V::DIM;
+    let support = sim.kernel.support();
+    let dx = sim.spacing;
+    // The nearest wall with tensions for both phases, by the drop's closest particle.
+    let (wall, (gap, at, normal)) = sim
+        .walls
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.adhesion.len() > drop.max(outside))
+        .filter_map(|(k, w)| {
+            members
+                .iter()
+                .filter_map(|&i| {
+                    let p = s.particles.pos[i].to_dvec3();
+                    w.shape.signed_distance(p, d).map(|(g, n)| (g, p, n))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|m| (k, m))
+        })
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))?;
+    if gap > support {
+        return None;
+    }
+    let w = &sim.walls[wall];
+    // Young: cos θ (through the drop) = (γ_outside - γ_drop) / α.
+    let cos_target = ((w.adhesion[outside] - w.adhesion[drop]) / alpha).clamp(-1.0, 1.0);
+    let origin = V::from_dvec3(at - normal * gap);
+    let n = V::from_dvec3(normal);
+    // Interface points: midpoints of drop/outside pairs closer than 1.5 spacings, one band
+    // half-width clear of the wall, in the frame of the wall's surface point under the drop.
+    let pairs = crate::solver::passes::Pairs::new(&sim.list, &sim.cells, &s.particles.pos, sim.kernel);
+    let mut pts: Vec<V> = Vec::new();
+    for &i in members {
+        pairs.each(i, |j, dr, _, _| {
+            if s.particles.kind[j] == Kind::Fluid && s.particles.group[j] as usize == outside && dr.length() < 1.5 * dx
+            {
+                let mid = sim.cells.delta(s.particles.pos[i], origin) - dr * 0.5;
+                if mid.dot(n) > 0.5 * support {
+                    pts.push(mid);
+                }
+            }
+        });
+    }
+    let (centre, radius) = fit_sphere(&pts)?;
+    let zc = centre.dot(n);
+    let cos_fit = (-zc / radius).clamp(-1.0, 1.0);
+    let volume = members.len() as f64 * dx.powi(d as i32);
+    let theta = cos_target.acos();
+    let r_exact = if d == 2 {
+        (volume / (theta - theta.sin() * cos_target)).sqrt()
+    } else {
+        (3.0 * volume / (std::f64::consts::PI * (2.0 - 3.0 * cos_target + cos_target.powi(3)))).cbrt()
+    };
+    Some(Sessile {
+        wall: w.name.clone(),
+        contact_angle_deg: cos_fit.acos().to_degrees(),
+        target_deg: theta.to_degrees(),
+        height: radius + zc,
+        base: (radius * radius - zc * zc).max(0.0).sqrt(),
+        exact_height: r_exact * (1.0 - cos_target),
+        exact_base: r_exact * theta.sin(),
+        points: pts.len(),
+    })
+}
+
+/// The least-squares circle (sphere) `|x - c|² = R²` through points, by the algebraic fit of Kåsa
+/// (1976): `|x|² = 2 c·x + k` is linear in `(c, k)`, `R² = k + |c|²`. `None` with fewer points
+/// than unknowns or a degenerate set.
+fn fit_sphere<V: Vector>(pts: &[V]) -> Option<(V, f64)> {
+    let d = V::DIM;
+    let m = d + 1;
+    if pts.len() < 2 * m {
+        return None;
+    }
+    // Normal equations A^T A u = A^T b, rows (2 x, 1), b = |x|².
+    let (mut k, mut rhs) = ([[0.0; 6]; 6], [0.0; 6]);
+    for p in pts {
+        let mut row = [0.0; 6];
+        for (a, r) in row.iter_mut().enumerate().take(d) {
+            *r = 2.0 * p.get(a);
+        }
+        row[d] = 1.0;
+        let b = p.length_squared();
+        for r in 0..m {
+            for c in 0..m {
+                k[r][c] += row[r] * row[c];
+            }
+            rhs[r] += row[r] * b;
+        }
+    }
+    let u = crate::math::solve_small(&mut k, &mut rhs, m)?;
+    let mut centre = V::ZERO;
+    for (a, &x) in u.iter().enumerate().take(d) {
+        centre.set(a, x);
+    }
+    let r2 = u[d] + centre.length_squared();
+    (r2 > 0.0).then(|| (centre, r2.sqrt()))
 }
 
 /// The number of connected regions of a phase's particles, linking neighbours closer than `link`
@@ -491,4 +626,37 @@ fn rotation_torque<V: Vector>(
         / n as f64;
     let sign = if round.solid { -1.0 } else { 1.0 };
     sign * std::f64::consts::TAU * eta * omega * round.radius * round.radius
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fit_sphere;
+    use glam::{DVec2, DVec3};
+
+    /// Points on an arc of a circle (a cap's interface, not the whole circle) give back its centre
+    /// and radius; so do points on a spherical cap.
+    #[test]
+    fn the_fit_recovers_a_circle_and_a_sphere_from_a_cap() {
+        let (c, r) = (DVec2::new(0.3, -0.4), 1.7);
+        let arc: Vec<DVec2> = (0..40)
+            .map(|k| {
+                let a = 0.5 + 2.0 * k as f64 / 39.0;
+                c + DVec2::new(a.cos(), a.sin()) * r
+            })
+            .collect();
+        let (fc, fr) = fit_sphere(&arc).unwrap();
+        assert!((fc - c).length() < 1e-9 && (fr - r).abs() < 1e-9, "{fc:?} {fr}");
+        let (c3, r3) = (DVec3::new(0.1, 0.2, -0.5), 0.8);
+        let mut cap = Vec::new();
+        for i in 0..10 {
+            for j in 0..12 {
+                let th = 0.2 + 0.1 * i as f64;
+                let ph = j as f64 * 0.5;
+                cap.push(c3 + DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()) * r3);
+            }
+        }
+        let (fc, fr) = fit_sphere(&cap).unwrap();
+        assert!((fc - c3).length() < 1e-9 && (fr - r3).abs() < 1e-9, "{fc:?} {fr}");
+        assert!(fit_sphere(&arc[..5]).is_none());
+    }
 }

@@ -67,6 +67,8 @@ pub struct WallConst<V: Vector> {
     pub surface: VectorField,
     /// Region at t = 0.
     pub shape: Shape,
+    /// Its tension with each phase, N/m (empty: neutral wetting).
+    pub adhesion: Vec<f64>,
     /// The `wall` statement.
     pub origin: Span,
 }
@@ -359,11 +361,12 @@ impl<V: Vector> Simulation<V> {
                 motion: w.velocity.clone(),
                 surface: w.surface_velocity.clone(),
                 shape: w.shape.clone(),
+                adhesion: w.adhesion.clone(),
                 origin: w.origin,
             })
             .collect();
         let scheduled = |want: &Stage| l.schedule.stages.contains(want);
-        let capillary = scheduled(&Stage::ColourGradient);
+        let capillary = l.schedule.stages.iter().any(|s| matches!(s, Stage::ColourGradient { .. }));
         let free_surface = scheduled(&Stage::Curvature);
         let transport = scheduled(&Stage::TransportVelocity);
         let renormalised = scheduled(&Stage::ViscousRenormalisation);
@@ -650,7 +653,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::EquationOfState => self.equation_of_state(),
                 Stage::PressureEvolution => self.pressure_evolution(dt),
                 Stage::WallExtrapolation(no_slip) => self.wall_extrapolation(*no_slip),
-                Stage::ColourGradient => self.colour_gradient(),
+                Stage::ColourGradient { wetting } => self.colour_gradient(*wetting),
                 Stage::Curvature => self.curvature(),
                 Stage::Forces(terms) => self.forces(terms),
                 Stage::TransportVelocity => self.transport_velocity(),

@@ -13,7 +13,9 @@ use crate::physics::kernels::{Kernel, CHUNK};
 use crate::physics::terms::surface_tension_csf::{stress, MIN_GRADIENT_H};
 use crate::physics::terms::viscous::{FourthMoment, MomentEntries};
 use crate::physics::terms::wall_adami2012::{no_slip_scale, scale_of, WallSums};
-use crate::physics::terms::{colour_gradient, continuity, density_summation, edac, pressure_gradient, Inputs};
+use crate::physics::terms::{
+    colour_gradient, continuity, density_summation, edac, pressure_gradient, wall_adhesion, Inputs,
+};
 use rayon::prelude::*;
 
 /// Particle `i`'s neighbours with the kernel computed where it is used: `each(i, f)` calls
@@ -578,7 +580,7 @@ impl<V: Vector> Simulation<V> {
     /// Colour gradient of every fluid particle towards each side it has surface tension with (Hu &
     /// Adams 2006; empty space from the deficit of the own colour field), and the interface stress
     /// `Π V²` the CSF pair term reads; towards empty space, the free-surface normal instead.
-    pub(super) fn colour_gradient(&mut self) {
+    pub(super) fn colour_gradient(&mut self, wetting: bool) {
         self.ran("colour_gradient");
         // Each pair once, with every side of both particles; the gather where a phase has more
         // sides than the symmetric pass carries.
@@ -588,6 +590,70 @@ impl<V: Vector> Simulation<V> {
             3 | 4 => self.colour_gradient_symmetric::<4>(),
             _ => self.colour_gradient_gather(),
         }
+        if wetting {
+            self.ran_term("wall_adhesion");
+            self.wall_adhesion();
+        }
+    }
+
+    /// Wetting (`wall_adhesion`): on each fluid particle next to a wall with contact angles, the
+    /// walls' tension with its phase as a stress along the walls, the whole band carried by the
+    /// fluid; then on that wall's particles the mirror image across the wall of the fluid's stress
+    /// (its Shepard average, interface and wall tension together), so that the pair sums across
+    /// the wall's surface carry no tangential part of either. Added to the interface stress `Π V²`.
+    fn wall_adhesion(&mut self) {
+        let min_gradient = MIN_GRADIENT_H / self.kernel.h;
+        let walls = &self.walls;
+        let st = &mut self.state;
+        let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
+        let (kind, group, phase, sigma, v2) =
+            (&st.particles.kind, &st.particles.group, &st.particles.eos_phase, &st.sigma, &st.v2);
+        let tension: Vec<V::Mat> = (0..st.len())
+            .into_par_iter()
+            .map(|i| {
+                if kind[i] != Kind::Fluid {
+                    return V::MAT_ZERO;
+                }
+                let k = phase[i] as usize;
+                let mut g = V::ZERO;
+                pairs.each(i, |j, d, _, dwr| {
+                    if kind[j] == Kind::Wall {
+                        if let Some(&gamma) = walls[group[j] as usize].adhesion.get(k) {
+                            g += colour_gradient::term(sigma[j], dwr, d) * gamma;
+                        }
+                    }
+                });
+                // Only the fluid's half of the transition has particles: it carries the whole jump.
+                wall_adhesion::stress(g * (2.0 * sigma[i]), min_gradient) * v2[i]
+            })
+            .collect();
+        st.stress_v2.par_iter_mut().zip(tension.par_iter()).for_each(|(s, e)| *s = *s + *e);
+        let fluid = &st.stress_v2;
+        let mirrored: Vec<V::Mat> = (0..st.len())
+            .into_par_iter()
+            .map(|i| {
+                if kind[i] != Kind::Wall || walls[group[i] as usize].adhesion.is_empty() {
+                    return V::MAT_ZERO;
+                }
+                // The wall's normal from where its fluid neighbours lie (`Σ W' e_wf` points
+                // towards them): no shape needed, and it follows a moving wall.
+                let (mut sum, mut weight, mut towards) = (V::MAT_ZERO, 0.0, V::ZERO);
+                pairs.each(i, |j, d, w, dwr| {
+                    if kind[j] == Kind::Fluid {
+                        sum = sum + fluid[j] * (w / v2[j]);
+                        weight += w;
+                        towards += d * dwr;
+                    }
+                });
+                let len = towards.length();
+                if weight > 0.0 && len > 0.0 {
+                    wall_adhesion::mirror(sum * (1.0 / weight), towards / len) * v2[i]
+                } else {
+                    V::MAT_ZERO
+                }
+            })
+            .collect();
+        st.stress_v2.par_iter_mut().zip(mirrored.par_iter()).for_each(|(s, e)| *s = *s + *e);
     }
 
     /// [`Simulation::colour_gradient`] as a symmetric pass: each pair's terms for the (at most

@@ -347,6 +347,11 @@ fn unavailable(m: Measure, scene: &Scene) -> Option<String> {
         {
             Some("the drop is measured in scenes with a `surface_tension`".into())
         }
+        Measure::ContactAngleError | Measure::CapHeightError | Measure::CapBaseError
+            if !scene.walls.iter().any(|w| !w.contact_angles.is_empty()) =>
+        {
+            Some("a sessile drop is measured on a wall with a `contact_angle`".into())
+        }
         Measure::KineticEnergyRatio if !reference(|k| matches!(k, ReferenceKind::Exact { .. })) => {
             Some("the kinetic energy is compared with a `reference exact` velocity field".into())
         }

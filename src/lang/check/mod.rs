@@ -10,6 +10,7 @@ mod output;
 mod phases;
 mod rules;
 mod run;
+mod wetting;
 
 use crate::field::{ScalarField, Uses, Var, VectorField};
 use crate::geometry::{Aabb, Shape};
@@ -625,6 +626,8 @@ impl Cx {
                 surface_tension.push(SurfaceTension { a: ia, b: ib, alpha, origin: st.span });
             }
         }
+
+        self.contact_angles(sts, &phase_names, &surface_tension, &mut walls);
 
         let body_force = forces
             .first()

@@ -16,6 +16,7 @@ pub mod surface_tension_csf;
 pub mod thermal_noise;
 pub mod viscous;
 pub mod wall_adami2012;
+pub mod wall_adhesion;
 
 use crate::math::Vector;
 
