@@ -2,7 +2,8 @@
 //!
 //! For particle `i` of phase `k` and another phase `l`:
 //! `∇C_i^{kl} = σ_i Σ_{j in l} (1/σ_j²) W'_ij e_ij`, pointing from `k` into `l`, of magnitude about
-//! one over the interface width. Walls take no part (neutral wetting).
+//! one over the interface width. Walls take no part (neutral wetting); a wall with contact angles
+//! mirrors the resulting stress instead (`wall_adhesion`).
 //!
 //! On a free surface there are no particles of the other side to sum over. The gradient towards
 //! empty space is taken from the deficit of the fluid's own colour field instead:
