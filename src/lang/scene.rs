@@ -105,9 +105,7 @@ impl Wall {
     /// contact line); a phase without an angle has none. `Err(k)`: angle `k` contradicts the
     /// others (three phases whose angles do not close).
     pub fn adhesion(&self, phases: usize, tensions: &[SurfaceTension]) -> Result<Vec<f64>, usize> {
-        let alpha = |a: PhaseId, b: PhaseId| {
-            tensions.iter().find(|s| (s.a, s.b) == (a, Some(b)) || (s.a, s.b) == (b, Some(a))).map_or(0.0, |s| s.alpha)
-        };
+        let alpha = |a: PhaseId, b: PhaseId| tensions.iter().find(|s| s.joins(a, Some(b))).map_or(0.0, |s| s.alpha);
         let mut gamma: Vec<Option<f64>> = vec![None; phases];
         let mut group = vec![usize::MAX; phases];
         // Propagate from each unvisited phase of an angle until nothing changes: few phases, few
@@ -229,6 +227,13 @@ pub struct SurfaceTension {
     pub alpha: f64,
     /// The statement.
     pub origin: Span,
+}
+
+impl SurfaceTension {
+    /// True where it is the pair `a`, `b` (in either order; `b = None` is empty space).
+    pub fn joins(&self, a: PhaseId, b: Option<PhaseId>) -> bool {
+        (self.a, self.b) == (a, b) || (Some(self.a) == b && self.b == Some(a))
+    }
 }
 
 /// Thermal fluctuations.

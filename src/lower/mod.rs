@@ -82,7 +82,7 @@ pub struct WallInfo {
     /// Its particles on rings along its circle rather than on the lattice.
     pub body_fitted: bool,
     /// Its tension with each phase, N/m, from its contact angles (`Wall::adhesion`); empty where
-    /// it has no angle or surface tension is not scheduled (neutral wetting: it takes no part).
+    /// it has no angle or wetting is not scheduled (neutral wetting: it takes no part).
     pub adhesion: Vec<f64>,
     /// The `wall` statement.
     pub origin: crate::lang::source::Span,
@@ -502,7 +502,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
             body_fitted: w.body_fitted,
             // A wall with angles mirrors the interface stress even where they are all 90 degrees.
             adhesion: match w.adhesion(scene.phases.len(), &scene.surface_tension) {
-                Ok(g) if st_scheduled && !w.contact_angles.is_empty() => g,
+                Ok(g) if schedule.wetting() && !w.contact_angles.is_empty() => g,
                 _ => Vec::new(),
             },
             origin: w.origin,

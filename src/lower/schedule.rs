@@ -434,6 +434,11 @@ impl Schedule {
         })
     }
 
+    /// True where walls with contact angles act on the interfaces (`wall_adhesion`).
+    pub fn wetting(&self) -> bool {
+        self.stages.iter().any(|s| matches!(s, Stage::ColourGradient { wetting: true }))
+    }
+
     /// True if an interface or free-surface tension is scheduled.
     pub fn has_surface_tension(&self) -> bool {
         self.has_term(ForceTerm::SurfaceTension) || self.has_term(ForceTerm::FreeSurfaceTension)

@@ -60,16 +60,6 @@ impl Cx {
             _ => None,
         });
         let b = self.block(what, settings, keys);
-        if !what.starts_with("wall ") {
-            for item in items {
-                if let WallItem::ContactAngle { span, .. } = item {
-                    self.err(
-                        Diagnostic::error(Code::ContactAngle, *span, format!("`{what}` has a contact angle"), "not a wall")
-                            .with_help("a contact angle belongs to the wall the interface meets: `wall chip { ...   contact_angle water oil 60 deg }`"),
-                    );
-                }
-            }
-        }
         if shapes.len() > 1 {
             self.err(
                 Diagnostic::error(

@@ -592,9 +592,7 @@ impl Cx {
                     );
                     continue;
                 }
-                if let Some(prev) =
-                    surface_tension.iter().find(|s| (s.a, s.b) == (ia, ib) || (Some(s.a) == ib && s.b == Some(ia)))
-                {
+                if let Some(prev) = surface_tension.iter().find(|s| s.joins(ia, ib)) {
                     let prev = prev.origin;
                     self.err(
                         Diagnostic::error(

@@ -23,6 +23,15 @@ impl Cx {
         } else {
             &["phase", "velocity", "mean_speed", "flow_rate", "pressure", "ramp"]
         };
+        // Openings share a wall's entries in the grammar; an angle belongs to the wall it meets.
+        for item in items {
+            if let WallItem::ContactAngle { span, .. } = item {
+                self.err(
+                    Diagnostic::error(Code::ContactAngle, *span, format!("`{what}` has a contact angle"), "not a wall")
+                        .with_help("a contact angle belongs to the wall the interface meets: `wall chip { ...   contact_angle water oil 60 deg }`"),
+                );
+            }
+        }
         let (shape, shape_span, b) = self.region(&what, items, span, keys)?;
         let sp = space?;
         // The face: a half-space beyond a face of the box, on an axis that is not periodic.

@@ -66,7 +66,7 @@ impl Cx {
                     "a contact angle against empty space",
                     "a free surface meeting a wall",
                 )
-                .with_help("contact angles act between two phases that both fill the scene, e.g. `contact_angle water oil 60 deg`; a free surface meets a wall at 90 degrees"),
+                .with_help("contact angles act between two phases that both fill the scene, e.g. `contact_angle water oil 60 deg`; sdpd has no wetting model for a free surface, whose walls take no part"),
             );
             return None;
         }
@@ -96,8 +96,7 @@ impl Cx {
             );
             return None;
         }
-        let alpha = tensions.iter().find(|s| (s.a, s.b) == (ia, Some(ib)) || (s.a, s.b) == (ib, Some(ia)));
-        if !alpha.is_some_and(|s| s.alpha > 0.0) {
+        if !tensions.iter().any(|s| s.joins(ia, Some(ib)) && s.alpha > 0.0) {
             self.err(
                 Diagnostic::error(
                     Code::ContactAngle,
