@@ -1,7 +1,8 @@
 //! Runs that survive interruption: `sdpd run` killed with SIGKILL mid-way and continued with
 //! `--resume` gives outputs bit-identical to an uninterrupted run (`sdpd compare`, zero
 //! tolerance), for a Verlet channel with snapshots and for a noisy walled channel under the
-//! splitting integrator (the noise counter and the implicit step); a resume of another scene, or
+//! splitting integrator (the noise counter and the implicit step), for a sessile drop (surface
+//! tension, a wetting wall, the drop's cap); a resume of another scene, or
 //! without a checkpoint, is refused.
 
 use std::path::{Path, PathBuf};
@@ -30,8 +31,9 @@ fn simulated_time(dir: &Path) -> f64 {
         .unwrap_or(0.0)
 }
 
-/// Runs `args` to completion in `a`; in `b`, starts the same run, kills it with SIGKILL once its
-/// report has passed `kill_at` and before it ends, resumes it, and compares the two folders.
+/// Runs `args` to completion in `a`; in `b`, starts the same run (with its progress lines), kills
+/// it with SIGKILL once its report has passed `kill_at` and before it ends, resumes it (quiet),
+/// and compares the two folders.
 fn kill_and_resume(name: &str, args: &[&str], kill_at: f64, compare: &[&str]) {
     let (a, b) = (scratch(&format!("{name}-a")), scratch(&format!("{name}-b")));
     let with = |dir: &Path| {
@@ -43,8 +45,10 @@ fn kill_and_resume(name: &str, args: &[&str], kill_at: f64, compare: &[&str]) {
     let (code, out) = sdpd(&args_a.iter().map(String::as_str).collect::<Vec<_>>());
     assert_eq!(code, 0, "{out}");
     let args_b = with(&b);
+    // The killed run shows its progress and the resumed one does not: a checkpoint must not
+    // depend on it (one taken with progress was refused by a quiet resume).
     let mut child = Command::new(env!("CARGO_BIN_EXE_sdpd"))
-        .args(&args_b)
+        .args(args_b.iter().filter(|a| *a != "--quiet"))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -108,6 +112,18 @@ fn a_killed_noisy_splitting_run_resumes_bit_identically() {
         "noise",
         &["run", "scenarios/stress/strong_noise.sdpd", "--set", "integrator=splitting", "--until", "1.5e-3"],
         0.6e-3,
+        &["report.json"],
+    );
+}
+
+/// Surface tension with a wetting wall: the drop's shape and its sessile cap are carried in the
+/// checkpoint (an optional field skipped when absent made it unreadable).
+#[test]
+fn a_killed_sessile_drop_run_resumes_bit_identically() {
+    kill_and_resume(
+        "sessile",
+        &["run", "scenarios/sessile_drop.sdpd", "--set", "spacing=40 um", "--until", "4e-3"],
+        1e-3,
         &["report.json"],
     );
 }

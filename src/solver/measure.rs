@@ -162,7 +162,8 @@ pub struct DropShape {
     /// the drop holds together.
     pub components: usize,
     /// Where the drop sits on a wall with a contact angle for its pair: its cap.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    // Written even when absent: the checkpoint's format has no optional fields.
+    #[serde(default)]
     pub sessile: Option<Sessile>,
 }
 

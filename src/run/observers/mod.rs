@@ -90,9 +90,7 @@ pub(crate) fn build<V: Vector>(
     if let Some(e) = &l.expect {
         list.push(Box::new(expectations::Expectations::new(e.bounds(opts.quick))));
     }
-    if opts.progress {
-        list.push(Box::new(progress::Progress::new(until)));
-    }
+    list.push(Box::new(progress::Progress::new(until, !opts.progress)));
     list.push(Box::new(error_plot::ErrorPlot { laplace: laplace.is_some() }));
     Ok(list)
 }

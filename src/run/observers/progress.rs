@@ -13,12 +13,14 @@ use std::io::IsTerminal;
 pub(crate) struct Progress {
     bar: Option<indicatif::ProgressBar>,
     until: f64,
+    quiet: bool,
 }
 
 impl Progress {
-    /// Progress towards `until` (s).
-    pub(crate) fn new(until: f64) -> Self {
-        let bar = std::io::stderr().is_terminal().then(|| {
+    /// Progress towards `until` (s); a quiet one prints nothing but keeps its place among the
+    /// run's observers, so that a checkpoint resumes with or without `--quiet`.
+    pub(crate) fn new(until: f64, quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let b = indicatif::ProgressBar::new(1000);
             b.set_style(
                 indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% t={msg} eta {eta}")
@@ -26,7 +28,7 @@ impl Progress {
             );
             b
         });
-        Progress { bar, until }
+        Progress { bar, until, quiet }
     }
 
     fn update(&self, t: f64, steps: u64, rate: f64, err: Option<&str>, at_output: bool) {
@@ -37,7 +39,7 @@ impl Progress {
                 b.set_position((1000.0 * t / self.until).clamp(0.0, 1000.0) as u64);
                 b.set_message(msg);
             }
-            None if at_output => eprintln!("{:5.1}%  {msg}", 100.0 * t / self.until),
+            None if at_output && !self.quiet => eprintln!("{:5.1}%  {msg}", 100.0 * t / self.until),
             None => {}
         }
     }
