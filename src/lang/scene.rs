@@ -654,8 +654,7 @@ impl Scene {
     pub fn inlet_speed_of(&self, o: &Opening) -> f64 {
         match &o.velocity {
             Some(InletVelocity::Profile { parabolic, rate }) => {
-                let across: f64 =
-                    (0..self.dim()).filter(|&a| a != o.axis).map(|a| self.space.max[a] - self.space.min[a]).product();
+                let across = self.open_section(o);
                 let depth = if self.dim() == 2 { self.particles.thickness } else { 1.0 };
                 rate.mean_speed(across, depth) * if *parabolic { 1.5f64.powi(self.dim() as i32 - 1) } else { 1.0 }
             }
@@ -666,6 +665,42 @@ impl Scene {
                 f.peak(lo, hi, self.run.until)
             }
             None => 0.0,
+        }
+    }
+
+    /// The area (2D: width) of an opening's face not covered by walls, sampled on a grid of a
+    /// quarter spacing just inside the face: the walls bound the section a flow rate is spread
+    /// over (the box's whole extent took the T-junction's inlets for three and ten times wider
+    /// than their channels, and their speeds for as much slower).
+    pub fn open_section(&self, o: &Opening) -> f64 {
+        let dim = self.dim();
+        let step = if dim == 2 { 0.25 } else { 0.5 } * self.particles.spacing;
+        let across: Vec<usize> = (0..dim).filter(|&a| a != o.axis).collect();
+        let counts: Vec<usize> = across
+            .iter()
+            .map(|&a| (((self.space.max[a] - self.space.min[a]) / step).ceil() as usize).clamp(1, 1 << 16))
+            .collect();
+        let cell: Vec<f64> =
+            across.iter().zip(&counts).map(|(&a, &n)| (self.space.max[a] - self.space.min[a]) / n as f64).collect();
+        let mut open = 0usize;
+        let total: usize = counts.iter().product();
+        for k in 0..total {
+            let mut p = DVec3::ZERO;
+            p[o.axis] = o.plane + o.inward * 0.25 * step;
+            let mut rest = k;
+            for (j, &a) in across.iter().enumerate() {
+                p[a] = self.space.min[a] + (rest % counts[j]) as f64 * cell[j] + 0.5 * cell[j];
+                rest /= counts[j];
+            }
+            if !self.walls.iter().any(|w| w.shape.contains(p, dim)) {
+                open += 1;
+            }
+        }
+        let area: f64 = cell.iter().product::<f64>() * open as f64;
+        if area > 0.0 {
+            area
+        } else {
+            across.iter().map(|&a| self.space.max[a] - self.space.min[a]).product()
         }
     }
 
@@ -751,7 +786,7 @@ impl Scene {
         } else if self.thermal.is_some() {
             (false, "not with thermal noise".to_string())
         } else if self.surface_tension.iter().any(|s| s.alpha > 0.0) {
-            (false, "not measured with surface tension".to_string())
+            (false, "not with surface tension (the T-junction under edac stopped within 0.3 ms)".to_string())
         } else {
             (true, format!("{need} ({rule})"))
         }
