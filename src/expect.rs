@@ -188,6 +188,9 @@ fn at_end(m: Measure, r: &Report) -> Option<f64> {
         Measure::TKinRatio => thermal.map(|t| t.t_kin_ratio),
         Measure::ExcessKurtosis => thermal.map(|t| t.excess_kurtosis.iter().map(|k| k.abs()).fold(0.0, f64::max)),
         Measure::DensityVarianceRatio => thermal.map(|t| t.density_variance_ratio),
+        Measure::DropletsLeft => Some(r.droplets.as_ref().map_or(0, |d| d.left) as f64),
+        // No droplet reached the outlet: nothing measured, which fails the bound.
+        Measure::DropletVolumeChange => Some(r.droplets.as_ref().and_then(|d| d.max_volume_change).unwrap_or(f64::NAN)),
         Measure::Steps => Some(r.steps as f64),
         Measure::SimulatedTime => Some(r.simulated_time),
         _ => series(m, &r.errors, &r.interface, &r.profile_integrals, &r.kinetic_energy_ratio).last().map(|p| p.1),

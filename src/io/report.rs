@@ -167,6 +167,9 @@ pub struct Report {
     /// The mass through each inlet and outlet at every output.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub open_boundaries: Vec<OpenFlux>,
+    /// The dispersed phase's droplets, in open scenes with two phases under surface tension.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub droplets: Option<crate::solver::droplets::DropletSummary>,
     /// The energy budget at every output time, with `plot energy`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub energy: Vec<crate::solver::energy::EnergyPoint>,

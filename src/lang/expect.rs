@@ -47,6 +47,11 @@ pub enum Measure {
     CapHeightError,
     /// The same of its base radius.
     CapBaseError,
+    /// Droplets of the dispersed phase that reached an outlet (a droplet generator).
+    DropletsLeft,
+    /// The largest `|V/V_pinch-off - 1|` of those droplets, from pinch-off to their last whole
+    /// output before the outlet.
+    DropletVolumeChange,
     /// The largest relative difference between the profiles' integrals (section fluxes) at an
     /// output time.
     FluxMismatch,
@@ -66,7 +71,7 @@ pub enum Measure {
 
 impl Measure {
     /// Every measure with its name as written.
-    const TABLE: [(Measure, &'static str); 24] = [
+    const TABLE: [(Measure, &'static str); 26] = [
         (Measure::Error, "error"),
         (Measure::MaxError, "max_error"),
         (Measure::MassChange, "mass_change"),
@@ -85,6 +90,8 @@ impl Measure {
         (Measure::ContactAngleError, "contact_angle_error"),
         (Measure::CapHeightError, "cap_height_error"),
         (Measure::CapBaseError, "cap_base_error"),
+        (Measure::DropletsLeft, "droplets_left"),
+        (Measure::DropletVolumeChange, "droplet_volume_change"),
         (Measure::FluxMismatch, "flux_mismatch"),
         (Measure::MeanFluxMismatch, "mean_flux_mismatch"),
         (Measure::MeanMaxError, "mean_max_error"),
@@ -147,7 +154,7 @@ impl Measure {
 
     /// Counted, not measured: the bound is a whole number.
     pub fn is_count(self) -> bool {
-        matches!(self, Measure::Drops | Measure::Steps)
+        matches!(self, Measure::Drops | Measure::DropletsLeft | Measure::Steps)
     }
 }
 

@@ -254,7 +254,9 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                         format!("{}/{} alpha {} N/m", l.phases[*a].name, b, e(*al))
                     })
                     .collect();
-                let mut line = format!("fluid <- other phases: {}", pairs.join(", "));
+                // Buffers take part as fluid of their phase, so that an interface crosses a face.
+                let who = if l.openings.is_empty() { "fluid" } else { "fluid, buffers" };
+                let mut line = format!("{who} <- other phases: {}", pairs.join(", "));
                 if *wetting {
                     // Each wall's tensions with the phases it has angles for (Young's law).
                     let walls: Vec<String> = l
@@ -268,7 +270,8 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
                         })
                         .collect();
                     line.push_str(&format!(
-                        "; wetting: fluid <- walls (tensions along them, Young), walls <- fluid (its stress mirrored) {}",
+                        "; wetting: {who} <- walls (tensions along them, Young), walls <- {who} ({} stress mirrored) {}",
+                        if l.openings.is_empty() { "its" } else { "their" },
                         walls.join(", ")
                     ));
                 }

@@ -32,6 +32,8 @@ pub(crate) struct Record {
     /// The walls' loads at every output.
     pub(crate) wall_loads: Vec<crate::io::report::WallLoad>,
     pub(crate) open_boundaries: Vec<crate::io::report::OpenFlux>,
+    /// The droplets so far, in scenes that count them.
+    pub(crate) droplets: Option<crate::solver::droplets::DropletSummary>,
     pub(crate) outputs: Vec<String>,
     pub(crate) dt_first: Option<f64>,
     pub(crate) dt_min: f64,
@@ -64,6 +66,7 @@ impl Record {
             energy_ratio: Vec::new(),
             wall_loads: Vec::new(),
             open_boundaries: Vec::new(),
+            droplets: None,
             outputs: Vec::new(),
             dt_first: None,
             dt_min: f64::INFINITY,
@@ -137,6 +140,7 @@ impl Record {
             kinetic_energy_ratio: self.energy_ratio.clone(),
             wall_loads: self.wall_loads.clone(),
             open_boundaries: self.open_boundaries.clone(),
+            droplets: self.droplets.clone(),
             energy: self.energy.clone(),
             thermal: self.thermal.clone(),
             implicit: sim.implicit_stats(),

@@ -8,6 +8,7 @@
 //! row; no atomics), so a run is bit-identical for any thread count.
 
 mod dissipation;
+pub mod droplets;
 pub mod energy;
 pub mod fluctuations;
 pub mod forces;
@@ -283,6 +284,9 @@ pub struct Simulation<V: Vector> {
     fixed_volume: bool,
     /// The open boundaries.
     openings: Vec<crate::lower::open::OpeningInfo>,
+    /// The phase with the most fluid at the start: the one an outlet's pressure is prescribed
+    /// for, where droplets of another pass through it.
+    continuous_phase: u16,
     /// Mass through each opening so far.
     flux: Vec<open::Flux>,
     /// The id the next particle an inlet creates takes.
@@ -290,6 +294,8 @@ pub struct Simulation<V: Vector> {
     /// Each non-reflecting outlet's running mean of its outflow speed (`None` before the first
     /// evaluation).
     outflow_mean: Vec<Option<f64>>,
+    /// Each pressure opening's buffer gradient, relaxed over the same time as `outflow_mean`.
+    section_gradient: Vec<Option<f64>>,
 }
 
 /// The space's box as arrays.
@@ -442,6 +448,14 @@ impl<V: Vector> Simulation<V> {
         let fluid = |i: &usize| p.kind[*i] == Kind::Fluid;
         let momentum0 = (0..n).filter(fluid).fold(V::ZERO, |acc, i| acc + p.vel[i] * p.mass[i]);
         let vmax = (0..n).filter(fluid).map(|i| p.vel[i].length()).fold(0.0, f64::max);
+        let continuous_phase = {
+            let mut count = vec![0usize; l.phases.len()];
+            for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
+                count[p.group[i] as usize] += 1;
+            }
+            // The first of equal counts, so that the choice does not depend on an ordering.
+            (0..count.len()).max_by_key(|&k| (count[k], std::cmp::Reverse(k))).unwrap_or(0) as u16
+        };
         let mut sim = Simulation {
             state,
             time: 0.0,
@@ -480,8 +494,10 @@ impl<V: Vector> Simulation<V> {
             transport,
             fixed_volume: l.walls.iter().all(|w| w.velocity.is_zero()) && l.openings.is_empty(),
             openings: l.openings.clone(),
+            continuous_phase,
             flux: vec![open::Flux::default(); l.openings.len()],
             outflow_mean: vec![None; l.openings.len()],
+            section_gradient: vec![None; l.openings.len()],
             next_id: p.id.iter().map(|&i| i + 1).max().unwrap_or(0),
             wall_frame,
             dissipation: dissipation::Dissipation::new(noise, step.map(|d| d.method)),

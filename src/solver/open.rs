@@ -47,6 +47,22 @@ impl<V: Vector> super::State<V> {
     }
 }
 
+/// A buffer particle of the first row (within a spacing of its face) and its fluid neighbours'
+/// Shepard averages.
+struct First<V> {
+    i: usize,
+    /// The fluid's kernel weight.
+    w: f64,
+    /// That of the fluid of the particle's own phase.
+    ws: f64,
+    /// That fluid's mean pressure, Pa.
+    p: f64,
+    /// Its mean distance inside the face (at least a quarter spacing), m.
+    x: f64,
+    /// The fluid's and walls' mean velocity.
+    v: V,
+}
+
 impl<V: Vector> Simulation<V> {
     /// The buffer transfers (the schedule's `open_boundaries`).
     pub(super) fn open_boundaries(&mut self) {
@@ -140,25 +156,31 @@ impl<V: Vector> Simulation<V> {
         let st = &self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let (kind, group, pos) = (&st.particles.kind, &st.particles.group, &st.particles.pos);
+        let phase = &st.particles.eos_phase;
         let openings = &self.openings;
         let buffer: Vec<usize> = (0..st.len()).filter(|&i| kind[i] == Kind::Open).collect();
-        // The first row's Shepard averages: (weight, pressure, mean distance inside, velocity). Where the
-        // pressure is prescribed, the buffer continues the fluid's pressure linearly through the
-        // prescribed value at the face, `p = p_set - g d` at depth `d`, with the gradient `g =
-        // (p̄ - p_set) / x̄` from the fluid's mean pressure `p̄` at its mean distance `x̄` inside: a
-        // constant buffer pressure flattens the gradient the fluid next to the face sees, and the
-        // pressure-driven channel 10 widths long ran 2% slow.
-        let first: Vec<(usize, f64, f64, f64, V)> = buffer
+        // The first row's Shepard averages ([`First`]). Where the pressure is prescribed, the
+        // buffer continues the fluid's pressure linearly through the prescribed value at the face,
+        // `p = p_set - g d` at depth `d`, with the gradient `g = (p̄ - p_set) / x̄` from the
+        // fluid's mean pressure `p̄` at its mean distance `x̄` inside: a constant buffer pressure
+        // flattens the gradient the fluid next to the face sees, and the pressure-driven channel
+        // 10 widths long ran 2% slow.
+        let first: Vec<First<V>> = buffer
             .par_iter()
             .filter(|&&i| -openings[group[i] as usize].inside(pos[i].to_dvec3()) < dx)
             .map(|&i| {
                 let o = &openings[group[i] as usize];
-                let (mut w, mut wp, mut wx, mut wv, mut wv_all) = (0.0, 0.0, 0.0, V::ZERO, 0.0);
+                let (mut w, mut ws, mut wp, mut wx, mut wv, mut wv_all) = (0.0, 0.0, 0.0, 0.0, V::ZERO, 0.0);
                 pairs.each(i, |j, _, wij, _| match kind[j] {
                     Kind::Fluid => {
                         w += wij;
-                        wp += wij * st.p[j];
-                        wx += wij * o.inside(pos[j].to_dvec3());
+                        // The pressure from the particle's own phase: across an interface the
+                        // other's differs by the Laplace jump.
+                        if phase[j] == phase[i] {
+                            ws += wij;
+                            wp += wij * st.p[j];
+                            wx += wij * o.inside(pos[j].to_dvec3());
+                        }
                         wv += st.vdis[j] * wij;
                         wv_all += wij;
                     }
@@ -169,9 +191,10 @@ impl<V: Vector> Simulation<V> {
                     Kind::Open => {}
                 });
                 if w <= 0.0 {
-                    return (i, 0.0, 0.0, 0.0, st.vdis[i]);
+                    return First { i, w, ws, p: 0.0, x: 0.0, v: st.vdis[i] };
                 }
-                (i, w, wp / w, (wx / w).max(0.25 * dx), wv / wv_all)
+                let (p, x) = if ws > 0.0 { (wp / ws, (wx / ws).max(0.25 * dx)) } else { (0.0, 0.0) };
+                First { i, w, ws, p, x, v: wv / wv_all }
             })
             .collect();
         // A non-reflecting outlet adds the outgoing plane wave's pressure to the prescribed one,
@@ -181,10 +204,10 @@ impl<V: Vector> Simulation<V> {
         let mut wave = vec![0.0; openings.len()];
         for (b, o) in openings.iter().enumerate().filter(|(_, o)| o.non_reflecting) {
             let (mut n, mut sum) = (0usize, 0.0);
-            for &(j, wj, _, _, vj) in &first {
-                if group[j] as usize == b && wj > 0.0 {
+            for f in &first {
+                if group[f.i] as usize == b && f.w > 0.0 {
                     n += 1;
-                    sum -= o.inward * vj.get(o.axis);
+                    sum -= o.inward * f.v.get(o.axis);
                 }
             }
             if n == 0 {
@@ -210,6 +233,45 @@ impl<V: Vector> Simulation<V> {
                 .as_ref()
                 .map(|f| ph.eos.background_pressure + f.at(pos[i].to_dvec3(), t) + wave[group[i] as usize])
         };
+        // Where the pressure is prescribed, the gradient through the face is the section's mean
+        // (in a fixed order): one crowded corner particle's pressure, carried locally, sent a
+        // steep fall through its part of the buffer and pulled the corner apart. The prescribed
+        // pressure is the continuous phase's: the mean counts only its particles away from any
+        // interface, because a droplet's Laplace excess read as a gradient and continued through
+        // the buffer's depth sent its pressure to -2.7 kPa as a droplet left the T-junction, and
+        // the outlet turned the flow back. With no such particle in the section (a droplet
+        // filling it) the gradient relaxes towards zero.
+        let mut section = vec![(0.0, 0usize); openings.len()];
+        for f in &first {
+            let b = group[f.i] as usize;
+            let counted = f.w > 0.0 && f.ws == f.w && phase[f.i] == self.continuous_phase;
+            if let (Some(p_set), true) = (prescribed(f.i, &openings[b]), counted) {
+                section[b].0 += (f.p - p_set) / f.x;
+                section[b].1 += 1;
+            }
+        }
+        // Relaxed over `τ = 2 w / c`: followed at once, the
+        // gradient answered the fluid's acoustic pressure next to the face with twice its fall
+        // through the buffer, and at c = 28 m/s the outlet's buffer ran away within 0.6 ms.
+        let section: Vec<Option<f64>> = section
+            .iter()
+            .enumerate()
+            .map(|(b, &(s, n))| {
+                let o = &openings[b];
+                // Two sound crossings of the opening (a tenth of the non-reflecting mean's time):
+                // at twenty the open channels settled late, 1.0-1.4% off at 1 s.
+                let tau = 0.1 * o.relaxation(self.phases[o.phase].eos.sound_speed, dim);
+                let rate = if tau > 0.0 { (self.dt / tau).min(1.0) } else { 1.0 };
+                let now = (n > 0).then(|| s / n as f64);
+                match (self.section_gradient[b], now) {
+                    (Some(g), Some(s)) => Some(g + (s - g) * rate),
+                    (None, now) => now,
+                    // No sample (a droplet fills the section): towards a uniform pressure.
+                    (Some(g), None) => Some(g * (1.0 - rate)),
+                }
+            })
+            .collect();
+        self.section_gradient.clone_from(&section);
         let kernel = self.kernel;
         let values: Vec<(usize, f64, V)> = buffer
             .par_iter()
@@ -221,26 +283,30 @@ impl<V: Vector> Simulation<V> {
                     d[o.axis] = 0.0;
                     d.length()
                 };
-                // The kernel average across of the first row's values, in its fixed order.
-                let (mut w, mut wq, mut wv) = (0.0, 0.0, V::ZERO);
-                for &(j, wj, pj, xj, vj) in &first {
-                    if group[j] != group[i] || wj <= 0.0 {
+                // The kernel average across of the first row's values, in its fixed order: the
+                // velocity from every first-row particle with fluid beside it, the pressure from
+                // those with fluid of this particle's phase.
+                let (mut w, mut wv, mut wp, mut wq) = (0.0, V::ZERO, 0.0, 0.0);
+                for f in &first {
+                    if group[f.i] != group[i] || f.w <= 0.0 {
                         continue;
                     }
-                    // The gradient through the face value where the pressure is prescribed.
-                    let qj = prescribed(j, o).map_or(pj, |p_set| (pj - p_set) / xj);
-                    let k = kernel.w(across(j));
+                    let k = kernel.w(across(f.i));
                     w += k;
-                    wq += k * qj;
-                    wv += vj * k;
+                    wv += f.v * k;
+                    if f.ws > 0.0 && phase[f.i] == phase[i] {
+                        wp += k;
+                        wq += k * f.p;
+                    }
                 }
-                let carried = (w > 0.0).then(|| (wq / w, wv / w));
-                let p = match (prescribed(i, o), carried) {
-                    (Some(p_set), Some((g, _))) => p_set + g * o.inside(at),
-                    (Some(p_set), None) => p_set,
-                    (None, Some((p, _))) => p,
-                    (None, None) => st.p[i],
+                let p = match prescribed(i, o) {
+                    Some(p_set) => {
+                        p_set + if w > 0.0 { section[group[i] as usize].unwrap_or(0.0) * o.inside(at) } else { 0.0 }
+                    }
+                    None if wp > 0.0 => wq / wp,
+                    None => st.p[i],
                 };
+                let carried = (w > 0.0).then(|| ((), wv / w));
                 let v_x = carried.map_or(st.particles.vel[i], |c| c.1);
                 let v = o.velocity_at(at, t, dim).map_or(v_x, V::from_dvec3);
                 (i, p, v)

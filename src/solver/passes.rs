@@ -611,7 +611,7 @@ impl<V: Vector> Simulation<V> {
         let tension: Vec<V::Mat> = (0..st.len())
             .into_par_iter()
             .map(|i| {
-                if kind[i] != Kind::Fluid {
+                if kind[i] == Kind::Wall {
                     return V::MAT_ZERO;
                 }
                 let k = phase[i] as usize;
@@ -639,7 +639,7 @@ impl<V: Vector> Simulation<V> {
                 // towards them): no shape needed, and it follows a moving wall.
                 let (mut sum, mut weight, mut towards) = (V::MAT_ZERO, 0.0, V::ZERO);
                 pairs.each(i, |j, d, w, dwr| {
-                    if kind[j] == Kind::Fluid {
+                    if kind[j] != Kind::Wall {
                         sum = sum + fluid[j] * (w / v2[j]);
                         weight += w;
                         towards += d * dwr;
@@ -678,7 +678,7 @@ impl<V: Vector> Simulation<V> {
         ) -> Sides<V, K> {
             let (partners, kind, group, sigma) = x;
             let mut out = Sides([V::ZERO; K]);
-            if kind[a] == Kind::Fluid {
+            if kind[a] != Kind::Wall {
                 for (slot, &(side, _)) in out.0.iter_mut().zip(&partners[group[a] as usize]) {
                     *slot = side_term(side, kind, group, sigma, b, d, dwr);
                 }
@@ -691,7 +691,7 @@ impl<V: Vector> Simulation<V> {
         let out: Vec<(V::Mat, V, V)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                if kind[i] != Kind::Fluid {
+                if kind[i] == Kind::Wall {
                     return (V::MAT_ZERO, V::ZERO, V::ZERO);
                 }
                 colour_finish(&partners[group[i] as usize], &sums[i].0, sigma[i], v2[i], min_gradient)
@@ -710,7 +710,7 @@ impl<V: Vector> Simulation<V> {
         let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.v2);
         let n = st.len();
         let one = |i: usize| {
-            if kind[i] != Kind::Fluid {
+            if kind[i] == Kind::Wall {
                 return (V::MAT_ZERO, V::ZERO, V::ZERO);
             }
             let sides = &partners[group[i] as usize];

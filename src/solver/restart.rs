@@ -50,6 +50,7 @@ pub struct Restart {
     next_id: u32,
     flux: Vec<super::open::Flux>,
     outflow_mean: Vec<Option<f64>>,
+    section_gradient: Vec<Option<f64>>,
 }
 
 fn flat<V: Vector>(v: &[V]) -> Vec<f64> {
@@ -113,6 +114,7 @@ impl<V: Vector> Simulation<V> {
             next_id: self.next_id,
             flux: self.flux.clone(),
             outflow_mean: self.outflow_mean.clone(),
+            section_gradient: self.section_gradient.clone(),
         }
     }
 
@@ -207,6 +209,9 @@ impl<V: Vector> Simulation<V> {
         self.flux = r.flux.clone();
         if r.outflow_mean.len() == self.outflow_mean.len() {
             self.outflow_mean = r.outflow_mean.clone();
+        }
+        if r.section_gradient.len() == self.section_gradient.len() {
+            self.section_gradient = r.section_gradient.clone();
         }
         Ok(())
     }

@@ -352,6 +352,11 @@ fn unavailable(m: Measure, scene: &Scene) -> Option<String> {
         {
             Some("a sessile drop is measured on a wall with a `contact_angle`".into())
         }
+        Measure::DropletsLeft | Measure::DropletVolumeChange
+            if !scene.openings.iter().any(|o| o.outlet) || !scene.surface_tension.iter().any(|s| s.b.is_some()) =>
+        {
+            Some("droplets are counted in scenes with an `outlet` and a `surface_tension` between two phases".into())
+        }
         Measure::KineticEnergyRatio if !reference(|k| matches!(k, ReferenceKind::Exact { .. })) => {
             Some("the kinetic energy is compared with a `reference exact` velocity field".into())
         }

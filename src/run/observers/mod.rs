@@ -1,6 +1,7 @@
 //! The outputs of a run, one file each, and the order the run calls them in.
 
 mod drop_shape;
+mod droplets;
 mod energy;
 mod error_plot;
 mod expectations;
@@ -81,6 +82,9 @@ pub(crate) fn build<V: Vector>(
     if !l.surface_tension.is_empty() {
         list.push(Box::new(drop_shape::DropShape { laplace }));
     }
+    if let Some(d) = droplets(l, sim) {
+        list.push(Box::new(d));
+    }
     if !l.output.profiles.is_empty() {
         list.push(Box::new(profiles::Profiles::new(l, flow)));
     }
@@ -93,4 +97,23 @@ pub(crate) fn build<V: Vector>(
     list.push(Box::new(progress::Progress::new(until, !opts.progress)));
     list.push(Box::new(error_plot::ErrorPlot { laplace: laplace.is_some() }));
     Ok(list)
+}
+
+/// Droplets are counted in scenes with an outlet and a surface tension between two phases: of the
+/// pair's phase with fewer particles at the start (the dispersed one), along the first outlet's axis.
+fn droplets<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> Option<droplets::DropletCount> {
+    let axis = l.openings.iter().find(|o| o.outlet)?.axis;
+    let &(a, b, _) = l.surface_tension.iter().find(|(_, b, _)| b.is_some())?;
+    let b = b?;
+    let s = &sim.state.particles;
+    let count = |ph: usize| {
+        (0..s.len())
+            .filter(|&i| s.kind[i] != crate::lower::particles::Kind::Wall && s.eos_phase[i] as usize == ph)
+            .count()
+    };
+    let phase = if count(b) < count(a) { b } else { a };
+    Some(droplets::DropletCount {
+        droplets: crate::solver::droplets::Droplets::new(phase, axis),
+        phase: l.phases[phase].name.clone(),
+    })
 }
