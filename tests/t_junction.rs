@@ -62,3 +62,43 @@ fn a_junction_run_is_bit_identical_for_one_and_two_threads() {
     let l = junction();
     assert_eq!(common::fingerprint_after(&l, 8000, 1), common::fingerprint_after(&l, 8000, 2));
 }
+
+/// A droplet's front leaves the colour field as it crosses the outlet's face: the outlet's buffer
+/// reads as the phase of the first fluid row beside it. With the buffer read as its own water,
+/// the front's meniscus stood in the buffer, whose pressure (the water's) does not balance its
+/// tension: the outflow stopped under the droplet and every run failed at the outlet within
+/// 0.4 ms of a droplet that filled the section reaching it. Here oil fills the channel's last
+/// width up to the face, beside the outlet's buffer of water: the oil beside the face sees no
+/// interface, the oil beside the water upstream does.
+#[test]
+fn oil_filling_the_outlet_face_sees_no_interface_with_the_outlets_water() {
+    let mut l = junction();
+    let (len, w, h) = (1e-3, 100e-6, l.kernel.h);
+    let p = &mut l.particles;
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid && p.pos[i].x > len - w {
+            p.group[i] = 1;
+            p.eos_phase[i] = 1;
+        }
+    }
+    let mut sim = Simulation::new(&l).unwrap();
+    sim.step().unwrap_or_else(|d| panic!("{}", d.message));
+    let (p, colour) = (&sim.state.particles, &sim.state.colour);
+    let support = l.kernel.support();
+    let (mut at_face, mut upstream) = (0, 0);
+    for (i, c) in colour.iter().enumerate() {
+        let x = p.pos[i].x;
+        if p.kind[i] != Kind::Fluid || p.eos_phase[i] != 1 {
+            continue;
+        }
+        let g = c.length() * h;
+        if x > len - support {
+            at_face += 1;
+            assert!(g < 1e-9, "oil at x = {:.1} um beside the outlet sees an interface: |∇c| h = {g:.3}", x * 1e6);
+        } else if x < len - w + l.spacing && p.pos[i].y < w {
+            upstream += 1;
+            assert!(g > 0.1, "oil at x = {:.1} um beside the water sees no interface: |∇c| h = {g:.3}", x * 1e6);
+        }
+    }
+    assert!(at_face > 0 && upstream > 0, "{at_face} particles beside the face, {upstream} beside the water");
+}

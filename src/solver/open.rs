@@ -11,7 +11,9 @@ use crate::lower::open::OpeningInfo;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::physics::eos;
+use glam::DVec3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// Mass through one opening so far: in across the face into the box, and out.
 #[derive(Copy, Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -325,6 +327,72 @@ impl<V: Vector> Simulation<V> {
             st.particles.vel[i] = v;
             st.vdis[i] = v;
         }
+    }
+
+    /// Each particle's phase as the colour field reads it, where that is not its own (`None`:
+    /// its own everywhere): in an outlet's buffer, that of the first fluid row's particle nearest
+    /// across the face, the colour continued through the face with zero gradient as the buffer's
+    /// velocity is. A droplet's front then leaves the colour field as it crosses the face. With
+    /// the buffer's own phases the front's meniscus stayed in the buffer, whose prescribed
+    /// pressure does not balance its tension: under a droplet that filled the section the
+    /// T-junction's outflow stopped, and the run failed at the outlet's face within 0.4 ms
+    /// (docs/validation.md §14).
+    pub(super) fn outlet_colours(&self) -> Option<Vec<u16>> {
+        let p = &self.state.particles;
+        let outlets: Vec<usize> = (0..self.openings.len()).filter(|&b| self.openings[b].outlet).collect();
+        if outlets.is_empty() {
+            return None;
+        }
+        let dx = self.spacing;
+        let dim = V::DIM;
+        // The cell across the face (the axes other than the normal) of a point, a spacing wide.
+        let cell = |axis: usize, at: DVec3| {
+            let mut key = [0i64; 2];
+            for (k, a) in (0..dim).filter(|&a| a != axis).enumerate() {
+                key[k] = (at[a] / dx).floor() as i64;
+            }
+            key
+        };
+        let mut colour: Option<Vec<u16>> = None;
+        for b in outlets {
+            let o = &self.openings[b];
+            let buffer: Vec<usize> =
+                (0..p.len()).filter(|&i| p.kind[i] == Kind::Open && p.group[i] as usize == b).collect();
+            if buffer.is_empty() {
+                continue;
+            }
+            let mut row: HashMap<[i64; 2], Vec<usize>> = HashMap::new();
+            for j in 0..p.len() {
+                let at = p.pos[j].to_dvec3();
+                if p.kind[j] == Kind::Fluid && (0.0..dx).contains(&o.inside(at)) {
+                    row.entry(cell(o.axis, at)).or_default().push(j);
+                }
+            }
+            let colour = colour.get_or_insert_with(|| p.eos_phase.clone());
+            for i in buffer {
+                let at = p.pos[i].to_dvec3();
+                let [c0, c1] = cell(o.axis, at);
+                let reach = if dim == 3 { -1..=1 } else { 0..=0 };
+                let mut nearest: Option<(f64, u32, usize)> = None;
+                for d0 in -1..=1 {
+                    for d1 in reach.clone() {
+                        for &j in row.get(&[c0 + d0, c1 + d1]).into_iter().flatten() {
+                            let mut d = p.pos[j].to_dvec3() - at;
+                            d[o.axis] = 0.0;
+                            // Nearest, then the lower id: the same choice in any particle order.
+                            let key = (d.length_squared(), p.id[j], j);
+                            if nearest.is_none_or(|n| (key.0, key.1) < (n.0, n.1)) {
+                                nearest = Some(key);
+                            }
+                        }
+                    }
+                }
+                if let Some((_, _, j)) = nearest {
+                    colour[i] = p.eos_phase[j];
+                }
+            }
+        }
+        colour
     }
 
     /// Mass through each opening so far.

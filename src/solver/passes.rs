@@ -584,15 +584,16 @@ impl<V: Vector> Simulation<V> {
         self.ran("colour_gradient");
         // Each pair once, with every side of both particles; the gather where a phase has more
         // sides than the symmetric pass carries.
+        let colours = self.outlet_colours();
         match self.partners.iter().map(Vec::len).max().unwrap_or(0) {
-            0 | 1 => self.colour_gradient_symmetric::<1>(),
-            2 => self.colour_gradient_symmetric::<2>(),
-            3 | 4 => self.colour_gradient_symmetric::<4>(),
-            _ => self.colour_gradient_gather(),
+            0 | 1 => self.colour_gradient_symmetric::<1>(colours.as_deref()),
+            2 => self.colour_gradient_symmetric::<2>(colours.as_deref()),
+            3 | 4 => self.colour_gradient_symmetric::<4>(colours.as_deref()),
+            _ => self.colour_gradient_gather(colours.as_deref()),
         }
         if wetting {
             self.ran_term("wall_adhesion");
-            self.wall_adhesion();
+            self.wall_adhesion(colours.as_deref());
         }
     }
 
@@ -601,13 +602,13 @@ impl<V: Vector> Simulation<V> {
     /// fluid; then on that wall's particles the mirror image across the wall of the fluid's stress
     /// (its Shepard average, interface and wall tension together), so that the pair sums across
     /// the wall's surface carry no tangential part of either. Added to the interface stress `Π V²`.
-    fn wall_adhesion(&mut self) {
+    fn wall_adhesion(&mut self, colours: Option<&[u16]>) {
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let walls = &self.walls;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let (kind, group, phase, sigma, v2) =
-            (&st.particles.kind, &st.particles.group, &st.particles.eos_phase, &st.sigma, &st.v2);
+            (&st.particles.kind, &st.particles.group, colours.unwrap_or(&st.particles.eos_phase), &st.sigma, &st.v2);
         let tension: Vec<V::Mat> = (0..st.len())
             .into_par_iter()
             .map(|i| {
@@ -658,13 +659,14 @@ impl<V: Vector> Simulation<V> {
 
     /// [`Simulation::colour_gradient`] as a symmetric pass: each pair's terms for the (at most
     /// `K`) sides of both its particles, `±V_j² ...` summed per side.
-    fn colour_gradient_symmetric<const K: usize>(&mut self) {
+    fn colour_gradient_symmetric<const K: usize>(&mut self, colours: Option<&[u16]>) {
         let partners = &self.partners;
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        // A fluid particle's group is its phase, and a buffer particle's phase is its `eos_phase`.
-        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.v2);
+        // Each particle's phase as the colour field reads it ([`Simulation::outlet_colours`]).
+        let (kind, group, sigma, v2) =
+            (&st.particles.kind, colours.unwrap_or(&st.particles.eos_phase), &st.sigma, &st.v2);
         let n = st.len();
         // Particle `a`'s terms from `b` at `d = r_a - r_b`, one per side of `a`'s phase (a named
         // inline fn: a closure called twice a pair was not inlined into the sweep).
@@ -685,7 +687,7 @@ impl<V: Vector> Simulation<V> {
             }
             out
         }
-        let x = (partners, kind.as_slice(), group.as_slice(), sigma.as_slice());
+        let x = (partners, kind.as_slice(), group, sigma.as_slice());
         let mut sums = vec![Sides([V::ZERO; K]); n];
         pairs.symmetric(Shared::new(&mut sums), |i, j, d, _, dwr| (terms(x, i, j, d, dwr), terms(x, j, i, -d, dwr)));
         let out: Vec<(V::Mat, V, V)> = (0..n)
@@ -701,13 +703,14 @@ impl<V: Vector> Simulation<V> {
     }
 
     /// [`Simulation::colour_gradient`] as a gather over each particle's row, one side at a time.
-    fn colour_gradient_gather(&mut self) {
+    fn colour_gradient_gather(&mut self, colours: Option<&[u16]>) {
         let partners = &self.partners;
         let min_gradient = MIN_GRADIENT_H / self.kernel.h;
         let st = &mut self.state;
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
-        // A fluid particle's group is its phase, and a buffer particle's phase is its `eos_phase`.
-        let (kind, group, sigma, v2) = (&st.particles.kind, &st.particles.eos_phase, &st.sigma, &st.v2);
+        // Each particle's phase as the colour field reads it ([`Simulation::outlet_colours`]).
+        let (kind, group, sigma, v2) =
+            (&st.particles.kind, colours.unwrap_or(&st.particles.eos_phase), &st.sigma, &st.v2);
         let n = st.len();
         let one = |i: usize| {
             if kind[i] == Kind::Wall {
