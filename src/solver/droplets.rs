@@ -35,6 +35,10 @@ pub struct Droplet {
     // Written even when absent: the checkpoint's format has no optional fields.
     #[serde(default)]
     pub left_at: Option<f64>,
+    /// A satellite: at pinch-off under a tenth of the volume of the last droplet that was not one
+    /// (a fragment of the thread's neck). Satellites are listed but kept out of the count that
+    /// left, the period, the cycle's means and the volume change.
+    pub satellite: bool,
 }
 
 impl Droplet {
@@ -56,6 +60,9 @@ pub struct Droplets {
     /// At the previous output: each droplet particle's id and droplet number, sorted by id.
     last: Vec<(u32, usize)>,
 }
+
+/// A satellite's largest volume, as a fraction of the last droplet's ([`Droplet::satellite`]).
+const SATELLITE: f64 = 0.1;
 
 /// A connected region of the dispersed phase at one output.
 struct Region {
@@ -110,6 +117,12 @@ impl Droplets {
                 Some(d) => d,
                 None => {
                     let d = self.list.len();
+                    let satellite = self
+                        .list
+                        .iter()
+                        .rev()
+                        .find(|d| !d.satellite)
+                        .is_some_and(|p| r.volume < SATELLITE * p.volume_at_pinch_off);
                     self.list.push(Droplet {
                         number: d,
                         pinched_at: t,
@@ -119,6 +132,7 @@ impl Droplets {
                         volume: r.volume,
                         length: r.length,
                         left_at: None,
+                        satellite,
                     });
                     d
                 }
@@ -137,15 +151,21 @@ impl Droplets {
         self.last = now;
     }
 
-    /// The droplets that reached an outlet.
+    /// The droplets, satellites aside.
+    fn primary(&self) -> impl Iterator<Item = &Droplet> {
+        self.list.iter().filter(|d| !d.satellite)
+    }
+
+    /// The droplets that reached an outlet (satellites aside).
     pub fn left(&self) -> impl Iterator<Item = &Droplet> {
-        self.list.iter().filter(|d| d.left_at.is_some())
+        self.primary().filter(|d| d.left_at.is_some())
     }
 
     /// The mean time between successive pinch-offs and its standard deviation, s (from two
-    /// intervals on: the first droplet follows the start-up, not the cycle).
+    /// intervals on: the first droplet follows the start-up, not the cycle; satellites aside).
     pub fn period(&self) -> Option<(f64, f64)> {
-        let gaps: Vec<f64> = self.list.windows(2).skip(1).map(|w| w[1].pinched_at - w[0].pinched_at).collect();
+        let primary: Vec<&Droplet> = self.primary().collect();
+        let gaps: Vec<f64> = primary.windows(2).skip(1).map(|w| w[1].pinched_at - w[0].pinched_at).collect();
         if gaps.is_empty() {
             return None;
         }
@@ -162,10 +182,11 @@ impl Droplets {
             (!of.is_empty()).then(|| of.iter().map(|d| f(d)).sum::<f64>() / of.len() as f64)
         };
         // The lengths and volumes of the cycle: every droplet but the first (the start-up's).
-        let cycle: Vec<&Droplet> = self.list.iter().skip(1).collect();
+        let cycle: Vec<&Droplet> = self.primary().skip(1).collect();
         DropletSummary {
             phase: phase.to_string(),
-            pinched_off: self.list.len(),
+            pinched_off: self.primary().count(),
+            satellites: self.list.len() - self.primary().count(),
             left: left.len(),
             period: self.period().map(|p| p.0),
             period_spread: self.period().map(|p| p.1),
@@ -185,9 +206,11 @@ impl Droplets {
 pub struct DropletSummary {
     /// The dispersed phase.
     pub phase: String,
-    /// Droplets that pinched off.
+    /// Droplets that pinched off (satellites aside).
     pub pinched_off: usize,
-    /// Droplets that reached an outlet.
+    /// Satellites that pinched off ([`Droplet::satellite`]).
+    pub satellites: usize,
+    /// Droplets that reached an outlet (satellites aside).
     pub left: usize,
     /// Mean time between pinch-offs (from the second interval on), s.
     pub period: Option<f64>,
@@ -338,5 +361,35 @@ mod tests {
         assert_eq!(d.list.len(), 2);
         assert_eq!(d.list[0].volume, 20.0);
         assert_eq!((d.list[1].pinched_at, d.list[1].volume_at_pinch_off), (1.0, 10.0));
+    }
+
+    /// A fragment of the neck that pinches off with a droplet is a satellite: listed, but not
+    /// counted as a droplet, in the period or in the cycle's means.
+    #[test]
+    fn a_neck_fragment_is_a_satellite() {
+        let mut d = Droplets::new(1, 0);
+        d.advance(0.0, vec![region(0..100, true, false, 3.0)]);
+        d.advance(1.0, vec![region(40..100, true, false, 2.0), region(0..40, false, false, 1.8)]);
+        // At 2: the second droplet and a one-particle fragment between it and the thread.
+        d.advance(
+            2.0,
+            vec![
+                region(0..40, false, false, 1.8),
+                region(41..80, false, false, 1.8),
+                region(40..41, false, false, 0.1),
+            ],
+        );
+        d.advance(
+            3.0,
+            vec![region(81..100, true, false, 1.0), region(0..40, false, true, 1.8), region(41..80, false, false, 1.8)],
+        );
+        d.advance(4.0, vec![region(81..95, false, false, 1.5), region(41..80, false, true, 1.8)]);
+        assert_eq!(d.list.len(), 4);
+        assert!(d.list[2].satellite && !d.list[3].satellite);
+        let s = d.summary("oil");
+        assert_eq!((s.pinched_off, s.satellites, s.left), (3, 1, 2));
+        // Intervals 1 -> 2 -> 4 among the droplets: the start-up's skipped, one of 2.
+        assert_eq!(d.period(), Some((2.0, 0.0)));
+        assert_eq!(s.mean_volume, Some((39.0 + 14.0) / 2.0));
     }
 }
