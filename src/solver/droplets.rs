@@ -9,6 +9,7 @@
 //! persistent ids (the number most of its particles carried at the previous output), so a region
 //! that carried none is a droplet that pinched off since.
 
+use super::measure::Regions;
 use super::Simulation;
 use crate::lower::particles::Kind;
 use crate::math::Vector;
@@ -234,14 +235,7 @@ fn regions<V: Vector>(sim: &Simulation<V>, phase: usize, axis: usize) -> Vec<Reg
     let p = &s.particles;
     let n = s.len();
     let member = |i: usize| p.kind[i] != Kind::Wall && p.eos_phase[i] as usize == phase;
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
+    let mut regions = Regions::new(n);
     let link = 1.5 * sim.spacing;
     let openings = sim.openings();
     // Members next to an outlet's buffer: a droplet leaves from the output at which it reaches
@@ -258,10 +252,7 @@ fn regions<V: Vector>(sim: &Simulation<V>, phase: usize, axis: usize) -> Vec<Reg
                 *next_to_outlet = true;
             }
             if member(b) && near {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-                if ra != rb {
-                    parent[ra.max(rb)] = ra.min(rb);
-                }
+                regions.join(a, b);
             }
         }
     }
@@ -269,7 +260,7 @@ fn regions<V: Vector>(sim: &Simulation<V>, phase: usize, axis: usize) -> Vec<Reg
     let mut index: Vec<Option<usize>> = vec![None; n];
     let mut out: Vec<(Region, f64, f64)> = Vec::new();
     for i in (0..n).filter(|&i| member(i)) {
-        let root = find(&mut parent, i);
+        let root = regions.find(i);
         let k = *index[root].get_or_insert_with(|| {
             out.push((
                 Region { ids: Vec::new(), fed: false, leaving: false, volume: 0.0, length: 0.0 },

@@ -160,25 +160,23 @@ fn density_help<V: Vector>(sim: &Simulation<V>, phase: usize) -> String {
              (c² >= 10 α / (ρ0 h)), or lower the surface tension",
             100.0 * stress / bulk
         )
-    } else if arrangement_not_flow(sim, ph.eos.sound_speed) && alpha > 0.0 {
-        format!(
-            "the sound speed {:.3e} m/s is {:.1} × the fastest speed {:.3e} m/s, so the flow does not compress the fluid \
-             this far: the particle arrangement does (rows squeezed together at a stagnation point, a corner or an \
-             open face); `pressure edac` is not a remedy with surface tension (it stopped the T-junction within \
-             0.3 ms): look at what crowds the particles where the fault is; a finer spacing resolves a corner",
-            ph.eos.sound_speed,
-            ph.eos.sound_speed / sim.vmax.max(sim.vwall),
-            sim.vmax.max(sim.vwall)
-        )
     } else if arrangement_not_flow(sim, ph.eos.sound_speed) {
+        // With surface tension edac is no remedy: it stopped the T-junction.
+        let what = if alpha > 0.0 {
+            "(rows squeezed together at a stagnation point, a corner or an open face); `pressure edac` is not a \
+             remedy with surface tension (it stopped the T-junction within 0.3 ms): look at what crowds the \
+             particles where the fault is; a finer spacing resolves a corner"
+        } else {
+            "(rows the flow squeezes together at a stagnation point raise the summation density without \
+             compressing anything); `pressure edac` in `run` evolves the pressure from the velocity's divergence \
+             instead (see scenarios/taylor_green.sdpd)"
+        };
+        let fastest = sim.vmax.max(sim.vwall);
         format!(
-            "the sound speed {:.3e} m/s is {:.1} × the fastest speed {:.3e} m/s, so the flow does not compress the fluid \
-             this far: the particle arrangement does (rows the flow squeezes together at a stagnation point raise the \
-             summation density without compressing anything); `pressure edac` in `run` evolves the pressure from the \
-             velocity's divergence instead (see scenarios/taylor_green.sdpd)",
+            "the sound speed {:.3e} m/s is {:.1} × the fastest speed {fastest:.3e} m/s, so the flow does not compress \
+             the fluid this far: the particle arrangement does {what}",
             ph.eos.sound_speed,
-            ph.eos.sound_speed / sim.vmax.max(sim.vwall),
-            sim.vmax.max(sim.vwall)
+            ph.eos.sound_speed / fastest,
         )
     } else {
         format!(

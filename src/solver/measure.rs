@@ -437,30 +437,51 @@ fn fit_sphere<V: Vector>(pts: &[V]) -> Option<(V, f64)> {
     (r2 > 0.0).then(|| (centre, r2.sqrt()))
 }
 
+/// Disjoint sets over particle slots (union-find with path halving): the connected regions of a
+/// phase, for the drop count here and the droplet tracker.
+pub(super) struct Regions {
+    parent: Vec<usize>,
+}
+
+impl Regions {
+    /// Every slot of `n` its own region.
+    pub(super) fn new(n: usize) -> Self {
+        Regions { parent: (0..n).collect() }
+    }
+
+    /// The root of `i`'s region: its lowest slot.
+    pub(super) fn find(&mut self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            self.parent[i] = self.parent[self.parent[i]];
+            i = self.parent[i];
+        }
+        i
+    }
+
+    /// Joins the regions of `a` and `b` (the lower root stays root, so roots do not depend on
+    /// the order of joins).
+    pub(super) fn join(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+}
+
 /// The number of connected regions of a phase's particles, linking neighbours closer than `link`
 /// (union-find over the pair lists, which reach beyond `link`).
 fn connected_components<V: Vector>(sim: &Simulation<V>, phase: usize, link: f64) -> usize {
     let s = &sim.state;
     let n = s.len();
     let member = |i: usize| s.particles.kind[i] == Kind::Fluid && s.particles.group[i] as usize == phase;
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
+    let mut regions = Regions::new(n);
     let pos = &s.particles.pos;
     for (a, b) in (0..n).flat_map(|a| sim.list.row(a).iter().map(move |&b| (a, b as usize))).filter(|&(a, b)| a < b) {
         if member(a) && member(b) && sim.cells.delta(pos[a], pos[b]).length() < link {
-            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-            if ra != rb {
-                parent[ra.max(rb)] = ra.min(rb);
-            }
+            regions.join(a, b);
         }
     }
-    (0..n).filter(|&i| member(i) && find(&mut parent, i) == i).count()
+    (0..n).filter(|&i| member(i) && regions.find(i) == i).count()
 }
 
 /// Error of a noisy flow: `u.x - exact` and `exact` averaged per particle row (one bin per spacing

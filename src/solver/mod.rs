@@ -294,7 +294,7 @@ pub struct Simulation<V: Vector> {
     /// Each non-reflecting outlet's running mean of its outflow speed (`None` before the first
     /// evaluation).
     outflow_mean: Vec<Option<f64>>,
-    /// Each pressure opening's buffer gradient, relaxed over the same time as `outflow_mean`.
+    /// Each pressure opening's buffer gradient, relaxed over a tenth of `outflow_mean`'s time.
     section_gradient: Vec<Option<f64>>,
 }
 

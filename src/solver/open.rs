@@ -308,8 +308,7 @@ impl<V: Vector> Simulation<V> {
                     None if wp > 0.0 => wq / wp,
                     None => st.p[i],
                 };
-                let carried = (w > 0.0).then(|| ((), wv / w));
-                let v_x = carried.map_or(st.particles.vel[i], |c| c.1);
+                let v_x = if w > 0.0 { wv / w } else { st.particles.vel[i] };
                 let v = o.velocity_at(at, t, dim).map_or(v_x, V::from_dvec3);
                 (i, p, v)
             })
@@ -353,26 +352,32 @@ impl<V: Vector> Simulation<V> {
             }
             key
         };
+        let reach = if dim == 3 { -1..=1 } else { 0..=0 };
         let mut colour: Option<Vec<u16>> = None;
         for b in outlets {
             let o = &self.openings[b];
-            let buffer: Vec<usize> =
-                (0..p.len()).filter(|&i| p.kind[i] == Kind::Open && p.group[i] as usize == b).collect();
-            if buffer.is_empty() {
-                continue;
-            }
+            // One sweep: the outlet's buffer, and its first fluid row by cell across the face.
+            let mut buffer: Vec<usize> = Vec::new();
             let mut row: HashMap<[i64; 2], Vec<usize>> = HashMap::new();
             for j in 0..p.len() {
-                let at = p.pos[j].to_dvec3();
-                if p.kind[j] == Kind::Fluid && (0.0..dx).contains(&o.inside(at)) {
-                    row.entry(cell(o.axis, at)).or_default().push(j);
+                match p.kind[j] {
+                    Kind::Open if p.group[j] as usize == b => buffer.push(j),
+                    Kind::Fluid => {
+                        let at = p.pos[j].to_dvec3();
+                        if (0.0..dx).contains(&o.inside(at)) {
+                            row.entry(cell(o.axis, at)).or_default().push(j);
+                        }
+                    }
+                    _ => {}
                 }
+            }
+            if buffer.is_empty() {
+                continue;
             }
             let colour = colour.get_or_insert_with(|| p.eos_phase.clone());
             for i in buffer {
                 let at = p.pos[i].to_dvec3();
                 let [c0, c1] = cell(o.axis, at);
-                let reach = if dim == 3 { -1..=1 } else { 0..=0 };
                 let mut nearest: Option<(f64, u32, usize)> = None;
                 for d0 in -1..=1 {
                     for d1 in reach.clone() {
