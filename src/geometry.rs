@@ -2,6 +2,17 @@
 //! and the lowering (lattice sampling). 2D shapes ignore `z`.
 
 use glam::{DVec2, DVec3};
+use std::sync::Arc;
+
+mod bvh;
+mod grid;
+pub mod mesh;
+pub mod outline;
+pub mod stl;
+pub mod svg;
+
+pub use mesh::Mesh;
+pub use outline::Outline;
 
 /// A region of space.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,6 +44,10 @@ pub enum Shape {
     },
     /// All of space.
     Everywhere,
+    /// A closed triangle mesh (3D): a solid from an STL file.
+    Mesh(Arc<Mesh>),
+    /// Closed outlines in the x-y plane (2D, filled even-odd): a region from an SVG drawing.
+    Outline(Arc<Outline>),
     /// Any of.
     Union(Vec<Shape>),
     /// The first minus all the others.
@@ -83,6 +98,8 @@ impl Shape {
                 r2 <= radius * radius
             }
             Shape::Polygon(v) => polygon_contains(v, DVec2::new(p.x, p.y)),
+            Shape::Mesh(m) => m.contains(p),
+            Shape::Outline(o) => o.contains(p),
             Shape::HalfSpace { axis, below, at } => {
                 if *below {
                     p[*axis] < *at
@@ -129,6 +146,14 @@ impl Shape {
                 b
             }
             Shape::Everywhere => Aabb::ALL,
+            Shape::Mesh(m) => m.bounds(),
+            Shape::Outline(o) => {
+                let b = o.bounds();
+                Aabb {
+                    min: DVec3::new(b.min.x, b.min.y, f64::NEG_INFINITY),
+                    max: DVec3::new(b.max.x, b.max.y, f64::INFINITY),
+                }
+            }
             Shape::Union(s) => s.iter().fold(Aabb::EMPTY, |acc, s| acc.union(s.bounds())),
             Shape::Difference(s) => s.first().map(Shape::bounds).unwrap_or(Aabb::EMPTY),
         }
@@ -302,6 +327,8 @@ impl Shape {
                 })
             }
             Shape::Everywhere => None,
+            Shape::Mesh(m) => Some(m.signed_distance(p)),
+            Shape::Outline(o) => o.signed_distance(p),
             Shape::Union(s) => s.iter().filter_map(|s| s.signed_distance(p, dim)).min_by(|a, b| a.0.total_cmp(&b.0)),
             Shape::Difference(s) => {
                 let (first, rest) = s.split_first()?;

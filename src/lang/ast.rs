@@ -96,6 +96,26 @@ pub struct Shape {
     pub span: Span,
 }
 
+/// The formats geometry files come in.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum FileFormat {
+    /// STL, ASCII or binary: a closed triangle mesh.
+    Stl,
+    /// SVG: closed outlines.
+    Svg,
+}
+
+/// An option of a geometry file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FileOption {
+    /// `scale 1 um`: the length of one unit of the file.
+    Scale(Expr, Span),
+    /// `offset (x, y)`: where the file's origin goes.
+    Offset(Expr, Span),
+    /// `id "channel"`: the SVG element whose outlines are meant.
+    Id(String, Span),
+}
+
 /// The shapes of the language.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapeKind {
@@ -133,6 +153,17 @@ pub enum ShapeKind {
     },
     /// `everywhere`: the whole space.
     Everywhere,
+    /// `stl "FILE" scale S offset O` (3D) or `svg "FILE" id "ID" scale S offset O` (2D).
+    File {
+        /// Which format.
+        format: FileFormat,
+        /// The path as written (relative to the file it is written in).
+        path: String,
+        /// Where the path is written.
+        path_span: Span,
+        /// `scale`, `offset` and `id`, in the order written.
+        options: Vec<FileOption>,
+    },
     /// `union { A B ... }`
     Union(Vec<Shape>),
     /// `difference { A B ... }`: A minus the others.

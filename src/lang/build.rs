@@ -306,6 +306,26 @@ impl Builder {
                 ShapeKind::HalfSpace { axis, below, at }
             }
             Rule::everywhere => ShapeKind::Everywhere,
+            Rule::stl | Rule::svg => {
+                let (path, path_span) = self.string(it.next().expect("grammar: geometry file path"));
+                let options = it
+                    .map(|o| {
+                        let span = self.span(&o);
+                        let key = o.clone().into_inner().next().expect("grammar: file option key").as_rule();
+                        let value = inner(o).next().expect("grammar: file option value");
+                        match key {
+                            Rule::kw_scale => FileOption::Scale(self.expr(value), span),
+                            Rule::kw_offset => FileOption::Offset(self.expr(value), span),
+                            _ => {
+                                let (id, _) = self.string(value);
+                                FileOption::Id(id, span)
+                            }
+                        }
+                    })
+                    .collect();
+                let format = if rule == Rule::stl { FileFormat::Stl } else { FileFormat::Svg };
+                ShapeKind::File { format, path, path_span, options }
+            }
             Rule::union => ShapeKind::Union(it.map(|s| self.shape(s)).collect()),
             Rule::difference => ShapeKind::Difference(it.map(|s| self.shape(s)).collect()),
             other => unreachable!("grammar: unexpected shape rule {other:?}"),
@@ -436,6 +456,11 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::kw_polygon
             | Rule::kw_everywhere
             | Rule::kw_union
+            | Rule::kw_stl
+            | Rule::kw_svg
+            | Rule::kw_scale
+            | Rule::kw_offset
+            | Rule::kw_id
             | Rule::kw_difference
             | Rule::kw_expect
             | Rule::kw_always

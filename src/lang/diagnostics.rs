@@ -60,6 +60,10 @@ catalogue! {
     FieldNotAllowed => "sdpd::check::field_not_allowed", "A value that must be one number names `x`, `y`, `z` or `t`, or a field names a variable its place does not allow.";
     BadArithmetic => "sdpd::check::bad_arithmetic", "Arithmetic that has no meaning: division by zero, a non-finite result, a dimensional exponent.";
     BadShape => "sdpd::check::bad_shape", "A shape that is empty or does not fit the space's dimension.";
+    GeometryFile => "sdpd::check::geometry_file", "A geometry file (`stl`, `svg`) that cannot be read or is not of its format.";
+    OpenGeometry => "sdpd::check::open_geometry", "A mesh or drawing that bounds no region: an STL mesh with holes or edges shared by more than two triangles, an SVG path left open.";
+    InvertedGeometry => "sdpd::check::inverted_geometry", "An STL mesh whose normals point in, or whose triangles disagree on which side is out.";
+    GeometryBelowSpacing => "sdpd::check::geometry_below_spacing", "A geometry file whose `scale` makes it thinner than one particle spacing.";
     AxisNotInSpace => "sdpd::check::axis_not_in_space", "An axis (z) that a 2D space does not have.";
     FillOutsideSpace => "sdpd::check::fill_outside_space", "A fill lies wholly outside the space.";
     PeriodicWall => "sdpd::check::periodic_wall", "A wall closes an axis that is also periodic.";

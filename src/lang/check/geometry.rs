@@ -304,6 +304,9 @@ impl Cx {
                 Some(Shape::HalfSpace { axis: axis.index, below: *below, at: at? })
             }
             ShapeKind::Everywhere => Some(Shape::Everywhere),
+            ShapeKind::File { format, path, path_span, options } => {
+                self.file_shape(s, *format, path, *path_span, options)
+            }
             ShapeKind::Union(parts) | ShapeKind::Difference(parts) => {
                 let parts: Vec<Option<Shape>> = parts.iter().map(|p| self.shape(p)).collect();
                 let parts: Vec<Shape> = parts.into_iter().collect::<Option<_>>()?;

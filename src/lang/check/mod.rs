@@ -4,6 +4,7 @@
 
 mod eval;
 mod expect;
+mod files;
 mod geometry;
 mod open;
 mod output;
@@ -40,7 +41,14 @@ pub fn check(
     sources: Arc<Sources>,
     overrides: &[Override],
 ) -> Result<(Scene, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut cx = Cx { env: Env::default(), diags: Vec::new(), dim: 2, integrator: None };
+    let mut cx = Cx {
+        env: Env::default(),
+        diags: Vec::new(),
+        dim: 2,
+        integrator: None,
+        sources: sources.clone(),
+        spacing: None,
+    };
     let scene = cx.scenario(ast, sources, overrides);
     let has_errors = cx.diags.iter().any(|d| d.severity == Severity::Error);
     match scene {
@@ -56,6 +64,10 @@ struct Cx {
     /// `--set integrator=...` in a scenario without `let integrator`: the run's integrator, so
     /// that a sweep can compare integrators on any file.
     integrator: Option<Expr>,
+    /// The texts checked: where each file named in them is found.
+    sources: Arc<Sources>,
+    /// The particle spacing, once known: geometry files smaller than it are a wrong `scale`.
+    spacing: Option<f64>,
 }
 
 /// A block's settings by key, after unknown and duplicate keys were reported.
@@ -474,6 +486,7 @@ impl Cx {
             self.dim = sp.dim;
         }
         let particles = particle_blocks.first().and_then(|s| self.particles(s));
+        self.spacing = particles.as_ref().map(|p| p.spacing);
 
         // Phases keep their index even when their body has errors, so that fills naming them do not
         // report a second, false "unknown phase".

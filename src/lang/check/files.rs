@@ -1,0 +1,272 @@
+//! Geometry from files: `stl` meshes (3D) and `svg` drawings (2D), read relative to the scenario
+//! file that names them, checked closed and outward, scaled into SI and placed.
+
+use super::*;
+use crate::geometry::{mesh, stl, svg, Mesh, Outline};
+use std::path::{Path, PathBuf};
+
+/// The options of a file shape, each once.
+struct Options<'a> {
+    scale: Option<&'a Expr>,
+    offset: Option<&'a Expr>,
+    id: Option<&'a str>,
+}
+
+impl Cx {
+    pub(super) fn file_shape(
+        &mut self,
+        s: &crate::lang::ast::Shape,
+        format: FileFormat,
+        path: &str,
+        path_span: Span,
+        options: &[FileOption],
+    ) -> Option<Shape> {
+        let (word, want_dim) = match format {
+            FileFormat::Stl => ("stl", 3),
+            FileFormat::Svg => ("svg", 2),
+        };
+        if self.dim != want_dim {
+            let other = if format == FileFormat::Stl { "`svg` outlines" } else { "`stl` meshes" };
+            self.err(
+                Diagnostic::error(Code::BadShape, s.span, format!("`{word}` in a {}d space", self.dim), word)
+                    .with_help(format!("`{word}` geometry is {want_dim}d; a {}d space takes {other}", self.dim)),
+            );
+            return None;
+        }
+        let opts = self.file_options(word, format, options)?;
+        let Some(scale_expr) = opts.scale else {
+            self.err(
+                Diagnostic::error(Code::MissingSetting, s.span, format!("`{word}` needs `scale`"), "no `scale` here")
+                    .with_help(format!(
+                        "{} files carry no units: say how long one of its units is, e.g. `scale 1 um` or `scale 1 mm`",
+                        word.to_uppercase()
+                    )),
+            );
+            return None;
+        };
+        let scale = self.positive("scale", scale_expr, Dim::LENGTH);
+        let offset = match opts.offset {
+            Some(e) => self.vector("offset", e, Dim::LENGTH),
+            None => Some(DVec3::ZERO),
+        };
+        let full = self.resolve(path, path_span);
+        let bytes = match std::fs::read(&full) {
+            Ok(b) => b,
+            Err(e) => {
+                self.err(
+                    Diagnostic::error(
+                        Code::GeometryFile,
+                        path_span,
+                        format!("cannot read `{}`: {}", full.display(), io_reason(&e)),
+                        "this file",
+                    )
+                    .with_help("geometry paths are relative to the scenario file that names them"),
+                );
+                return None;
+            }
+        };
+        let (scale, offset) = (scale?, offset?);
+        let shape = match format {
+            FileFormat::Stl => self.stl(&bytes, &full, path_span, scale, offset)?,
+            FileFormat::Svg => self.svg(&bytes, &full, path_span, opts.id, scale, offset)?,
+        };
+        self.big_enough(&shape, s.span, scale);
+        Some(shape)
+    }
+
+    fn file_options<'a>(&mut self, word: &str, format: FileFormat, options: &'a [FileOption]) -> Option<Options<'a>> {
+        let mut o = Options { scale: None, offset: None, id: None };
+        let mut seen: Vec<(&str, Span)> = Vec::new();
+        let mut ok = true;
+        for opt in options {
+            let (key, span) = match opt {
+                FileOption::Scale(e, span) => {
+                    o.scale = Some(e);
+                    ("scale", *span)
+                }
+                FileOption::Offset(e, span) => {
+                    o.offset = Some(e);
+                    ("offset", *span)
+                }
+                FileOption::Id(id, span) => {
+                    if format != FileFormat::Svg {
+                        self.err(
+                            Diagnostic::error(Code::UnknownSetting, *span, format!("`{word}` has no `id`"), "not here")
+                                .with_help("`id` picks an element of an SVG drawing; an STL file is one mesh"),
+                        );
+                        ok = false;
+                    }
+                    o.id = Some(id);
+                    ("id", *span)
+                }
+            };
+            if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+                self.err(
+                    Diagnostic::error(Code::DuplicateSetting, span, format!("`{word}` sets `{key}` twice"), "again")
+                        .with_label(*first, "first here")
+                        .with_help(format!("keep one `{key}`")),
+                );
+                ok = false;
+            }
+            seen.push((key, span));
+        }
+        ok.then_some(o)
+    }
+
+    /// A path relative to the directory of the file it is written in.
+    fn resolve(&self, path: &str, span: Span) -> PathBuf {
+        let dir = self.sources.get(span.file).and_then(|f| Path::new(&f.name).parent().map(Path::to_path_buf));
+        match dir {
+            Some(d) if Path::new(path).is_relative() => d.join(path),
+            _ => PathBuf::from(path),
+        }
+    }
+
+    fn stl(&mut self, bytes: &[u8], full: &Path, span: Span, scale: f64, offset: DVec3) -> Option<Shape> {
+        let tris = match stl::read(bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                self.err(
+                    Diagnostic::error(
+                        Code::GeometryFile,
+                        span,
+                        format!("`{}` is not STL: {e}", full.display()),
+                        "this file",
+                    )
+                    .with_help("export the part as STL (ASCII or binary) from the CAD program"),
+                );
+                return None;
+            }
+        };
+        if tris.is_empty() {
+            self.err(
+                Diagnostic::error(
+                    Code::GeometryFile,
+                    span,
+                    format!("`{}` holds no triangles", full.display()),
+                    "this file",
+                )
+                .with_help("export the part as STL (ASCII or binary) from the CAD program"),
+            );
+            return None;
+        }
+        let at = |v: DVec3| format!("({}, {}, {})", v.x, v.y, v.z);
+        let fault = match mesh::topology(&tris) {
+            Ok(()) => None,
+            Err(mesh::Fault::Open { edges, at: e }) => Some((
+                Code::OpenGeometry,
+                format!("the mesh is not closed: {edges} edges belong to one triangle only, one from {} to {}", at(e[0]), at(e[1])),
+                "a surface with holes bounds no solid: close the mesh (most CAD programs' STL export of a solid body is closed; a repair tool such as MeshLab's `Close Holes` mends a scanned one)",
+            )),
+            Err(mesh::Fault::NonManifold { edges, at: e }) => Some((
+                Code::OpenGeometry,
+                format!("the mesh is not a single surface: {edges} edges are shared by more than two triangles, one from {} to {}", at(e[0]), at(e[1])),
+                "export one solid body per file, or merge the bodies into one before exporting",
+            )),
+            Err(mesh::Fault::Inconsistent { edges, at: e }) => Some((
+                Code::InvertedGeometry,
+                format!("the mesh's triangles disagree on which side is out: {edges} edges are run the same way by both their triangles, one from {} to {}", at(e[0]), at(e[1])),
+                "re-export the part, or let a repair tool unify the normals (MeshLab: `Re-Orient all faces coherently`)",
+            )),
+            Err(mesh::Fault::Inverted { volume }) => Some((
+                Code::InvertedGeometry,
+                format!("the mesh is inside out: its normals point in (signed volume {volume:.4e} in the file's units)"),
+                "flip the normals in the CAD or repair tool; a solid's triangles run counter-clockwise seen from outside",
+            )),
+            Err(mesh::Fault::Flat) => Some((
+                Code::OpenGeometry,
+                "the mesh encloses no volume".to_string(),
+                "a wall or fill from STL is the solid its closed surface bounds",
+            )),
+        };
+        if let Some((code, msg, help)) = fault {
+            self.err(Diagnostic::error(code, span, msg, "this mesh").with_help(help));
+            return None;
+        }
+        let tris = tris.into_iter().map(|t| t.map(|v| v * scale + offset)).collect();
+        Some(Shape::Mesh(Arc::new(Mesh::new(tris))))
+    }
+
+    fn svg(
+        &mut self,
+        bytes: &[u8],
+        full: &Path,
+        span: Span,
+        id: Option<&str>,
+        scale: f64,
+        offset: DVec3,
+    ) -> Option<Shape> {
+        let drawing = std::str::from_utf8(bytes)
+            .map_err(|_| "the file is not UTF-8 text".to_string())
+            .and_then(|t| svg::read(t, id));
+        let drawing = match drawing {
+            Ok(d) => d,
+            Err(e) => {
+                self.err(
+                    Diagnostic::error(Code::GeometryFile, span, format!("`{}`: {e}", full.display()), "this file")
+                        .with_help("draw the region as closed paths (or rects, polygons, circles) in the SVG"),
+                );
+                return None;
+            }
+        };
+        if let Some(p) = drawing.open.first() {
+            self.err(
+                Diagnostic::error(
+                    Code::OpenGeometry,
+                    span,
+                    format!(
+                        "{} of the drawing's paths {} open, one starting at ({}, {}) (drawing units, y up)",
+                        drawing.open.len(),
+                        if drawing.open.len() == 1 { "is" } else { "are" },
+                        p.x,
+                        p.y
+                    ),
+                    "this drawing",
+                )
+                .with_help("close each outline (`z` at the end of its path): a region is what a closed outline bounds"),
+            );
+            return None;
+        }
+        let rings: Vec<Vec<DVec2>> =
+            drawing.rings.iter().map(|r| r.iter().map(|p| *p * scale + offset.truncate()).collect()).collect();
+        let outline = Outline::new(&rings);
+        if outline.area() <= 0.0 {
+            self.err(
+                Diagnostic::error(Code::OpenGeometry, span, "the drawing's outlines enclose no area", "this drawing")
+                    .with_help("draw the region as closed paths with an inside"),
+            );
+            return None;
+        }
+        Some(Shape::Outline(Arc::new(outline)))
+    }
+
+    /// A device smaller than one particle spacing is a wrong `scale`, not a device.
+    fn big_enough(&mut self, shape: &Shape, span: Span, scale: f64) {
+        let Some(dx) = self.spacing else { return };
+        let b = shape.bounds();
+        let thinnest = (0..self.dim).map(|a| b.max[a] - b.min[a]).fold(f64::INFINITY, f64::min);
+        if thinnest < dx {
+            self.err(
+                Diagnostic::error(
+                    Code::GeometryBelowSpacing,
+                    span,
+                    format!(
+                        "this geometry is {} across at its thinnest, less than the particle spacing {}",
+                        fmt_si(thinnest, Dim::LENGTH),
+                        fmt_si(dx, Dim::LENGTH)
+                    ),
+                    format!("one file unit is {} here", fmt_si(scale, Dim::LENGTH)),
+                )
+                .with_help("check `scale`: it is the length of one unit of the file (a drawing in millimetres takes `scale 1 mm`)"),
+            );
+        }
+    }
+}
+
+fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+        _ => e.to_string(),
+    }
+}
