@@ -332,7 +332,11 @@ impl Shape {
             Shape::Union(s) => s.iter().filter_map(|s| s.signed_distance(p, dim)).min_by(|a, b| a.0.total_cmp(&b.0)),
             Shape::Difference(s) => {
                 let (first, rest) = s.split_first()?;
-                let mut best = first.signed_distance(p, dim)?;
+                // Everything but the others: their distances alone (none where none has one).
+                let mut best = match first {
+                    Shape::Everywhere => (f64::NEG_INFINITY, DVec3::ZERO),
+                    _ => first.signed_distance(p, dim)?,
+                };
                 for r in rest {
                     if let Some((d, n)) = r.signed_distance(p, dim) {
                         if -d > best.0 {
@@ -340,7 +344,7 @@ impl Shape {
                         }
                     }
                 }
-                Some(best)
+                best.0.is_finite().then_some(best)
             }
         }
     }
@@ -400,5 +404,9 @@ mod tests {
         let ring = Shape::Difference(vec![b, Shape::Ball { center: DVec3::new(0.5, 1.0, 0.0), radius: 0.2 }]);
         assert!(close(ring.signed_distance(DVec3::new(0.5, 1.3, 0.0), 2).unwrap(), -0.1, -DVec3::Y));
         assert!(Shape::Everywhere.signed_distance(DVec3::ZERO, 2).is_none());
+        // Everything but a disc: inside it is outside the shape, and the normal points in.
+        let around = Shape::Difference(vec![Shape::Everywhere, ball]);
+        assert!(close(around.signed_distance(DVec3::new(1.8, 1.0, 0.0), 2).unwrap(), -0.3, -DVec3::X));
+        assert!(close(around.signed_distance(DVec3::new(1.2, 1.0, 0.0), 2).unwrap(), 0.3, -DVec3::X));
     }
 }

@@ -120,3 +120,79 @@ fn a_round_pipe_from_stl_carries_hagen_poiseuille() {
     let flux = mom / (1000.0 * vol) / (f * r * r / (8.0 * nu));
     assert!((flux - 1.0).abs() < 0.03, "mean speed / exact {flux}");
 }
+
+/// The round free-surface drop of docs/validation.md §15 (a circle cut from the lattice at W/128,
+/// `R = 31.6 dx`, `h = dx`), with or without `particles { relaxation ... }`, run to `until`.
+fn round_drop(relaxation: &str, until: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string("docs/cases/round_drop_free.sdpd")
+        .unwrap()
+        .replace("relaxation on", &format!("relaxation {relaxation}"));
+    let dir = scratch(&format!("round-{relaxation}"));
+    let file = dir.join("round.sdpd");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let (code, _, stderr) = common::sdpd(&[
+        "run",
+        file.to_str().unwrap(),
+        "--set",
+        "hs=1.0",
+        "--until",
+        until,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(code == 0 || code == 1 || code == 3, "{stderr}");
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn relaxation_keeps_each_particle_on_its_side_and_settles_a_round_surface() {
+    let plain = common::lowered_2d("docs/cases/round_drop_free.sdpd", &[("hs", "1.0")]);
+    let text =
+        std::fs::read_to_string("docs/cases/round_drop_free.sdpd").unwrap().replace("relaxation on", "relaxation off");
+    let dir = scratch("round-lower");
+    std::fs::write(dir.join("off.sdpd"), text).unwrap();
+    let lattice = common::lowered_2d(dir.join("off.sdpd").to_str().unwrap(), &[("hs", "1.0")]);
+    assert!(lattice.relaxation.is_none());
+    let r = plain.relaxation.clone().expect("the drop's surface is curved");
+    // The kernel sum's gradient at the moved particles falls several-fold, each moved by under
+    // half a spacing, none leaving the drop, none added or lost.
+    assert!(r.residual.1 < 0.3 * r.residual.0, "{:?}", r.residual);
+    assert!(r.shift.0 < 0.5 * plain.spacing && r.shift.0 > 0.0, "{:?}", r.shift);
+    assert_eq!(plain.particles.len(), lattice.particles.len());
+    let (w, s) = (640e-6, 280e-6);
+    let radius = s / std::f64::consts::PI.sqrt();
+    for p in &plain.particles.pos {
+        let d = ((p.x - w / 2.0).powi(2) + (p.y - w / 2.0).powi(2)).sqrt();
+        assert!(d < radius - 0.2 * plain.spacing, "{p} at {d} of {radius}");
+    }
+    // The same on any thread count.
+    let again = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| common::lowered_2d("docs/cases/round_drop_free.sdpd", &[("hs", "1.0")]));
+    assert_eq!(again.particles, plain.particles);
+}
+
+#[test]
+fn a_relaxed_round_drop_holds_where_the_lattice_one_breaks_up() {
+    // Cut round from the lattice at h = dx the drop's outer ring is a staircase whose curvature
+    // reads unevenly: by 0.4 ms it deforms (spread 6.5%) and the run stops. Relaxed, it stays
+    // round (spread 0.3%).
+    let spread_at = |r: &serde_json::Value, t: f64| {
+        r["interface"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x["t"].as_f64().unwrap() <= t + 1e-12)
+            .map(|x| x["radius_spread"].as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    let relaxed = round_drop("on", "5e-4");
+    assert_eq!(relaxed["status"], "completed");
+    assert!(spread_at(&relaxed, 5e-4) < 0.01, "{}", spread_at(&relaxed, 5e-4));
+    let lattice = round_drop("off", "4e-4");
+    assert!(spread_at(&lattice, 4e-4) > 0.03, "{}", spread_at(&lattice, 4e-4));
+}

@@ -581,6 +581,9 @@ pub struct ParticleParams {
     pub smoothing: f64,
     /// Out-of-plane thickness t_z for 2D (default dx), m.
     pub thickness: f64,
+    /// `relaxation on`: the particles next to curved walls and free surfaces are relaxed against
+    /// them before the run (`lower/relax.rs`).
+    pub relaxation: bool,
     /// The statement.
     pub origin: Span,
 }

@@ -3,6 +3,7 @@
 
 pub mod open;
 pub mod particles;
+pub mod relax;
 pub mod sampling;
 pub mod schedule;
 pub mod summary;
@@ -147,6 +148,8 @@ pub struct Lowered<V: Vector> {
     pub expect: Option<crate::lang::expect::Expect>,
     /// The texts the origins point into.
     pub sources: Arc<Sources>,
+    /// What `particles { relaxation on }` did, where it moved anything.
+    pub relaxation: Option<relax::Relaxed>,
 }
 
 /// A lowered scene of either dimension.
@@ -389,25 +392,8 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         if c != EMPTY && c & WALL_BIT == 0 {
             let ph = (c - 1) as usize;
             let p3 = lat.position(lat.split(l));
-            // The fill that placed this particle sets its initial velocity (and pressure).
-            let fill = scene.fills.iter().rev().find(|f| f.phase == ph && f.shape.contains(p3, dim));
-            let v = match fill.map(|f| (f.velocity.at(p3, 0.0), f.origin)) {
-                Some((v, origin)) if !v.is_finite() => {
-                    return Err(vec![not_finite(origin, "the fill's velocity", p3, dim)]);
-                }
-                Some((v, _)) => v,
-                None => DVec3::ZERO,
-            };
-            if with_pressure {
-                let p = fill.and_then(|f| Some((f.pressure.as_ref()?.0.at(p3, 0.0), f.origin)));
-                match p {
-                    Some((p, origin)) if !p.is_finite() => {
-                        return Err(vec![not_finite(origin, "the fill's pressure", p3, dim)]);
-                    }
-                    Some((p, _)) => initial_pressure.push(p),
-                    None => initial_pressure.push(0.0),
-                }
-            }
+            let (v, p) = fluid_start(scene, ph, p3, with_pressure)?;
+            initial_pressure.extend(p);
             ps.push(Kind::Fluid, ph as u16, ph as u16, V::from_dvec3(p3), V::from_dvec3(v), mass[ph]);
         }
     }
@@ -418,11 +404,7 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
                 let ix = lat.split(l);
                 let ph = nearest_phase(&sampled, ix, layers[w] as i64).unwrap_or(0);
                 let at = lat.position(ix);
-                let wall = &scene.walls[w];
-                let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(wall.shape.surface_point(at, dim), 0.0);
-                if !v.is_finite() {
-                    return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
-                }
+                let v = wall_start(&scene.walls[w], at, dim)?;
                 ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), mass[ph]);
             }
         }
@@ -431,12 +413,26 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         let wall = &scene.walls[w];
         for &(at, arc) in ring {
             let ph = nearest_phase(&sampled, lat.nearest(at), layers[w] as i64 + 2).unwrap_or(0);
-            let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(wall.shape.surface_point(at, dim), 0.0);
-            if !v.is_finite() {
-                return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
-            }
+            let v = wall_start(wall, at, dim)?;
             let m = scene.phases[ph].density * arc * dx;
             ps.push(Kind::Wall, w as u16, ph as u16, V::from_dvec3(at), V::from_dvec3(v), m);
+        }
+    }
+    // The relaxed particles take their fill's and wall's fields where they now are.
+    let relaxation = if pp.relaxation { relax::relax(scene, &layers, &mut ps) } else { None };
+    if relaxation.is_some() {
+        initial_pressure.clear();
+        for i in 0..ps.len() {
+            let at = ps.pos[i].to_dvec3();
+            match ps.kind[i] {
+                Kind::Fluid => {
+                    let (v, p) = fluid_start(scene, ps.group[i] as usize, at, with_pressure)?;
+                    initial_pressure.extend(p);
+                    ps.vel[i] = V::from_dvec3(v);
+                }
+                Kind::Wall => ps.vel[i] = V::from_dvec3(wall_start(&scene.walls[ps.group[i] as usize], at, dim)?),
+                Kind::Open => {}
+            }
         }
     }
     let openings = match buffer_particles(scene, &sampled, buffer_layers, &mass, &mut ps) {
@@ -541,8 +537,46 @@ fn lower_dim<V: Vector>(scene: &Scene, opts: &LowerOptions) -> Result<(Lowered<V
         references: scene.references.clone(),
         expect: scene.expect.clone(),
         sources: scene.sources.clone(),
+        relaxation,
     };
     Ok((lowered, diags))
+}
+
+/// A fluid particle's initial velocity (and pressure, where a fill sets one) from the last fill
+/// of its phase that holds it.
+fn fluid_start(
+    scene: &Scene,
+    ph: usize,
+    p3: DVec3,
+    with_pressure: bool,
+) -> Result<(DVec3, Option<f64>), Vec<Diagnostic>> {
+    let dim = scene.dim();
+    let fill = scene.fills.iter().rev().find(|f| f.phase == ph && f.shape.contains(p3, dim));
+    let v = match fill.map(|f| (f.velocity.at(p3, 0.0), f.origin)) {
+        Some((v, origin)) if !v.is_finite() => {
+            return Err(vec![not_finite(origin, "the fill's velocity", p3, dim)]);
+        }
+        Some((v, _)) => v,
+        None => DVec3::ZERO,
+    };
+    if !with_pressure {
+        return Ok((v, None));
+    }
+    match fill.and_then(|f| Some((f.pressure.as_ref()?.0.at(p3, 0.0), f.origin))) {
+        Some((p, origin)) if !p.is_finite() => Err(vec![not_finite(origin, "the fill's pressure", p3, dim)]),
+        Some((p, _)) => Ok((v, Some(p))),
+        None => Ok((v, Some(0.0))),
+    }
+}
+
+/// A wall particle's prescribed velocity: the wall's body velocity plus its surface's at the
+/// nearest surface point.
+fn wall_start(wall: &crate::lang::scene::Wall, at: DVec3, dim: usize) -> Result<DVec3, Vec<Diagnostic>> {
+    let v = wall.velocity.at(at, 0.0) + wall.surface_velocity.at(wall.shape.surface_point(at, dim), 0.0);
+    if !v.is_finite() {
+        return Err(vec![not_finite(wall.origin, "the wall's velocity", at, dim)]);
+    }
+    Ok(v)
 }
 
 fn too_many(scene: &Scene, count: f64, opts: &LowerOptions, bpp: usize) -> Diagnostic {

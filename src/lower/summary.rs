@@ -214,6 +214,18 @@ pub fn summary<V: Vector>(l: &Lowered<V>) -> String {
         let hi = l.initial_pressure.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let _ = writeln!(o, "  initial pressure above p_b {} .. {} Pa (the fills' fields)", e(lo), e(hi));
     }
+    if let Some(r) = &l.relaxation {
+        let _ = writeln!(
+            o,
+            "  relaxation {} particles next to curved surfaces, {} iterations: residual |g| dx {} -> {}, shift up to {} m (mean {} m)  (Zhu et al. 2021)",
+            r.moved,
+            r.iterations,
+            e(r.residual.0),
+            e(r.residual.1),
+            e(r.shift.0),
+            e(r.shift.1)
+        );
+    }
     let _ = writeln!(o, "  checksum {:016x}", checksum(l));
 
     let _ = writeln!(o, "schedule");

@@ -792,7 +792,7 @@ impl Cx {
         let StatementKind::Particles(settings) = &st.kind else {
             return None;
         };
-        let b = self.block("particles", settings, &["spacing", "kernel", "smoothing", "thickness"]);
+        let b = self.block("particles", settings, &["spacing", "kernel", "smoothing", "thickness", "relaxation"]);
         let spacing = match b.get("spacing") {
             Some(s) => self.positive("spacing", &s.value, Dim::LENGTH),
             None => {
@@ -845,12 +845,14 @@ impl Cx {
             Some(s) => self.positive("thickness", &s.value, Dim::LENGTH).map(Some),
             None => Some(None),
         };
+        let relaxation = self.explicit(&b, "relaxation", ["off", "on"]);
         let spacing = spacing?;
         Some(ParticleParams {
             spacing,
             kernel: kernel?,
             smoothing: smoothing?,
             thickness: thickness?.unwrap_or(spacing),
+            relaxation: relaxation?.is_some_and(|e| e.on),
             origin: st.span,
         })
     }
