@@ -384,7 +384,7 @@ impl Cx {
         }
         let help = match least {
             Some(least) => format!(
-                "set `smoothing {least:.1}` or more in `particles` (1.5 for a drop cut round from the lattice, which deforms up to 1.4 unless `relaxation on` settles its surface first)"
+                "set `smoothing {least:.1}` or more in `particles` (1.5 for a drop cut round from the lattice, which deforms up to 1.4)"
             ),
             None => format!(
                 "no smoothing of this kernel was measured to hold such a drop: use `kernel quintic   smoothing {:.1}` in `particles`",
