@@ -102,3 +102,30 @@ fn oil_filling_the_outlet_face_sees_no_interface_with_the_outlets_water() {
     }
     assert!(at_face > 0 && upstream > 0, "{at_face} particles beside the face, {upstream} beside the water");
 }
+
+/// With surface tension an outlet's buffer carries outflow only: backflow at its face would copy
+/// a meniscus' pull into the buffer (docs/validation.md §14: three of four flow-rate ratios
+/// stopped at the outlet after two or three droplets before). Without tension the buffer copies
+/// the fluid's velocity both ways, as the open channels were measured with.
+#[test]
+fn with_surface_tension_an_outlet_buffer_carries_no_backflow() {
+    let backflow_in_the_buffer = |mut l: Lowered<DVec2>| {
+        for i in 0..l.particles.len() {
+            if l.particles.kind[i] == Kind::Fluid {
+                l.particles.vel[i] = DVec2::new(-0.02, 0.0);
+            }
+        }
+        let outlet = l.openings.iter().position(|o| o.outlet).expect("an outlet");
+        let mut sim = Simulation::new(&l).unwrap();
+        sim.step().unwrap();
+        let p = &sim.state.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Open && p.group[i] as usize == outlet)
+            .map(|i| p.vel[i].x)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let junction = backflow_in_the_buffer(junction());
+    assert!(junction >= 0.0, "the junction's outlet buffer flows back at {junction} m/s");
+    let channel = backflow_in_the_buffer(common::lowered_2d("scenarios/open_channel.sdpd", &[]));
+    assert!(channel < -0.01, "the open channel's outlet buffer does not follow its fluid: {channel} m/s");
+}

@@ -275,6 +275,14 @@ impl<V: Vector> Simulation<V> {
             .collect();
         self.section_gradient.clone_from(&section);
         let kernel = self.kernel;
+        // With surface tension an outlet's buffer carries no backflow: its zero-gradient velocity
+        // keeps only an outflow through the face. A meniscus held at the face (a droplet's rear
+        // leaving, the continuous phase closing behind it) pulls the first row back, the buffer
+        // copied the inflow, and the T-junction at flow-rate ratios 0.25, 0.75 and 1.0 stopped at
+        // the outlet after two or three droplets (docs/validation.md §14). Scenes without
+        // tension keep the two-way buffer that open channels and the pressure pulse were
+        // measured with.
+        let one_way = self.partners.iter().any(|p| !p.is_empty());
         let values: Vec<(usize, f64, V)> = buffer
             .par_iter()
             .map(|&i| {
@@ -309,7 +317,15 @@ impl<V: Vector> Simulation<V> {
                     None => st.p[i],
                 };
                 let v_x = if w > 0.0 { wv / w } else { st.particles.vel[i] };
-                let v = o.velocity_at(at, t, dim).map_or(v_x, V::from_dvec3);
+                let v = match o.velocity_at(at, t, dim) {
+                    Some(v) => V::from_dvec3(v),
+                    None if one_way && o.outlet && o.inward * v_x.get(o.axis) > 0.0 => {
+                        let mut v = v_x;
+                        v.set(o.axis, 0.0);
+                        v
+                    }
+                    None => v_x,
+                };
                 (i, p, v)
             })
             .collect();
