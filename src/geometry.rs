@@ -303,14 +303,7 @@ impl Shape {
                 let n = v.len();
                 let (mut best, mut closest) = (f64::INFINITY, q);
                 for i in 0..n {
-                    let (a, b) = (v[i], v[(i + 1) % n]);
-                    let ab = b - a;
-                    let t = if ab.length_squared() > 0.0 {
-                        ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
-                    let c = a + ab * t;
+                    let c = outline::closest_on_edge(q, [v[i], v[(i + 1) % n]]);
                     let d = (q - c).length();
                     if d < best {
                         (best, closest) = (d, c);

@@ -119,7 +119,8 @@ fn crossings(edges: impl IntoIterator<Item = impl std::borrow::Borrow<[DVec2; 2]
     inside
 }
 
-fn closest_on_edge(q: DVec2, [a, b]: [DVec2; 2]) -> DVec2 {
+/// The point of the segment `a b` nearest to `q`.
+pub(super) fn closest_on_edge(q: DVec2, [a, b]: [DVec2; 2]) -> DVec2 {
     let ab = b - a;
     let t = if ab.length_squared() > 0.0 { ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
     a + ab * t

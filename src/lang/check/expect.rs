@@ -1,6 +1,7 @@
 //! The `expect` block: measures the scene reports, bounds in their units, windows inside the run,
 //! codes that exist, stored outputs the run writes, and `quick` overrides of real bindings.
 
+use super::beside;
 use super::{choice_help, Cx};
 use crate::lang::ast::{self, Cmp, ExpectItem, Expr, ExprKind, QuickItem, Statement, StatementKind};
 use crate::lang::diagnostics::{Code, Diagnostic};
@@ -8,7 +9,6 @@ use crate::lang::expect::{Bound, Expect, Matches, Measure, Quick, When};
 use crate::lang::scene::{Plot, Quantity, ReferenceKind, Scene};
 use crate::lang::source::{Sources, Span};
 use crate::lang::units::Dim;
-use std::path::{Path, PathBuf};
 
 impl Cx {
     /// The scenario's `expect` block (at most one), checked against the scene it belongs to.
@@ -240,11 +240,7 @@ impl Cx {
             None => Some(0.0),
         };
         let (rtol, atol) = (tolerance("rtol", rtol)?, tolerance("atol", atol)?);
-        let dir = sources.get(span.file).and_then(|f| Path::new(&f.name).parent().map(Path::to_path_buf));
-        let path = match dir {
-            Some(d) if Path::new(file).is_relative() => d.join(file),
-            _ => PathBuf::from(file.as_str()),
-        };
+        let path = beside(sources, span, file);
         Some(Matches { path, written: file.to_string(), rtol, atol, origin: span })
     }
 

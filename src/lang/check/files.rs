@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::geometry::{mesh, stl, svg, Mesh, Outline};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The options of a file shape, each once.
 struct Options<'a> {
@@ -49,7 +49,7 @@ impl Cx {
             Some(e) => self.vector("offset", e, Dim::LENGTH),
             None => Some(DVec3::ZERO),
         };
-        let full = self.resolve(path, path_span);
+        let full = beside(&self.sources, path_span, path);
         let bytes = match std::fs::read(&full) {
             Ok(b) => b,
             Err(e) => {
@@ -113,43 +113,21 @@ impl Cx {
         ok.then_some(o)
     }
 
-    /// A path relative to the directory of the file it is written in.
-    fn resolve(&self, path: &str, span: Span) -> PathBuf {
-        let dir = self.sources.get(span.file).and_then(|f| Path::new(&f.name).parent().map(Path::to_path_buf));
-        match dir {
-            Some(d) if Path::new(path).is_relative() => d.join(path),
-            _ => PathBuf::from(path),
-        }
-    }
-
     fn stl(&mut self, bytes: &[u8], full: &Path, span: Span, scale: f64, offset: DVec3) -> Option<Shape> {
         let tris = match stl::read(bytes) {
-            Ok(t) => t,
-            Err(e) => {
+            Ok(t) if !t.is_empty() => t,
+            read => {
+                let what = match read {
+                    Err(e) => format!("is not STL: {e}"),
+                    Ok(_) => "holds no triangles".to_string(),
+                };
                 self.err(
-                    Diagnostic::error(
-                        Code::GeometryFile,
-                        span,
-                        format!("`{}` is not STL: {e}", full.display()),
-                        "this file",
-                    )
-                    .with_help("export the part as STL (ASCII or binary) from the CAD program"),
+                    Diagnostic::error(Code::GeometryFile, span, format!("`{}` {what}", full.display()), "this file")
+                        .with_help("export the part as STL (ASCII or binary) from the CAD program"),
                 );
                 return None;
             }
         };
-        if tris.is_empty() {
-            self.err(
-                Diagnostic::error(
-                    Code::GeometryFile,
-                    span,
-                    format!("`{}` holds no triangles", full.display()),
-                    "this file",
-                )
-                .with_help("export the part as STL (ASCII or binary) from the CAD program"),
-            );
-            return None;
-        }
         let at = |v: DVec3| format!("({}, {}, {})", v.x, v.y, v.z);
         let fault = match mesh::topology(&tris) {
             Ok(()) => None,

@@ -102,6 +102,16 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// Most wall layers accepted: the support of the widest kernel at the largest smoothing is 12 spacings.
 const MAX_LAYERS: u64 = 16;
 
+/// A path as written in the file `span` points into: relative paths are taken from that file's
+/// directory (`matches` goldens, geometry files), as includes are.
+fn beside(sources: &Sources, span: Span, path: &str) -> std::path::PathBuf {
+    use std::path::Path;
+    match sources.get(span.file).and_then(|f| Path::new(&f.name).parent()) {
+        Some(d) if Path::new(path).is_relative() => d.join(path),
+        _ => Path::new(path).to_path_buf(),
+    }
+}
+
 /// The name that stands for empty space in `surface_tension PHASE empty α`.
 pub const EMPTY_SPACE: &str = "empty";
 
