@@ -386,6 +386,15 @@ fn chain(mut pieces: Vec<Vec<DVec2>>, out: &mut Drawing) {
     let (lo, hi) =
         pieces.iter().flatten().fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let tol = 1e-6 * (hi - lo).length().max(f64::MIN_POSITIVE);
+    // The pieces' ends in a grid of cells one tolerance wide, so that the ends near a point are in
+    // its cell and the eight around it: linear in the pieces, where a scan of every unused end
+    // for each join was quadratic (a drawing of 10^4 lines took seconds).
+    let cell = |p: DVec2| ((p.x - lo.x) / tol).floor() as i64 + (((p.y - lo.y) / tol).floor() as i64) * (1 << 31);
+    let mut ends: std::collections::HashMap<i64, Vec<(usize, bool)>> = std::collections::HashMap::new();
+    for (k, piece) in pieces.iter().enumerate() {
+        ends.entry(cell(piece[0])).or_default().push((k, false));
+        ends.entry(cell(piece[piece.len() - 1])).or_default().push((k, true));
+    }
     let mut used = vec![false; pieces.len()];
     for first in 0..pieces.len() {
         if used[first] {
@@ -402,13 +411,21 @@ fn chain(mut pieces: Vec<Vec<DVec2>>, out: &mut Drawing) {
                 push_ring(ring, out);
                 break;
             }
-            // The nearest unused end within the tolerance, in either direction.
-            let next = (0..pieces.len())
-                .filter(|&k| !used[k])
-                .flat_map(|k| [(k, false, pieces[k][0]), (k, true, pieces[k][pieces[k].len() - 1])])
-                .map(|(k, rev, p)| (k, rev, (p - end).length()))
+            // The nearest unused end within the tolerance, in either direction (ties to the
+            // first piece, its start before its end).
+            let c = cell(end);
+            let next = [-1i64, 0, 1]
+                .iter()
+                .flat_map(|dy| [-1i64, 0, 1].map(|dx| c + dx + dy * (1 << 31)))
+                .filter_map(|key| ends.get(&key))
+                .flatten()
+                .filter(|&&(k, _)| !used[k])
+                .map(|&(k, rev)| {
+                    let p = if rev { pieces[k][pieces[k].len() - 1] } else { pieces[k][0] };
+                    (k, rev, (p - end).length())
+                })
                 .filter(|c| c.2 <= tol)
-                .min_by(|a, b| a.2.total_cmp(&b.2));
+                .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)).then(a.1.cmp(&b.1)));
             match next {
                 Some((k, rev, _)) => {
                     used[k] = true;
@@ -490,6 +507,37 @@ mod tests {
         assert_eq!(all.rings.len(), 2, "the frame too");
         let err = read(text.as_bytes(), Some("walls")).unwrap_err();
         assert!(err.contains("no entity is on layer `walls`") && err.contains("`chan`, `frame`"), "{err}");
+    }
+
+    /// A polygon of 4000 lines, in a scrambled order with every third drawn backwards, and a
+    /// second one beside it: two rings, each with every vertex, the area of the polygons.
+    #[test]
+    fn thousands_of_scrambled_lines_chain_into_their_rings() {
+        use std::f64::consts::PI;
+        let n = 4000;
+        let at = |k: usize, x0: f64| {
+            let a = 2.0 * PI * (k % n) as f64 / n as f64;
+            (x0 + a.cos(), a.sin())
+        };
+        let mut entities = Vec::new();
+        for m in 0..2 * n {
+            // 2n is coprime to 7919: every line once, far from its neighbours in the file.
+            let k = (m * 7919) % (2 * n);
+            let x0 = if k < n { 0.0 } else { 3.0 };
+            let (mut a, mut b) = (at(k, x0), at(k + 1, x0));
+            if k % 3 == 0 {
+                std::mem::swap(&mut a, &mut b);
+            }
+            entities.push(("LINE", vec![c(10, a.0), c(20, a.1), c(11, b.0), c(21, b.1)]));
+        }
+        let d = read(dxf(&entities).as_bytes(), None).unwrap();
+        assert_eq!((d.rings.len(), d.open.len()), (2, 0));
+        for ring in &d.rings {
+            assert_eq!(ring.len(), n);
+            let exact = 0.5 * n as f64 * (2.0 * PI / n as f64).sin();
+            let area = Outline::new(std::slice::from_ref(ring)).area();
+            assert!((area / exact - 1.0).abs() < 1e-9, "{area} against {exact}");
+        }
     }
 
     #[test]
