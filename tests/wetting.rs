@@ -52,3 +52,15 @@ fn wetting_runs_are_bit_identical_for_one_and_two_threads() {
     let l = drop(&[("theta", "60 deg")]);
     assert_eq!(common::fingerprint_after(&l, 200, 1), common::fingerprint_after(&l, 200, 2));
 }
+
+/// A flat cap wider than half the periodic floor is measured whole: its frame is under its
+/// centroid, so that no part of it wraps to the other side (from the wall point under its
+/// closest particle, an end of its base, the fit jumped between 31 and 41 degrees). The cap cut
+/// from the lattice at 30 degrees, 833 um wide on a floor of 1280 um.
+#[test]
+fn a_cap_wider_than_half_the_period_is_measured_whole() {
+    let c = cap_after(&drop(&[("theta", "30 deg"), ("theta0", "30 deg")]), 0.0);
+    assert!(2.0 * c.exact_base > 0.5 * 1280e-6, "{c:?}");
+    assert!((c.contact_angle_deg - 30.0).abs() < 3.0, "{c:?}");
+    assert!((c.base / c.exact_base - 1.0).abs() < 0.03 && (c.height / c.exact_height - 1.0).abs() < 0.05, "{c:?}");
+}

@@ -364,7 +364,20 @@ fn sessile<V: Vector>(
     let w = &sim.walls[wall];
     // Young: cos θ (through the drop) = (γ_outside - γ_drop) / α.
     let cos_target = ((w.adhesion[outside] - w.adhesion[drop]) / alpha).clamp(-1.0, 1.0);
-    let origin = V::from_dvec3(at - normal * gap);
+    // The frame's origin under the drop's centroid (by minimum images from one member, so that a
+    // drop across a periodic boundary has one): from the wall point under its closest particle,
+    // a flat cap wider than half the period had its far side wrapped to the near one.
+    let p0 = s.particles.pos[members[0]];
+    let mut sum = V::ZERO;
+    for &i in members {
+        sum += sim.cells.delta(s.particles.pos[i], p0);
+    }
+    let centroid = (p0 + sum * (1.0 / members.len() as f64)).to_dvec3();
+    let (origin, normal) = match w.shape.signed_distance(centroid, d) {
+        Some((g, n)) => (centroid - n * g, n),
+        None => (at - normal * gap, normal),
+    };
+    let origin = V::from_dvec3(origin);
     let n = V::from_dvec3(normal);
     // Interface points: midpoints of drop/outside pairs closer than 1.5 spacings, one band
     // half-width clear of the wall, in the frame of the wall's surface point under the drop.
