@@ -389,8 +389,8 @@ fn chain(mut pieces: Vec<Vec<DVec2>>, out: &mut Drawing) {
     // The pieces' ends in a grid of cells one tolerance wide, so that the ends near a point are in
     // its cell and the eight around it: linear in the pieces, where a scan of every unused end
     // for each join was quadratic (a drawing of 10^4 lines took seconds).
-    let cell = |p: DVec2| ((p.x - lo.x) / tol).floor() as i64 + (((p.y - lo.y) / tol).floor() as i64) * (1 << 31);
-    let mut ends: std::collections::HashMap<i64, Vec<(usize, bool)>> = std::collections::HashMap::new();
+    let cell = |p: DVec2| (((p.x - lo.x) / tol).floor() as i64, ((p.y - lo.y) / tol).floor() as i64);
+    let mut ends: std::collections::HashMap<(i64, i64), Vec<(usize, bool)>> = std::collections::HashMap::new();
     for (k, piece) in pieces.iter().enumerate() {
         ends.entry(cell(piece[0])).or_default().push((k, false));
         ends.entry(cell(piece[piece.len() - 1])).or_default().push((k, true));
@@ -413,10 +413,10 @@ fn chain(mut pieces: Vec<Vec<DVec2>>, out: &mut Drawing) {
             }
             // The nearest unused end within the tolerance, in either direction (ties to the
             // first piece, its start before its end).
-            let c = cell(end);
+            let (cx, cy) = cell(end);
             let next = [-1i64, 0, 1]
                 .iter()
-                .flat_map(|dy| [-1i64, 0, 1].map(|dx| c + dx + dy * (1 << 31)))
+                .flat_map(|dy| [-1i64, 0, 1].map(|dx| (cx + dx, cy + dy)))
                 .filter_map(|key| ends.get(&key))
                 .flatten()
                 .filter(|&&(k, _)| !used[k])

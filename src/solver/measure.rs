@@ -324,7 +324,7 @@ pub fn drop_shape<V: Vector>(
         moment_difference: mxx - myy,
         spurious_speed: if alpha > 0.0 { umax * eta / alpha } else { f64::NAN },
         components,
-        sessile: outside.and_then(|o| sessile(sim, drop, o, &members, alpha)),
+        sessile: outside.and_then(|o| sessile(sim, drop, o, &members, c, alpha)),
     })
 }
 
@@ -335,6 +335,7 @@ fn sessile<V: Vector>(
     drop: usize,
     outside: usize,
     members: &[usize],
+    centroid: V,
     alpha: f64,
 ) -> Option<Sessile> {
     let s = &sim.state;
@@ -364,15 +365,10 @@ fn sessile<V: Vector>(
     let w = &sim.walls[wall];
     // Young: cos θ (through the drop) = (γ_outside - γ_drop) / α.
     let cos_target = ((w.adhesion[outside] - w.adhesion[drop]) / alpha).clamp(-1.0, 1.0);
-    // The frame's origin under the drop's centroid (by minimum images from one member, so that a
-    // drop across a periodic boundary has one): from the wall point under its closest particle,
-    // a flat cap wider than half the period had its far side wrapped to the near one.
-    let p0 = s.particles.pos[members[0]];
-    let mut sum = V::ZERO;
-    for &i in members {
-        sum += sim.cells.delta(s.particles.pos[i], p0);
-    }
-    let centroid = (p0 + sum * (1.0 / members.len() as f64)).to_dvec3();
+    // The frame's origin under the drop's centroid (the shape's, whole across a periodic seam):
+    // from the wall point under its closest particle, a flat cap wider than half the period had
+    // its far side wrapped to the near one.
+    let centroid = centroid.to_dvec3();
     let (origin, normal) = match w.shape.signed_distance(centroid, d) {
         Some((g, n)) => (centroid - n * g, n),
         None => (at - normal * gap, normal),
