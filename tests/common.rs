@@ -75,3 +75,12 @@ pub fn sdpd(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// The simulated time a run's `report.json` has reached (0 before it has one).
+pub fn simulated_time(dir: &Path) -> f64 {
+    std::fs::read_to_string(dir.join("report.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["simulated_time"].as_f64())
+        .unwrap_or(0.0)
+}

@@ -5,6 +5,9 @@
 //! tension, a wetting wall, the drop's cap); a resume of another scene, or
 //! without a checkpoint, is refused.
 
+mod common;
+
+use common::simulated_time;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -21,14 +24,6 @@ fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sdpd-resume-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-fn simulated_time(dir: &Path) -> f64 {
-    std::fs::read_to_string(dir.join("report.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["simulated_time"].as_f64())
-        .unwrap_or(0.0)
 }
 
 /// Runs `args` to completion in `a`; in `b`, starts the same run (with its progress lines), kills

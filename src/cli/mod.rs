@@ -273,7 +273,18 @@ pub fn main() -> ExitCode {
                         quick: *quick,
                     };
                     let sources = sources_of(&lowered);
-                    match crate::run::run(&lowered, &ro) {
+                    // Under `mpiexec` (feature `mpi`) each process is a rank; rank 0 speaks.
+                    #[cfg(feature = "mpi")]
+                    let mpi = crate::solver::comm::Mpi::init();
+                    #[cfg(feature = "mpi")]
+                    let comm = mpi.as_ref().map(|m| m.1.clone()).unwrap_or_else(crate::solver::comm::serial);
+                    #[cfg(not(feature = "mpi"))]
+                    let comm = crate::solver::comm::serial();
+                    let root = comm.rank() == 0;
+                    let ro = crate::run::RunOptions { progress: ro.progress && root, ..ro };
+                    match crate::run::run_in(&lowered, &ro, comm) {
+                        Ok(outcome) if !root => ExitCode::from(if outcome.failure.is_some() { 1 } else { 0 }),
+                        Err(_) if !root => ExitCode::from(1),
                         Ok(outcome) => {
                             print_summary(&outcome.report, out);
                             let verdicts = &outcome.report.expectations;

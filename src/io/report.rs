@@ -73,6 +73,25 @@ pub struct TimeStepStats {
     pub binding: String,
 }
 
+/// Rank 0's share of a run decomposed over MPI ranks: what its halo exchanges moved.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HaloStats {
+    /// Particles rank 0 owned at the last list rebuild.
+    pub owned: usize,
+    /// Halo copies it held then.
+    pub halo: usize,
+    /// Bytes of one particle's record (every array the schedule uses).
+    pub record_bytes: usize,
+    /// Halo refreshes (one after each pass that reads neighbours), over the run.
+    pub refreshes: u64,
+    /// Bytes rank 0 sent in them.
+    pub bytes_sent: u64,
+    /// Wall time of the refreshes (packing, the exchange, unpacking), s.
+    pub seconds: f64,
+    /// Particles that changed rank at list rebuilds (rank 0's emigrants).
+    pub migrated: u64,
+}
+
 /// The implicit dissipative step over a run.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ImplicitStats {
@@ -124,6 +143,9 @@ pub struct Report {
     pub particles: Counts,
     /// Threads used.
     pub threads: usize,
+    /// MPI ranks the particles were decomposed over (1: one process).
+    #[serde(default = "one")]
+    pub ranks: usize,
     /// Steps taken.
     pub steps: u64,
     /// Simulated time reached, s.
@@ -182,6 +204,9 @@ pub struct Report {
     /// The implicit dissipative step's solver, where the schedule has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub implicit: Option<ImplicitStats>,
+    /// Rank 0's halo exchanges, on a run over several MPI ranks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub halo: Option<HaloStats>,
     /// The last error point.
     pub final_error: Option<ErrorPoint>,
     /// Invariants at the end.
@@ -243,4 +268,8 @@ pub struct EnergyRatio {
     pub t: f64,
     /// `Σ m |v_i|² / Σ m |u(x_i, t)|²` (`None` while the exact field is zero).
     pub ratio: Option<f64>,
+}
+
+fn one() -> usize {
+    1
 }

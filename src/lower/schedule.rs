@@ -314,6 +314,25 @@ impl Stage {
     pub fn evaluates(&self) -> bool {
         !matches!(self, Stage::KickDrift(_) | Stage::OpenBoundaries | Stage::Kick(_) | Stage::Dissipation(_))
     }
+
+    /// True for the passes that read their particles' neighbours: on a decomposed run the halo
+    /// copies are refreshed from their owners after each (the others compute each particle from
+    /// its own fields, which a halo copy holds as its owner does).
+    pub fn reads_neighbours(&self) -> bool {
+        matches!(
+            self,
+            Stage::DensitySummation
+                | Stage::Continuity
+                | Stage::WallExtrapolation(_)
+                | Stage::ColourGradient { .. }
+                | Stage::Curvature
+                | Stage::Forces(_)
+                | Stage::TransportVelocity
+                | Stage::ViscousRenormalisation
+                | Stage::Dissipation(_)
+                | Stage::BufferValues
+        )
+    }
 }
 
 /// The ordered stages of one step.

@@ -56,6 +56,17 @@ pub struct Outcome {
 
 /// Runs a lowered scene in a thread pool of `opts.threads`.
 pub fn run(lowered: &AnyLowered, opts: &RunOptions) -> Result<Outcome, Diagnostic> {
+    run_in(lowered, opts, crate::solver::comm::serial())
+}
+
+/// [`run`] as one rank of `comm` (every rank calls it): the particles are decomposed over the
+/// ranks, rank 0 writes every output, and the returned outcome is rank 0's (the others' carry the
+/// same failure, if any).
+pub fn run_in(
+    lowered: &AnyLowered,
+    opts: &RunOptions,
+    comm: std::sync::Arc<dyn crate::solver::comm::Comm>,
+) -> Result<Outcome, Diagnostic> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if opts.threads > 0 {
         builder = builder.num_threads(opts.threads);
@@ -71,16 +82,49 @@ pub fn run(lowered: &AnyLowered, opts: &RunOptions) -> Result<Outcome, Diagnosti
     // Running inside the pool keeps the stepping loop on a worker thread, so each parallel pass is
     // a fork-join within the pool rather than a hand-off from outside it.
     pool.install(|| match lowered {
-        AnyLowered::D2(l) => run_dim(l, opts, pool.current_num_threads()),
-        AnyLowered::D3(l) => run_dim(l, opts, pool.current_num_threads()),
+        AnyLowered::D2(l) => run_dim(l, opts, pool.current_num_threads(), comm),
+        AnyLowered::D3(l) => run_dim(l, opts, pool.current_num_threads(), comm),
     })
 }
 
-fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Result<Outcome, Diagnostic> {
+/// What a decomposed run does not spread over ranks yet: a diagnostic where the scene needs it.
+fn refuse_decomposed<V: Vector>(l: &Lowered<V>, ranks: usize) -> Result<(), Diagnostic> {
+    if ranks == 1 {
+        return Ok(());
+    }
+    let what = if !l.openings.is_empty() {
+        Some("open boundaries (inlets and outlets)")
+    } else if l.output.plots.contains(&crate::lower::Plot::Energy) {
+        Some("the energy budget (`plot energy`)")
+    } else {
+        None
+    };
+    match what {
+        Some(what) => Err(Diagnostic::error(
+            Code::NotDecomposed,
+            l.run.origin,
+            format!("this scene has {what}, which a run over {ranks} MPI ranks does not support yet"),
+            "this run",
+        )
+        .with_help("run it on one process (without `mpiexec`), with threads: `sdpd run FILE --threads N`")),
+        None => Ok(()),
+    }
+}
+
+fn run_dim<V: Vector>(
+    l: &Lowered<V>,
+    opts: &RunOptions,
+    threads: usize,
+    comm: std::sync::Arc<dyn crate::solver::comm::Comm>,
+) -> Result<Outcome, Diagnostic> {
     let began = opts.started.unwrap_or_else(Instant::now);
     let out = &opts.out;
     let origin = l.run.origin;
-    std::fs::create_dir_all(out).map_err(|e| output_error(out, e, origin))?;
+    let (root, ranks) = (comm.rank() == 0, comm.size());
+    refuse_decomposed(l, ranks)?;
+    if root {
+        std::fs::create_dir_all(out).map_err(|e| output_error(out, e, origin))?;
+    }
     let until = opts.until.unwrap_or(l.run.until);
     let every = l.output.every.min(until);
     let checkpoint_path = out.join("checkpoint.bin");
@@ -99,16 +143,22 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         None
     };
 
-    let mut sim = Simulation::new(l)?;
+    let mut sim = Simulation::new_in(l, comm.clone())?;
     if l.output.plots.contains(&crate::lower::Plot::Energy) {
         sim.track_energy();
     }
-    let fluid_mass = (0..sim.state.len())
-        .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
-        .map(|i| sim.state.particles.mass[i])
-        .sum();
-    let mut record = Record::new(threads, sim.fluid_count(), fluid_mass);
-    let mut observers = observers::build(l, &sim, opts, until, &mut record)?;
+    // The whole state on rank 0 (the simulation itself on one process): every rank calls it.
+    let gather = |sim: &mut Simulation<V>| if ranks > 1 { sim.gathered() } else { None };
+    let g = gather(&mut sim);
+    let view = g.as_ref().unwrap_or(&sim);
+    // Rank 0's view is whole (a sum there is no collective): the others do not sum.
+    let fluid = |i: usize| view.state.particles.kind[i] == Kind::Fluid;
+    let fluid_mass = if root { view.sum(|i| if fluid(i) { view.state.particles.mass[i] } else { 0.0 }) } else { 0.0 };
+    let mut record = Record::new(threads, view.fluid_count(), fluid_mass);
+    record.ranks = ranks;
+    let mut observers = if root { observers::build(l, view, opts, until, &mut record)? } else { Vec::new() };
+    drop(g);
+    let per_step = crate::solver::comm::any(&*comm, observers.iter().any(|o| o.samples_steps()));
     let mut k = 0u64;
     // The wall time of the invocations a resumed run continues.
     let mut waited_before = 0.0;
@@ -117,7 +167,7 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
     if let Some(c) = resumed {
         let bad = |e: String| checkpoint::error(&checkpoint_path, e, origin);
         sim.restore(&c.restart).map_err(bad)?;
-        if c.observers.len() != observers.len() {
+        if root && c.observers.len() != observers.len() {
             return Err(bad("it holds other outputs than this scene's".into()));
         }
         for (o, bytes) in observers.iter_mut().zip(&c.observers) {
@@ -126,32 +176,41 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         k = c.k;
         record = c.record;
         record.threads = threads;
+        record.ranks = ranks;
         waited_before = record.waited;
         skip_output = true;
     }
     let mut failure: Option<Diagnostic> = None;
 
     loop {
-        if !std::mem::take(&mut skip_output) {
-            // Output at t = k · every (and at the end).
-            let snap = Snapshot::of(&sim);
-            record.current = None;
-            let mut cx = Ctx { l, out, record: &mut record };
-            for o in observers.iter_mut() {
-                o.on_output(&sim, &snap, &mut cx)?;
+        let g = gather(&mut sim);
+        let view = g.as_ref().unwrap_or(&sim);
+        let mut stop = false;
+        if root {
+            if !std::mem::take(&mut skip_output) {
+                // Output at t = k · every (and at the end).
+                let snap = Snapshot::of(view);
+                record.current = None;
+                let mut cx = Ctx { l, out, record: &mut record };
+                for o in observers.iter_mut() {
+                    o.on_output(view, &snap, &mut cx)?;
+                }
+                record.waited = waited_before + began.elapsed().as_secs_f64();
+                record::write_report(out, &record.report(l, opts, view, "running", None), origin)?;
+                // After every other output of this time, so that a run resumed from it rewrites nothing.
+                if failure.is_none() {
+                    let saved = observers.iter().map(|o| o.save()).collect::<Result<Vec<_>, _>>();
+                    let saved = saved.map_err(|e| output_error(&checkpoint_path, e, origin))?;
+                    let c =
+                        Checkpoint { checksum, k, restart: view.restart_state(), record: &record, observers: saved };
+                    checkpoint::write(&checkpoint_path, &c).map_err(|e| output_error(&checkpoint_path, e, origin))?;
+                }
             }
-            record.waited = waited_before + began.elapsed().as_secs_f64();
-            record::write_report(out, &record.report(l, opts, &sim, "running", None), origin)?;
-            // After every other output of this time, so that a run resumed from it rewrites nothing.
-            if failure.is_none() {
-                let saved = observers.iter().map(|o| o.save()).collect::<Result<Vec<_>, _>>();
-                let saved = saved.map_err(|e| output_error(&checkpoint_path, e, origin))?;
-                let c = Checkpoint { checksum, k, restart: sim.restart_state(), record: &record, observers: saved };
-                checkpoint::write(&checkpoint_path, &c).map_err(|e| output_error(&checkpoint_path, e, origin))?;
-            }
+            stop = stop_condition(l, view);
         }
-
-        if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop_condition(l, &sim) {
+        drop(g);
+        let stop = crate::solver::comm::any(&*comm, stop);
+        if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop {
             break;
         }
         k += 1;
@@ -166,8 +225,10 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
                 break;
             }
             let stepping = record.stepping + t0.elapsed().as_secs_f64();
+            let g = if per_step { gather(&mut sim) } else { None };
+            let view = g.as_ref().unwrap_or(&sim);
             for o in observers.iter_mut() {
-                o.on_step(&sim, &record, stepping);
+                o.on_step(view, &record, stepping);
             }
             record.dt_first.get_or_insert(sim.dt);
             record.dt_min = record.dt_min.min(sim.dt);
@@ -176,16 +237,23 @@ fn run_dim<V: Vector>(l: &Lowered<V>, opts: &RunOptions, threads: usize) -> Resu
         record.stepping += t0.elapsed().as_secs_f64();
     }
 
+    let g = gather(&mut sim);
+    let view = g.as_ref().unwrap_or(&sim);
+    let status = if failure.is_some() { "failed" } else { "completed" };
+    if !root {
+        // Rank 0 reports; the others return the same verdict (with a report of their own part).
+        let report = record.report(l, opts, &sim.detached(), status, failure.as_ref());
+        return Ok(Outcome { report, failure });
+    }
     let mut cx = Ctx { l, out, record: &mut record };
     for o in observers.iter_mut() {
-        o.finish(&sim, &mut cx)?;
+        o.finish(view, &mut cx)?;
     }
     drop(observers);
     record.outputs.push("checkpoint.bin".into());
     record.outputs.push("report.json".into());
-    let status = if failure.is_some() { "failed" } else { "completed" };
     record.waited = waited_before + began.elapsed().as_secs_f64();
-    let mut report = record.report(l, opts, &sim, status, failure.as_ref());
+    let mut report = record.report(l, opts, view, status, failure.as_ref());
     record::write_report(out, &report, origin)?;
     if let Some(e) = &l.expect {
         // After the report is written: a `matches` expectation compares it.

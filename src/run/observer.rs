@@ -27,6 +27,12 @@ pub(crate) trait Observer<V: Vector> {
     /// loop's wall time so far.
     fn on_step(&mut self, _sim: &Simulation<V>, _record: &Record, _stepping_s: f64) {}
 
+    /// True where [`Observer::on_step`] reads the particles (not only the time and step count):
+    /// a decomposed run then gathers them on rank 0 after every step.
+    fn samples_steps(&self) -> bool {
+        false
+    }
+
     /// At every output time, in the order the run lists the observers (a measure that sets
     /// [`Record::current`] comes before the progress line that shows it).
     fn on_output(&mut self, sim: &Simulation<V>, snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic>;

@@ -13,6 +13,9 @@ use crate::solver::{measure, Simulation};
 #[derive(serde::Serialize, serde::Deserialize)]
 pub(crate) struct Record {
     pub(crate) threads: usize,
+    /// MPI ranks (set by each invocation, not kept in the checkpoint).
+    #[serde(skip)]
+    pub(crate) ranks: usize,
     pub(crate) fluid: usize,
     pub(crate) mass0: f64,
     /// Wall time spent stepping, s.
@@ -53,6 +56,7 @@ impl Record {
     pub(crate) fn new(threads: usize, fluid: usize, mass0: f64) -> Self {
         Record {
             threads,
+            ranks: 1,
             fluid,
             mass0,
             stepping: 0.0,
@@ -95,10 +99,9 @@ impl Record {
     ) -> Report {
         let total = sim.state.len();
         let fluid = self.fluid;
-        let mass: f64 = (0..total)
-            .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
-            .map(|i| sim.state.particles.mass[i])
-            .sum();
+        // In the fixed order of the start's total (see `Simulation::sum`).
+        let p = &sim.state.particles;
+        let mass: f64 = sim.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 });
         let m = sim.momentum();
         let stepping = self.stepping;
         Report {
@@ -117,6 +120,7 @@ impl Record {
                 Counts { fluid, wall, buffer, total }
             },
             threads: self.threads,
+            ranks: self.ranks.max(1),
             steps: sim.steps,
             simulated_time: sim.time,
             time_step: TimeStepStats {
@@ -144,6 +148,7 @@ impl Record {
             energy: self.energy.clone(),
             thermal: self.thermal.clone(),
             implicit: sim.implicit_stats(),
+            halo: (self.ranks > 1).then(|| sim.layout().stats()),
             invariants: Invariants {
                 mass_change: if self.mass0 > 0.0 { (mass - self.mass0 - sim.net_inflow()) / self.mass0 } else { 0.0 },
                 momentum: (0..V::DIM).map(|a| m.get(a)).collect(),

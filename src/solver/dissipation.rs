@@ -17,6 +17,7 @@
 //! `ṽ_w` (Adami 2012) from the velocities before the step, as a fixed bath; with noise, each fluid
 //! particle sees `ṽ_w` extrapolated from its other neighbours only.
 
+use super::decompose::{ordered_sum, sync_vec};
 use super::neighbours::{for_each_row, for_each_row2, Shared};
 use super::Simulation;
 use crate::lower::particles::Kind;
@@ -31,8 +32,6 @@ const TOLERANCE: f64 = 1e-8;
 const MAX_ITERATIONS: u32 = 200;
 /// The most iterations per step of the non-symmetric system with walls inside.
 const MAX_ITERATIONS_WALLS: u32 = 2000;
-/// Particles per partial sum of a dot product.
-const CHUNK: usize = 2048;
 /// The fewest particles a task of the iterations' vector updates takes: each update is a few
 /// flops a particle, and below this the fork-join costs more than the work (a 1024-particle
 /// thermal box spent more time splitting than computing).
@@ -159,15 +158,6 @@ fn row_laplacian<V: Vector>(row: &[u32], gamma: &[f64], diagonal: f64, x: &[V], 
     x[i] * diagonal - s
 }
 
-/// `Σ_i f(i)` per component, over fixed chunks summed in order: the same bits for any thread count.
-fn chunked_sum<V: Vector>(n: usize, f: impl Fn(usize) -> V + Sync) -> V {
-    let partial: Vec<V> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).fold(V::ZERO, |acc, i| acc + f(i)))
-        .collect();
-    partial.into_iter().fold(V::ZERO, |acc, s| acc + s)
-}
-
 impl<V: Vector> Simulation<V> {
     /// The implicit dissipative step over `dt` (see the module).
     pub(super) fn dissipation(&mut self, dt: f64) {
@@ -201,6 +191,7 @@ impl<V: Vector> Simulation<V> {
             }
         }
         let list = &self.list;
+        let (layout, comm) = (&self.layout, &*self.comm);
         let st = &mut self.state;
         let (kind, ids, mass, v2, eta) = (&st.particles.kind, &st.particles.id, &st.particles.mass, &st.v2, &st.eta);
         let (renorm, pos, cells, kernel) = (&st.renormalisation, &st.particles.pos, &self.cells, self.kernel);
@@ -319,7 +310,8 @@ impl<V: Vector> Simulation<V> {
         let cap = d.cap;
         let (iterations, converged, ratio) = if d.implicit_walls {
             let exclusion = &d.exclusion;
-            let ctx = System { kind, mass, list, wd, wall_sums, scale, gamma, exclusion, diagonal, theta, dt };
+            let ctx =
+                System { kind, mass, list, wd, wall_sums, scale, gamma, exclusion, diagonal, theta, dt, layout, comm };
             let bufs = Buffers {
                 r: &mut d.r,
                 rhat: &mut d.rhat,
@@ -340,19 +332,21 @@ impl<V: Vector> Simulation<V> {
             precondition(&d.r, &mut d.z);
             d.p.copy_from_slice(&d.z);
             let (r, z) = (&d.r, &d.z);
-            let mut rho = chunked_sum(n, |i| cmul(r[i], z[i]));
+            let mut rho = ordered_sum(layout, comm, |i| cmul(r[i], z[i]));
             let rho0 = rho;
             let mut iterations = 0;
             let converged = |rho: V| (0..V::DIM).all(|k| rho.get(k) <= TOLERANCE * TOLERANCE * rho0.get(k));
             while !converged(rho) && iterations < cap.unwrap_or(MAX_ITERATIONS) {
                 iterations += 1;
+                // The halo's search direction from its owners: the product reads neighbours.
+                sync_vec(layout, comm, &mut d.p);
                 let p = &d.p;
                 // q = A p = M p + θ dt L p (wall rows and entries zero).
                 d.q.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, q)| {
                     *q = if kind[i] == Kind::Fluid { p[i] * mass[i] + laplacian(p, i) * (theta * dt) } else { V::ZERO };
                 });
                 let q = &d.q;
-                let pq = chunked_sum(n, |i| cmul(p[i], q[i]));
+                let pq = ordered_sum(layout, comm, |i| cmul(p[i], q[i]));
                 let alpha = cratio(rho, pq);
                 st.particles.vel.par_iter_mut().zip(d.r.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
                     |(i, (v, r))| {
@@ -364,7 +358,7 @@ impl<V: Vector> Simulation<V> {
                 );
                 precondition(&d.r, &mut d.z);
                 let (r, z) = (&d.r, &d.z);
-                let next = chunked_sum(n, |i| cmul(r[i], z[i]));
+                let next = ordered_sum(layout, comm, |i| cmul(r[i], z[i]));
                 let beta = cratio(next, rho);
                 d.p.par_iter_mut().zip(z.par_iter()).with_min_len(MIN_LEN).for_each(|(p, z)| *p = *z + cmul(beta, *p));
                 rho = next;
@@ -378,11 +372,12 @@ impl<V: Vector> Simulation<V> {
         }
         d.last_unconverged = (!converged).then_some(ratio);
         let vel = &st.particles.vel;
-        self.vmax = (0..n)
+        let vmax = (0..n)
             .into_par_iter()
             .filter(|&i| kind[i] == Kind::Fluid)
             .map(|i| vel[i].length())
             .reduce(|| 0.0, f64::max);
+        self.vmax = super::comm::max_f64(self.comm(), vmax);
     }
 }
 
@@ -404,6 +399,9 @@ struct System<'a, V: Vector> {
     diagonal: &'a [f64],
     theta: f64,
     dt: f64,
+    /// The decomposition: halo refreshes before each product, sums over every rank.
+    layout: &'a super::decompose::Layout,
+    comm: &'a dyn super::comm::Comm,
 }
 
 /// The vectors of BiCGSTAB.
@@ -450,7 +448,11 @@ impl<V: Vector> System<'_, V> {
 
     /// `out = A x` on the fluid rows (walls filled in `x` first).
     fn apply(&self, x: &mut [V], fill: &mut [V], out: &mut [V]) {
+        // The halo's fluid entries, then its walls' (filled from fluid neighbours a halo copy
+        // may lack), from their owners.
+        sync_vec(self.layout, self.comm, x);
         self.fill_walls(x, fill);
+        sync_vec(self.layout, self.comm, x);
         let x = &*x;
         let scale = self.theta * self.dt;
         out.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, o)| {
@@ -472,14 +474,14 @@ impl<V: Vector> System<'_, V> {
     /// Preconditioned BiCGSTAB (van der Vorst 1992) per component from `x` with the residual in
     /// `b.r`; returns the iterations and whether the residual's `K⁻¹` norm fell by the tolerance.
     fn bicgstab(&self, x: &mut [V], b: Buffers<'_, V>, cap: u32) -> (u32, bool, f64) {
-        let n = x.len();
+        let sum = |f: &(dyn Fn(usize) -> V + Sync)| ordered_sum(self.layout, self.comm, f);
         let kind = self.kind;
         let fluid = |i: usize| kind[i] == Kind::Fluid;
         b.rhat.copy_from_slice(b.r);
         b.p.fill(V::ZERO);
         b.v.fill(V::ZERO);
         self.precondition(b.r, b.y);
-        let norm = |r: &[V], kr: &[V]| chunked_sum(n, |i| cmul(r[i], kr[i]));
+        let norm = |r: &[V], kr: &[V]| sum(&|i| cmul(r[i], kr[i]));
         let norm0 = norm(b.r, b.y);
         let converged = |nr: V| (0..V::DIM).all(|k| nr.get(k) <= TOLERANCE * TOLERANCE * norm0.get(k));
         if converged(norm0) {
@@ -492,7 +494,7 @@ impl<V: Vector> System<'_, V> {
         while iterations < cap {
             iterations += 1;
             let (r, rhat) = (&*b.r, &*b.rhat);
-            let rho = chunked_sum(n, |i| cmul(rhat[i], r[i]));
+            let rho = sum(&|i| cmul(rhat[i], r[i]));
             let beta = cmul(cdiv(rho, rho_old), cdiv(alpha, omega));
             let v = &*b.v;
             b.p.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, p)| {
@@ -501,13 +503,13 @@ impl<V: Vector> System<'_, V> {
             self.precondition(b.p, b.y);
             self.apply(b.y, b.fill, b.v);
             let v = &*b.v;
-            alpha = cdiv(rho, chunked_sum(n, |i| cmul(rhat[i], v[i])));
+            alpha = cdiv(rho, sum(&|i| cmul(rhat[i], v[i])));
             // s = r - α v, kept in r.
             b.r.par_iter_mut().zip(v.par_iter()).with_min_len(MIN_LEN).for_each(|(r, v)| *r -= cmul(alpha, *v));
             self.precondition(b.r, b.z);
             self.apply(b.z, b.fill, b.t);
             let (s, t) = (&*b.r, &*b.t);
-            omega = cdiv(chunked_sum(n, |i| cmul(t[i], s[i])), chunked_sum(n, |i| cmul(t[i], t[i])));
+            omega = cdiv(sum(&|i| cmul(t[i], s[i])), sum(&|i| cmul(t[i], t[i])));
             let (y, z) = (&*b.y, &*b.z);
             x.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, x)| {
                 if fluid(i) {

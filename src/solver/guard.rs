@@ -23,7 +23,7 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
     let half_spacing = 0.5 * sim.spacing;
     let dim = V::DIM;
     // The lowest slot with a fault: a deterministic choice whatever the thread count.
-    let fault = (0..s.len()).into_par_iter().filter_map(|i| {
+    let fault = sim.owned().into_par_iter().filter_map(|i| {
         if s.particles.kind[i] != Kind::Fluid {
             return None;
         }
@@ -100,18 +100,12 @@ pub fn check<V: Vector>(sim: &Simulation<V>) -> Result<(), Diagnostic> {
         && sim.periodic[..dim].iter().all(|p| *p)
     {
         let m = sim.momentum();
-        let scale: f64 = (0..s.len())
-            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
-            .map(|i| s.particles.mass[i] * s.particles.vel[i].length())
-            .sum();
+        let fluid = |i: usize| s.particles.kind[i] == Kind::Fluid;
+        let scale: f64 = sim.sum(|i| if fluid(i) { s.particles.mass[i] * s.particles.vel[i].length() } else { 0.0 });
         // Round-off in the pair sums scales with the gross pair impulses, not the net momentum: a
         // scene near rest under a large pressure has Σ m|v| ≈ 0 but impulses of order p V / h · t.
         let h = sim.kernel.h;
-        let gross: f64 = (0..s.len())
-            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
-            .map(|i| s.p[i].abs() * s.v2[i].sqrt() / h)
-            .sum::<f64>()
-            * sim.time;
+        let gross: f64 = sim.sum(|i| if fluid(i) { s.p[i].abs() * s.v2[i].sqrt() / h } else { 0.0 }) * sim.time;
         let scale = scale + gross;
         let drift = (m - sim.momentum0).length();
         if drift > 1e-9 * scale.max(f64::MIN_POSITIVE) && drift > 0.0 {
@@ -268,4 +262,90 @@ fn describe<V: Vector>(sim: &Simulation<V>, i: usize, f: Fault) -> Diagnostic {
             )
         }
     }
+}
+
+/// The verdict of every rank: the first rank's fault (the lowest slot of the single-process
+/// order), on all of them, so that a fault anywhere stops every rank with the diagnostic of the
+/// rank that saw it.
+pub fn agree<V: Vector>(sim: &Simulation<V>, verdict: Result<(), Diagnostic>) -> Result<(), Diagnostic> {
+    let c = sim.comm();
+    if c.size() == 1 {
+        return verdict;
+    }
+    let mine = match &verdict {
+        Ok(()) => Vec::new(),
+        Err(d) => encode(d),
+    };
+    let all = c.all_gather(&mine);
+    match all.iter().position(|m| !m.is_empty()) {
+        None => Ok(()),
+        Some(r) if r == c.rank() => verdict,
+        Some(r) => Err(decode(&all[r]).unwrap_or_else(|| {
+            Diagnostic::error(Code::NonFinite, sim.run_origin, format!("rank {r} stopped the run"), "this run")
+        })),
+    }
+}
+
+fn put_str(b: &mut Vec<u8>, s: &str) {
+    b.extend_from_slice(&(s.len() as u32).to_le_bytes());
+    b.extend_from_slice(s.as_bytes());
+}
+
+fn get_u32(b: &[u8], at: &mut usize) -> Option<u32> {
+    let v = u32::from_le_bytes(b.get(*at..*at + 4)?.try_into().ok()?);
+    *at += 4;
+    Some(v)
+}
+
+fn get_str(b: &[u8], at: &mut usize) -> Option<String> {
+    let n = get_u32(b, at)? as usize;
+    let s = String::from_utf8(b.get(*at..*at + n)?.to_vec()).ok()?;
+    *at += n;
+    Some(s)
+}
+
+/// A diagnostic as bytes, for another rank (the same scene's spans mean the same text there).
+fn encode(d: &Diagnostic) -> Vec<u8> {
+    let mut b = Vec::new();
+    let code = Code::ALL.iter().position(|c| *c == d.code).unwrap_or(0) as u32;
+    b.extend_from_slice(&code.to_le_bytes());
+    b.push(matches!(d.severity, crate::lang::diagnostics::Severity::Warning) as u8);
+    put_str(&mut b, &d.message);
+    b.extend_from_slice(&(d.labels.len() as u32).to_le_bytes());
+    for l in &d.labels {
+        for x in [l.span.file, l.span.start, l.span.end] {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        put_str(&mut b, &l.text);
+    }
+    match &d.help {
+        Some(h) => {
+            b.push(1);
+            put_str(&mut b, h);
+        }
+        None => b.push(0),
+    }
+    b
+}
+
+fn decode(b: &[u8]) -> Option<Diagnostic> {
+    use crate::lang::diagnostics::{Label, Severity};
+    use crate::lang::source::Span;
+    let mut at = 0;
+    let code = *Code::ALL.get(get_u32(b, &mut at)? as usize)?;
+    let severity = if *b.get(at)? == 1 { Severity::Warning } else { Severity::Error };
+    at += 1;
+    let message = get_str(b, &mut at)?;
+    let mut labels = Vec::new();
+    for _ in 0..get_u32(b, &mut at)? {
+        let (file, start, end) = (get_u32(b, &mut at)?, get_u32(b, &mut at)?, get_u32(b, &mut at)?);
+        labels.push(Label { span: Span { file, start, end }, text: get_str(b, &mut at)? });
+    }
+    let help = if *b.get(at)? == 1 {
+        at += 1;
+        Some(get_str(b, &mut at)?)
+    } else {
+        None
+    };
+    Some(Diagnostic { code, severity, message, labels, help })
 }

@@ -7,6 +7,8 @@
 //! neighbour list alone (symmetric passes in blocks of cell planes, gathers over each particle's
 //! row; no atomics), so a run is bit-identical for any thread count.
 
+pub mod comm;
+pub mod decompose;
 mod dissipation;
 pub mod droplets;
 pub mod energy;
@@ -201,7 +203,9 @@ impl<V: Vector> State<V> {
 /// For each phase, the other sides it has surface tension with (`None`: empty space) and α.
 pub(crate) type Partners = Vec<Vec<(Option<u16>, f64)>>;
 
-/// A running simulation of one lowered scene.
+/// A running simulation of one lowered scene (on one rank of a decomposed run: its particles and
+/// their halo, see [`decompose`]).
+#[derive(Clone)]
 pub struct Simulation<V: Vector> {
     /// Particle state.
     pub state: State<V>,
@@ -296,6 +300,10 @@ pub struct Simulation<V: Vector> {
     outflow_mean: Vec<Option<f64>>,
     /// Each pressure opening's buffer gradient, relaxed over a tenth of `outflow_mean`'s time.
     section_gradient: Vec<Option<f64>>,
+    /// The ranks the run is spread over.
+    comm: std::sync::Arc<dyn comm::Comm>,
+    /// This rank's particles and halo.
+    layout: decompose::Layout,
 }
 
 /// The space's box as arrays.
@@ -329,6 +337,12 @@ impl<V: Vector> Simulation<V> {
     /// Prepares a run: turns the schedule into the passes of a step, copies the particles, allocates
     /// the fields the schedule needs and evaluates the forces at t = 0.
     pub fn new(l: &Lowered<V>) -> Result<Self, Diagnostic> {
+        Self::new_in(l, comm::serial())
+    }
+
+    /// [`Simulation::new`] on one rank of `comm`: every rank starts from the whole lowered set,
+    /// and the first neighbour search keeps each rank's part.
+    pub fn new_in(l: &Lowered<V>, comm: std::sync::Arc<dyn comm::Comm>) -> Result<Self, Diagnostic> {
         let terms: &[ForceTerm] = l
             .schedule
             .stages
@@ -401,7 +415,7 @@ impl<V: Vector> Simulation<V> {
         }
         let rho: Vec<f64> = (0..n).map(|i| phases[p.eos_phase[i] as usize].rho0).collect();
         let evolved = scheduled(&Stage::PressureEvolution);
-        let state = State {
+        let mut state = State {
             particles: p.clone(),
             sigma: (0..n).map(|i| rho[i] / p.mass[i]).collect(),
             // The evolved pressure starts at rest, the equation of state's at ρ0; otherwise each
@@ -456,7 +470,10 @@ impl<V: Vector> Simulation<V> {
             // The first of equal counts, so that the choice does not depend on an ordering.
             (0..count.len()).max_by_key(|&k| (count[k], std::cmp::Reverse(k))).unwrap_or(0) as u16
         };
+        let layout = decompose::Layout::replicated(&mut state);
         let mut sim = Simulation {
+            comm,
+            layout,
             state,
             time: 0.0,
             clock: 0.0,
@@ -537,6 +554,7 @@ impl<V: Vector> Simulation<V> {
             .filter(|&i| s.particles.kind[i] == Kind::Wall)
             .map(|i| s.particles.vel[i].length())
             .fold(0.0, f64::max);
+        let particles = comm::max_f64(&*self.comm, particles);
         self.vwall = walls.iter().map(|w| w.velocity.length()).fold(particles, f64::max);
     }
 
@@ -643,7 +661,8 @@ impl<V: Vector> Simulation<V> {
         // A step shortened to reach `t_end` lands on it exactly, so outputs carry their nominal times.
         self.time = if clamped { t_end } else { self.time + dt };
         self.steps += 1;
-        guard::check(self)
+        let verdict = guard::check(self);
+        guard::agree(self, verdict)
     }
 
     /// Executes the schedule's passes in order; `initial` runs only the evaluation passes, at the
@@ -677,6 +696,9 @@ impl<V: Vector> Simulation<V> {
                 Stage::Kick(_) => self.kick(0.5 * dt),
                 Stage::Dissipation(_) => self.dissipation(dt),
             }
+            if stage.reads_neighbours() {
+                self.sync_halo();
+            }
             self.stage_seconds[k] += t0.elapsed().as_secs_f64();
         }
         self.schedule.stages = stages;
@@ -706,21 +728,25 @@ impl<V: Vector> Simulation<V> {
         self.schedule.stages.iter().zip(&self.stage_seconds).map(|(s, t)| (s.name(), *t)).collect()
     }
 
-    /// Total fluid momentum (fixed-order sum).
+    /// Total fluid momentum (a sum in the fixed order of [`decompose::ordered_sum`], over every rank).
     pub fn momentum(&self) -> V {
-        let s = &self.state;
-        (0..s.len())
-            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
-            .fold(V::ZERO, |acc, i| acc + s.particles.vel[i] * s.particles.mass[i])
+        let p = &self.state.particles;
+        self.sum(|i| if p.kind[i] == Kind::Fluid { p.vel[i] * p.mass[i] } else { V::ZERO })
     }
 
-    /// Total fluid kinetic energy (fixed-order sum).
+    /// Total fluid kinetic energy (a fixed-order sum over every rank).
     pub fn kinetic_energy(&self) -> f64 {
-        let s = &self.state;
-        (0..s.len())
-            .filter(|&i| s.particles.kind[i] == Kind::Fluid)
-            .map(|i| 0.5 * s.particles.mass[i] * s.particles.vel[i].length_squared())
-            .sum()
+        let p = &self.state.particles;
+        self.sum(|i| if p.kind[i] == Kind::Fluid { 0.5 * p.mass[i] * p.vel[i].length_squared() } else { 0.0 })
+    }
+
+    /// `Σ f(i)` over the particles of every rank, in an order that depends on neither the rank nor
+    /// the thread count (see [`decompose::ordered_sum`]).
+    pub fn sum<T>(&self, f: impl Fn(usize) -> T + Sync) -> T
+    where
+        T: Copy + Send + Default + std::ops::Add<Output = T>,
+    {
+        decompose::ordered_sum(&self.layout, &*self.comm, f)
     }
 
     /// Bytes per particle held by the particle state, the fields the schedule allocated, the

@@ -110,28 +110,66 @@ impl CellList {
         k as u32
     }
 
-    /// Rebuilds the grid for the current positions and returns the permutation that sorts the
-    /// particles by cell (`perm[new] = old`), or `None` when they are already sorted.
-    pub fn rebuild<V: Vector>(&mut self, support: f64, min: [f64; 3], max: [f64; 3], pos: &[V]) -> Option<Vec<u32>> {
-        let mut lo = min;
-        let mut hi = max;
-        for a in 0..self.dim {
-            if !self.periodic[a] {
-                let (mut l, mut h) = (f64::INFINITY, f64::NEG_INFINITY);
-                for p in pos {
-                    let x = p.get(a);
-                    if x.is_finite() {
-                        l = l.min(x);
-                        h = h.max(x);
-                    }
-                }
-                if l.is_finite() {
-                    lo[a] = l;
-                    hi[a] = h + 1e-9 * support;
+    /// The extent of the finite positions on each open axis, `(lowest, highest)` (infinite
+    /// where there are none): the grid's bounds, once every rank's are combined.
+    pub fn extent<V: Vector>(&self, pos: &[V]) -> ([f64; 3], [f64; 3]) {
+        let (mut l, mut h) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for a in (0..self.dim).filter(|&a| !self.periodic[a]) {
+            for p in pos {
+                let x = p.get(a);
+                if x.is_finite() {
+                    l[a] = l[a].min(x);
+                    h[a] = h[a].max(x);
                 }
             }
         }
-        self.resize(support, lo, hi);
+        (l, h)
+    }
+
+    /// The grid's bounds: the box on periodic axes, the particles' extent `(l, h)` (from
+    /// [`CellList::extent`]) on open ones.
+    pub fn bounds(&self, support: f64, min: [f64; 3], max: [f64; 3], l: [f64; 3], h: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let (mut lo, mut hi) = (min, max);
+        for a in (0..self.dim).filter(|&a| !self.periodic[a]) {
+            if l[a].is_finite() {
+                lo[a] = l[a];
+                hi[a] = h[a] + 1e-9 * support;
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Sizes the grid for `bounds` (see [`CellList::bounds`]).
+    pub fn fit(&mut self, support: f64, bounds: ([f64; 3], [f64; 3])) {
+        self.resize(support, bounds.0, bounds.1);
+    }
+
+    /// Rebuilds the grid for the current positions and returns the permutation that sorts the
+    /// particles by cell and, within a cell, by id (`perm[new] = old`), or `None` when they are
+    /// already sorted. The order is a function of the positions and ids alone, so that any subset
+    /// of the particles (one rank's) sorts as a subsequence of the whole.
+    pub fn rebuild<V: Vector>(
+        &mut self,
+        support: f64,
+        min: [f64; 3],
+        max: [f64; 3],
+        pos: &[V],
+        ids: &[u32],
+    ) -> Option<Vec<u32>> {
+        let (l, h) = self.extent(pos);
+        let b = self.bounds(support, min, max, l, h);
+        self.rebuild_within(support, b, pos, ids)
+    }
+
+    /// [`CellList::rebuild`] on a grid with the given bounds (every rank's the same).
+    pub fn rebuild_within<V: Vector>(
+        &mut self,
+        support: f64,
+        bounds: ([f64; 3], [f64; 3]),
+        pos: &[V],
+        ids: &[u32],
+    ) -> Option<Vec<u32>> {
+        self.fit(support, bounds);
         let ncells = self.n[0] * self.n[1] * self.n[2];
         let mut keys = std::mem::take(&mut self.keys);
         keys.clear();
@@ -145,7 +183,8 @@ impl CellList {
             counts[c + 1] += counts[c];
         }
         self.starts = counts;
-        let sorted = self.keys.windows(2).all(|w| w[0] <= w[1]);
+        let keys = &self.keys;
+        let sorted = (1..keys.len()).all(|i| keys[i - 1] < keys[i] || (keys[i - 1] == keys[i] && ids[i - 1] < ids[i]));
         if sorted {
             return None;
         }
@@ -155,7 +194,34 @@ impl CellList {
             perm[next[k as usize] as usize] = old as u32;
             next[k as usize] += 1;
         }
+        for c in 0..ncells {
+            let cell = &mut perm[self.starts[c] as usize..self.starts[c + 1] as usize];
+            if cell.len() > 1 {
+                cell.sort_unstable_by_key(|&o| ids[o as usize]);
+            }
+        }
         Some(perm)
+    }
+
+    /// The cell plane along the slowest axis of the cell order that a position lies in.
+    #[inline]
+    pub fn plane_of<V: Vector>(&self, p: V) -> usize {
+        self.key(p) as usize / self.plane_cells()
+    }
+
+    /// Cells per plane of the slowest axis.
+    pub fn plane_cells(&self) -> usize {
+        self.n[..self.dim - 1].iter().product()
+    }
+
+    /// Number of cell planes along the slowest axis.
+    pub fn planes(&self) -> usize {
+        self.n[self.dim - 1]
+    }
+
+    /// True where the slowest axis is periodic.
+    pub fn slowest_periodic(&self) -> bool {
+        self.periodic[self.dim - 1]
     }
 
     /// The cell of particle slot `i` after the last rebuild and permutation.
@@ -204,7 +270,7 @@ pub struct VerletList<V: Vector> {
 /// The blocks of the symmetric passes: slot ranges of two or more whole cell planes along the
 /// slowest axis of the cell order (one block where there are fewer than four planes).
 fn blocks_of(cells: &CellList, n: usize) -> Vec<std::ops::Range<usize>> {
-    let planes = cells.n[cells.dim - 1];
+    let planes = cells.planes();
     let plane_cells: usize = cells.n[..cells.dim - 1].iter().product();
     if planes < 4 || cells.starts.len() < planes * plane_cells + 1 {
         return std::iter::once(0..n).collect();
@@ -212,6 +278,20 @@ fn blocks_of(cells: &CellList, n: usize) -> Vec<std::ops::Range<usize>> {
     let start = |p: usize| cells.starts[p * plane_cells] as usize;
     let count = planes / 2;
     (0..count).map(|b| start(2 * b)..if b + 1 == count { n } else { start(2 * b + 2) }).collect()
+}
+
+/// Number of blocks of the symmetric passes for `planes` cell planes (see [`blocks_of`]).
+pub fn block_count(planes: usize) -> usize {
+    if planes < 4 {
+        1
+    } else {
+        planes / 2
+    }
+}
+
+/// The block of the symmetric passes that cell plane `plane` of `planes` belongs to.
+pub fn block_of_plane(plane: usize, planes: usize) -> usize {
+    (plane / 2).min(block_count(planes) - 1)
 }
 
 /// Where a symmetric pass adds its contributions: one per-particle slice, or two side by side.
@@ -557,7 +637,8 @@ mod tests {
         }
         let support = 0.13;
         let mut cl = CellList::new(2, support, [0.0, 0.0, 0.0], [1.0, 0.6, 0.0], [true, false, false]);
-        let perm = cl.rebuild(support, [0.0, 0.0, 0.0], [1.0, 0.6, 0.0], &pos).unwrap();
+        let ids: Vec<u32> = (0..pos.len() as u32).collect();
+        let perm = cl.rebuild(support, [0.0, 0.0, 0.0], [1.0, 0.6, 0.0], &pos, &ids).unwrap();
         let sorted: Vec<DVec2> = perm.iter().map(|&o| pos[o as usize]).collect();
         for i in 0..sorted.len() {
             let c = cl.cell_of(sorted[i]);

@@ -3,7 +3,7 @@
 
 use super::forces;
 use super::neighbours::{CellList, Rows, Shared, Sink, VerletList};
-use super::{box_arrays, Partners, Simulation};
+use super::{Partners, Simulation};
 use crate::lower::particles::Kind;
 use crate::lower::schedule::ForceTerm;
 use crate::lower::schedule::NoSlip;
@@ -281,7 +281,7 @@ impl<V: Vector> Simulation<V> {
                 }
             })
             .reduce(|| 0.0, f64::max);
-        self.stale = moved2 > 0.25 * self.list.skin * self.list.skin;
+        self.stale = super::comm::any(self.comm(), moved2 > 0.25 * self.list.skin * self.list.skin);
         self.refresh_walls(self.clock);
     }
 
@@ -290,16 +290,8 @@ impl<V: Vector> Simulation<V> {
     pub(super) fn neighbour_search(&mut self) {
         self.ran("neighbour_search");
         if self.stale {
-            let support = self.kernel.support();
-            let (min, max) = box_arrays(self.domain_min, self.domain_max);
-            let radius = support + self.list.skin;
-            if let Some(perm) = self.cells.rebuild(radius, min, max, &self.state.particles.pos) {
-                self.state.permute(&perm);
-            }
-            let kind = &self.state.particles.kind;
-            self.solid.clear();
-            self.solid.extend(kind.iter().map(|k| *k == Kind::Wall));
-            self.list.build(&self.cells, &self.state.particles.pos, &self.solid, radius);
+            let radius = self.kernel.support() + self.list.skin;
+            self.decomposed_search(radius);
             self.stale = false;
         }
     }
@@ -466,10 +458,11 @@ impl<V: Vector> Simulation<V> {
         // in one second, which the walls' extrapolated densities then read).
         let mut rates = rates;
         if self.fixed_volume {
-            let fluid = (0..st.len()).filter(|&i| kind[i] == Kind::Fluid);
-            let (sum, n) = fluid.fold((0.0, 0usize), |(s, n), i| (s + rates[i], n + 1));
-            if n > 0 {
-                let mean = sum / n as f64;
+            // Over every rank, in the fixed order of the decomposition's sums.
+            let sum = self.sum(|i| if kind[i] == Kind::Fluid { rates[i] } else { 0.0 });
+            let n = self.sum(|i| if kind[i] == Kind::Fluid { 1.0 } else { 0.0 });
+            if n > 0.0 {
+                let mean = sum / n;
                 rates.par_iter_mut().enumerate().filter(|(i, _)| kind[*i] == Kind::Fluid).for_each(|(_, r)| *r -= mean);
             }
         }
@@ -901,5 +894,6 @@ impl<V: Vector> Simulation<V> {
                 v.length()
             })
             .reduce(|| 0.0, f64::max);
+        self.vmax = super::comm::max_f64(self.comm(), self.vmax);
     }
 }

@@ -185,12 +185,24 @@ impl<V: Vector> Simulation<V> {
         // cells, so the rebuild keeps it.
         s.particles.pos = unflat(&r.built);
         self.stale = true;
+        // Every rank holds the whole state now; the search keeps each rank's part (any number
+        // of ranks continues any other's checkpoint: the order is by cell and id either way).
+        self.layout = super::decompose::Layout::replicated(&mut self.state);
         let before = self.state.particles.id.clone();
         self.neighbour_search();
-        if self.state.particles.id != before {
-            return Err("the checkpoint's particle order does not match its pair lists".into());
+        if self.comm().size() == 1 {
+            if self.state.particles.id != before {
+                return Err("the checkpoint's particle order does not match its pair lists".into());
+            }
+            self.state.particles.pos = unflat(&r.pos);
+        } else {
+            let pos: Vec<V> = unflat(&r.pos);
+            let mut at = vec![usize::MAX; r.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
+            for (k, &i) in r.id.iter().enumerate() {
+                at[i as usize] = k;
+            }
+            self.state.particles.pos = self.state.particles.id.iter().map(|&i| pos[at[i as usize]]).collect();
         }
-        self.state.particles.pos = unflat(&r.pos);
         self.time = r.time;
         self.steps = r.steps;
         self.dt = r.dt;

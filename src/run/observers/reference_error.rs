@@ -25,6 +25,10 @@ impl ReferenceError {
 }
 
 impl<V: Vector> Observer<V> for ReferenceError {
+    fn samples_steps(&self) -> bool {
+        self.averaged.is_some()
+    }
+
     fn on_step(&mut self, sim: &Simulation<V>, _record: &Record, _stepping_s: f64) {
         if let Some(a) = self.averaged.as_mut() {
             a.sample(sim, &self.kind);

@@ -31,6 +31,10 @@ impl Thermometer {
 }
 
 impl<V: Vector> Observer<V> for Thermometer {
+    fn samples_steps(&self) -> bool {
+        true
+    }
+
     fn on_step(&mut self, sim: &Simulation<V>, _record: &Record, _stepping_s: f64) {
         self.gauge.sample(sim);
     }

@@ -1,0 +1,143 @@
+//! Domain decomposition over MPI (feature `mpi`): `mpiexec -n K sdpd run` gives the single-process
+//! run's `snapshots.h5` bit for bit (`sdpd compare`, zero tolerance) for K = 1, 2, 3, on the seed
+//! Poiseuille channel (walls, the renormalised viscous operator, the transport velocity), a
+//! two-phase drop (surface tension), a thermal box (the implicit step's conjugate gradients and
+//! the noise) and a Stokes layer under the splitting integrator (BiCGSTAB with the walls inside);
+//! a run with one of its two ranks killed mid-way resumes on one rank and still matches; a scene with open
+//! boundaries is refused with a diagnostic. Three ranks oversubscribe two cores, and MPICH's
+//! ranks poll while they wait: the runs are short.
+#![cfg(feature = "mpi")]
+
+mod common;
+
+use common::simulated_time;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sdpd-mpi-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// `sdpd ARGS` on `ranks` MPI ranks (`None`: no `mpiexec`), one thread each.
+fn run(ranks: Option<usize>, args: &[&str], out: &Path) -> (i32, String) {
+    let exe = env!("CARGO_BIN_EXE_sdpd");
+    let mut cmd = match ranks {
+        Some(n) => {
+            let mut c = Command::new("mpiexec");
+            c.args(["-n", &n.to_string(), exe]);
+            c
+        }
+        None => Command::new(exe),
+    };
+    cmd.args(args).args(["--out", &out.display().to_string(), "--quiet", "--threads", "1"]);
+    let o = cmd.output().expect("mpiexec (MPICH: ./setup --mpi)");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr),
+    )
+}
+
+fn same(a: &Path, b: &Path) {
+    let exe = env!("CARGO_BIN_EXE_sdpd");
+    let o = Command::new(exe)
+        .args(["compare", &a.display().to_string(), &b.display().to_string()])
+        .output()
+        .expect("sdpd compare");
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && text.contains("agree (rtol 0, atol 0)"),
+        "{} vs {}: {text}",
+        a.display(),
+        b.display()
+    );
+}
+
+/// The scene on one process, then on each rank count: the same snapshots.
+fn bit_for_bit(name: &str, args: &[&str], ranks: &[usize]) {
+    let one = scratch(&format!("{name}-serial"));
+    let (code, out) = run(None, args, &one);
+    assert_eq!(code, 0, "{out}");
+    for &n in ranks {
+        let dir = scratch(&format!("{name}-{n}"));
+        let (code, out) = run(Some(n), args, &dir);
+        assert_eq!(code, 0, "{n} ranks: {out}");
+        let report = std::fs::read_to_string(dir.join("report.json")).unwrap();
+        assert!(report.contains(&format!("\"ranks\": {n}")), "{report}");
+        same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let _ = std::fs::remove_dir_all(&one);
+}
+
+#[test]
+fn poiseuille_is_the_same_on_one_two_and_three_ranks() {
+    bit_for_bit("poiseuille", &["run", "scenarios/poiseuille.sdpd", "--until", "0.012"], &[1, 2, 3]);
+}
+
+#[test]
+fn a_two_phase_drop_is_the_same_on_two_and_three_ranks() {
+    bit_for_bit("drop", &["run", "scenarios/square_drop.sdpd", "--until", "0.2e-3"], &[2, 3]);
+}
+
+#[test]
+fn a_thermal_box_is_the_same_on_two_and_three_ranks() {
+    bit_for_bit("thermal", &["run", "tests/mpi/thermal_box.sdpd", "--until", "20e-6"], &[2, 3]);
+}
+
+#[test]
+fn the_splitting_integrator_is_the_same_on_two_ranks() {
+    bit_for_bit("stokes", &["run", "tests/mpi/stokes_second.sdpd", "--until", "8e-3"], &[2]);
+}
+
+#[test]
+fn open_boundaries_are_refused_on_several_ranks() {
+    let dir = scratch("open");
+    let (code, out) = run(Some(2), &["run", "scenarios/open_channel.sdpd", "--until", "1e-4"], &dir);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("sdpd::run::not_decomposed") && out.contains("open boundaries"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_with_a_rank_killed_resumes_on_another_rank_count() {
+    let args = ["run", "scenarios/poiseuille.sdpd", "--until", "0.1"];
+    let one = scratch("kill-serial");
+    let (code, out) = run(None, &args, &one);
+    assert_eq!(code, 0, "{out}");
+    let dir = scratch("kill");
+    let exe = env!("CARGO_BIN_EXE_sdpd");
+    let mut child = Command::new("mpiexec")
+        .args(["-n", "2", exe])
+        .args(args)
+        .args(["--out", &dir.display().to_string(), "--quiet", "--threads", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while simulated_time(&dir) < 0.05 {
+        std::thread::sleep(Duration::from_millis(20));
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before a rank could be killed");
+        assert!(start.elapsed() < Duration::from_secs(300), "no progress");
+    }
+    // One rank, SIGKILL: the launcher then stops the other. The ranks are the processes whose
+    // command line names the output folder, other than the launcher.
+    let found = Command::new("pgrep").args(["-f", &dir.display().to_string()]).output().unwrap();
+    let launcher = child.id().to_string();
+    let pids = String::from_utf8_lossy(&found.stdout).into_owned();
+    let pid = pids.split_whitespace().rfind(|p| *p != launcher).expect("a rank's pid").to_string();
+    assert!(Command::new("kill").args(["-9", &pid]).status().unwrap().success());
+    let _ = child.wait();
+    let report = std::fs::read_to_string(dir.join("report.json")).unwrap();
+    assert!(report.contains("\"status\": \"running\""), "{report}");
+    let mut resume: Vec<&str> = args.to_vec();
+    resume.push("--resume");
+    let (code, out) = run(Some(1), &resume, &dir);
+    assert_eq!(code, 0, "{out}");
+    same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&one);
+}
