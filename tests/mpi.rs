@@ -1,11 +1,12 @@
 //! Domain decomposition over MPI (feature `mpi`): `mpiexec -n K sdpd run` gives the single-process
 //! run's `snapshots.h5` bit for bit (`sdpd compare`, zero tolerance) for K = 1, 2, 3, on the seed
 //! Poiseuille channel (walls, the renormalised viscous operator, the transport velocity), a
-//! two-phase drop (surface tension), a thermal box (the implicit step's conjugate gradients and
-//! the noise) and a Stokes layer under the splitting integrator (BiCGSTAB with the walls inside);
-//! a run with one of its two ranks killed mid-way resumes on one rank and still matches; a scene with open
-//! boundaries is refused with a diagnostic. Three ranks oversubscribe two cores, and MPICH's
-//! ranks poll while they wait: the runs are short.
+//! two-phase drop (surface tension), the Taylor-Green vortex (the evolved pressure; particles that
+//! change rank), a thermal box (the implicit step's conjugate gradients, the noise) and a Stokes
+//! layer under the splitting integrator (BiCGSTAB with the walls inside); a run with one of its two
+//! ranks killed mid-way resumes on one rank and still matches; a scene with open boundaries is
+//! refused with a diagnostic. Three ranks oversubscribe two cores, and MPICH's ranks poll while
+//! they wait: the runs are short.
 #![cfg(feature = "mpi")]
 
 mod common;
@@ -90,6 +91,25 @@ fn a_thermal_box_is_the_same_on_two_and_three_ranks() {
 #[test]
 fn the_splitting_integrator_is_the_same_on_two_ranks() {
     bit_for_bit("stokes", &["run", "tests/mpi/stokes_second.sdpd", "--until", "8e-3"], &[2]);
+}
+
+#[test]
+fn particles_that_change_rank_keep_the_taylor_green_vortex_the_same() {
+    let args = ["run", "tests/mpi/taylor_green.sdpd", "--until", "0.7e-3"];
+    bit_for_bit("taylor-green", &args, &[2]);
+    // On three ranks the slabs' boundaries cross the vortex's flow: particles migrate.
+    let one = scratch("tg-serial");
+    let (code, out) = run(None, &args, &one);
+    assert_eq!(code, 0, "{out}");
+    let dir = scratch("tg-3");
+    let (code, out) = run(Some(3), &args, &dir);
+    assert_eq!(code, 0, "{out}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    assert!(report["halo"]["migrated"].as_u64().unwrap() > 0, "{}", report["halo"]);
+    same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&one);
 }
 
 #[test]

@@ -227,6 +227,8 @@ impl<V: Vector> Simulation<V> {
                 }
             }
         });
+        // Fluid rows read their wall partners' sums: the halo's from their owners.
+        sync_vec(layout, comm, &mut d.wall_sums);
         let wall_sums = &d.wall_sums;
         // The wall velocity that fluid particle `i` sees through pair slot `u`. With noise, `i`'s
         // own velocity is left out of the extrapolation: it would make `ṽ_w` anti-correlated with

@@ -338,7 +338,7 @@ impl<V: Vector> Simulation<V> {
         let pairs = Pairs::new(&self.list, &self.cells, &st.particles.pos, self.kernel);
         let (kind, mass, rho, vd) = (&st.particles.kind, &st.particles.mass, &st.rho, &st.vdis);
         // The renormalised density gradient of the δ-SPH correction, from fluid neighbours.
-        let grad: Vec<V> = (0..st.len())
+        let mut grad: Vec<V> = (0..st.len())
             .into_par_iter()
             .map(|i| {
                 if kind[i] != Kind::Fluid {
@@ -355,6 +355,8 @@ impl<V: Vector> Simulation<V> {
                 conditioned_inverse::<V>(m).map_or(V::ZERO, |l| V::mat_mul(l, g))
             })
             .collect();
+        // The pass reads its neighbours' gradients: the halo's from their owners.
+        super::decompose::sync_vec(&self.layout, &*self.comm, &mut grad);
         let wall_vel = &st.particles.vel;
         let vel = |j: usize| if kind[j] == Kind::Fluid { vd[j] } else { wall_vel[j] };
         let (phases, eos_phase, h) = (&self.phases, &st.particles.eos_phase, self.kernel.h);
@@ -622,6 +624,8 @@ impl<V: Vector> Simulation<V> {
             })
             .collect();
         st.stress_v2.par_iter_mut().zip(tension.par_iter()).for_each(|(s, e)| *s = *s + *e);
+        // The walls read their fluid neighbours' stress: the halo's from their owners.
+        super::decompose::sync_vec(&self.layout, &*self.comm, &mut st.stress_v2);
         let fluid = &st.stress_v2;
         let mirrored: Vec<V::Mat> = (0..st.len())
             .into_par_iter()
