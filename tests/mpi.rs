@@ -6,8 +6,8 @@
 //! layer under the splitting integrator (BiCGSTAB with the walls inside); a run with one of its two
 //! ranks killed mid-way resumes on one rank and still matches; a scene with open boundaries is
 //! refused with a diagnostic. Three ranks oversubscribe two cores, and MPICH's ranks poll while
-//! they wait: the runs are short.
-#![cfg(feature = "mpi")]
+//! they wait: the runs are short. Two ranks of two threads give the bits of one thread.
+#![cfg(all(feature = "mpi", feature = "hdf5"))]
 
 mod common;
 
@@ -24,6 +24,11 @@ fn scratch(name: &str) -> PathBuf {
 
 /// `sdpd ARGS` on `ranks` MPI ranks (`None`: no `mpiexec`), one thread each.
 fn run(ranks: Option<usize>, args: &[&str], out: &Path) -> (i32, String) {
+    run_threads(ranks, 1, args, out)
+}
+
+/// [`run`] with `threads` rayon threads in each rank.
+fn run_threads(ranks: Option<usize>, threads: usize, args: &[&str], out: &Path) -> (i32, String) {
     let exe = env!("CARGO_BIN_EXE_sdpd");
     let mut cmd = match ranks {
         Some(n) => {
@@ -33,7 +38,7 @@ fn run(ranks: Option<usize>, args: &[&str], out: &Path) -> (i32, String) {
         }
         None => Command::new(exe),
     };
-    cmd.args(args).args(["--out", &out.display().to_string(), "--quiet", "--threads", "1"]);
+    cmd.args(args).args(["--out", &out.display().to_string(), "--quiet", "--threads", &threads.to_string()]);
     let o = cmd.output().expect("mpiexec (MPICH: ./setup --mpi)");
     (
         o.status.code().unwrap_or(-1),
@@ -76,6 +81,20 @@ fn bit_for_bit(name: &str, args: &[&str], ranks: &[usize]) {
 #[test]
 fn poiseuille_is_the_same_on_one_two_and_three_ranks() {
     bit_for_bit("poiseuille", &["run", "scenarios/poiseuille.sdpd", "--until", "0.012"], &[1, 2, 3]);
+}
+
+#[test]
+fn ranks_with_threads_give_the_bits_of_one_thread() {
+    let args = ["run", "scenarios/square_drop.sdpd", "--until", "0.1e-3"];
+    let one = scratch("hybrid-serial");
+    let (code, out) = run(None, &args, &one);
+    assert_eq!(code, 0, "{out}");
+    let dir = scratch("hybrid");
+    let (code, out) = run_threads(Some(2), 2, &args, &dir);
+    assert_eq!(code, 0, "{out}");
+    same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&one);
 }
 
 #[test]
