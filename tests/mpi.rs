@@ -3,10 +3,11 @@
 //! Poiseuille channel (walls, the renormalised viscous operator, the transport velocity), a
 //! two-phase drop (surface tension), the Taylor-Green vortex (the evolved pressure; particles that
 //! change rank), a thermal box (the implicit step's conjugate gradients, the noise) and a Stokes
-//! layer under the splitting integrator (BiCGSTAB with the walls inside); a run with one of its two
-//! ranks killed mid-way resumes on one rank and still matches; a scene with open boundaries is
-//! refused with a diagnostic. Three ranks oversubscribe two cores, and MPICH's ranks poll while
-//! they wait: the runs are short. Two ranks of two threads give the bits of one thread.
+//! layer under the splitting integrator (BiCGSTAB with the walls inside); two ranks of two threads
+//! give the bits of one thread; a run with one of its two ranks killed mid-way resumes on one rank
+//! and still matches; a fault on either of two ranks stops both with one process's diagnostic; a
+//! scene with open boundaries is refused with a diagnostic. Three ranks oversubscribe two cores,
+//! and MPICH's ranks poll while they wait: the runs are short.
 #![cfg(all(feature = "mpi", feature = "hdf5"))]
 
 mod common;
@@ -63,15 +64,24 @@ fn same(a: &Path, b: &Path) {
 
 /// The scene on one process, then on each rank count: the same snapshots.
 fn bit_for_bit(name: &str, args: &[&str], ranks: &[usize]) {
+    let runs: Vec<(usize, usize)> = ranks.iter().map(|&n| (n, 1)).collect();
+    bit_for_bit_with(name, args, &runs, |_, _| {});
+}
+
+/// The scene on one process (one thread), then on each `(ranks, threads)`: the same snapshots,
+/// a report that says how many ranks, and whatever `check` asserts of it.
+fn bit_for_bit_with(name: &str, args: &[&str], runs: &[(usize, usize)], check: impl Fn(usize, &serde_json::Value)) {
     let one = scratch(&format!("{name}-serial"));
     let (code, out) = run(None, args, &one);
     assert_eq!(code, 0, "{out}");
-    for &n in ranks {
-        let dir = scratch(&format!("{name}-{n}"));
-        let (code, out) = run(Some(n), args, &dir);
+    for &(n, threads) in runs {
+        let dir = scratch(&format!("{name}-{n}-{threads}"));
+        let (code, out) = run_threads(Some(n), threads, args, &dir);
         assert_eq!(code, 0, "{n} ranks: {out}");
-        let report = std::fs::read_to_string(dir.join("report.json")).unwrap();
-        assert!(report.contains(&format!("\"ranks\": {n}")), "{report}");
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+        assert_eq!(report["ranks"].as_u64(), Some(n as u64), "{report}");
+        check(n, &report);
         same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -85,16 +95,7 @@ fn poiseuille_is_the_same_on_one_two_and_three_ranks() {
 
 #[test]
 fn ranks_with_threads_give_the_bits_of_one_thread() {
-    let args = ["run", "scenarios/square_drop.sdpd", "--until", "0.1e-3"];
-    let one = scratch("hybrid-serial");
-    let (code, out) = run(None, &args, &one);
-    assert_eq!(code, 0, "{out}");
-    let dir = scratch("hybrid");
-    let (code, out) = run_threads(Some(2), 2, &args, &dir);
-    assert_eq!(code, 0, "{out}");
-    same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
-    let _ = std::fs::remove_dir_all(&dir);
-    let _ = std::fs::remove_dir_all(&one);
+    bit_for_bit_with("hybrid", &["run", "scenarios/square_drop.sdpd", "--until", "0.1e-3"], &[(2, 2)], |_, _| {});
 }
 
 #[test]
@@ -115,18 +116,28 @@ fn the_splitting_integrator_is_the_same_on_two_ranks() {
 #[test]
 fn particles_that_change_rank_keep_the_taylor_green_vortex_the_same() {
     let args = ["run", "tests/mpi/taylor_green.sdpd", "--until", "0.7e-3"];
-    bit_for_bit("taylor-green", &args, &[2]);
     // On three ranks the slabs' boundaries cross the vortex's flow: particles migrate.
-    let one = scratch("tg-serial");
-    let (code, out) = run(None, &args, &one);
-    assert_eq!(code, 0, "{out}");
-    let dir = scratch("tg-3");
-    let (code, out) = run(Some(3), &args, &dir);
-    assert_eq!(code, 0, "{out}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    assert!(report["halo"]["migrated"].as_u64().unwrap() > 0, "{}", report["halo"]);
-    same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+    bit_for_bit_with("taylor-green", &args, &[(2, 1), (3, 1)], |n, report| {
+        if n == 3 {
+            assert!(report["halo"]["migrated"].as_u64().unwrap() > 0, "{}", report["halo"]);
+        }
+    });
+}
+
+#[test]
+fn a_fault_on_any_rank_stops_every_rank_with_the_diagnostic_of_one_process() {
+    let args = ["run", "tests/mpi/unstable.sdpd"];
+    // The diagnostic's own lines (the summary line holds timings).
+    let diagnostic =
+        |out: &str| out.lines().filter(|l| l.contains("sdpd::run::") || l.contains('×')).collect::<Vec<_>>().join("\n");
+    let one = scratch("unstable-serial");
+    let (code, out_one) = run(None, &args, &one);
+    assert_eq!(code, 1, "{out_one}");
+    assert!(out_one.contains("sdpd::run::density_out_of_range"), "{out_one}");
+    let dir = scratch("unstable-2");
+    let (code, out_two) = run(Some(2), &args, &dir);
+    assert_eq!(code, 1, "{out_two}");
+    assert_eq!(diagnostic(&out_one), diagnostic(&out_two));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&one);
 }

@@ -63,48 +63,20 @@ pub(crate) fn take<T: Copy>(buf: &[u8], at: &mut usize) -> T {
 
 /// The largest of every rank's `x` (NaN where any is NaN).
 pub fn max_f64(c: &dyn Comm, x: f64) -> f64 {
-    if c.size() == 1 {
-        return x;
-    }
-    let all = c.all_gather(&x.to_le_bytes());
-    all.iter().map(|b| f64::from_le_bytes(b[..8].try_into().expect("8 bytes"))).fold(f64::NEG_INFINITY, |a, b| {
-        if a.is_nan() || b.is_nan() {
-            f64::NAN
-        } else {
-            a.max(b)
-        }
-    })
-}
-
-/// The smallest of every rank's `x`.
-pub fn min_f64(c: &dyn Comm, x: f64) -> f64 {
-    -max_f64(c, -x)
+    gather_all(c, &[x])
+        .into_iter()
+        .fold(f64::NEG_INFINITY, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
 }
 
 /// True where any rank's `b` is.
 pub fn any(c: &dyn Comm, b: bool) -> bool {
-    if c.size() == 1 {
-        return b;
-    }
-    c.all_gather(&[b as u8]).iter().any(|m| m[0] != 0)
+    gather_all(c, &[b as u8]).contains(&1)
 }
 
 /// Element-wise sums of every rank's counts (all ranks pass the same length).
 pub fn sum_counts(c: &dyn Comm, counts: &[u64]) -> Vec<u64> {
-    if c.size() == 1 {
-        return counts.to_vec();
-    }
-    let mut buf = Vec::with_capacity(counts.len() * 8);
-    for x in counts {
-        buf.extend_from_slice(&x.to_le_bytes());
-    }
-    let mut out = vec![0u64; counts.len()];
-    for b in c.all_gather(&buf) {
-        for (o, w) in out.iter_mut().zip(b.chunks_exact(8)) {
-            *o += u64::from_le_bytes(w.try_into().expect("8 bytes"));
-        }
-    }
-    out
+    let all = gather_all(c, counts);
+    (0..counts.len()).map(|k| all.iter().skip(k).step_by(counts.len()).sum()).collect()
 }
 
 /// Every rank's `items`, concatenated in rank order.

@@ -41,10 +41,6 @@ pub struct Layout {
     pub replicated: bool,
     /// Which of the state's arrays are in use, in [`State::each_field`]'s order.
     allocated: Vec<bool>,
-    /// The grid's bounds at the last rebuild.
-    pub bounds: ([f64; 3], [f64; 3]),
-    /// Owner of each block at the last rebuild.
-    pub owner: Vec<u32>,
     /// Halo refreshes so far, the bytes this rank sent in them, and their wall time.
     pub refreshes: u64,
     /// See `refreshes`.
@@ -89,12 +85,6 @@ impl Layout {
             seconds: self.halo_seconds,
             migrated: self.migrated,
         }
-    }
-
-    /// True where slot `i` holds a particle this rank owns.
-    #[inline]
-    pub fn owns(&self, i: usize) -> bool {
-        self.owned.contains(&i)
     }
 
     /// Bytes of one particle's record (every array in use).
@@ -314,11 +304,15 @@ impl<V: Vector> Simulation<V> {
             self.state.each_field(&mut Retain { keep: &keep, allocated: &allocated, k: 0 });
         }
         let (min, max) = super::box_arrays(self.domain_min, self.domain_max);
-        let (mut l, mut h) = self.cells.extent(&self.state.particles.pos);
-        for a in 0..V::DIM {
-            l[a] = comm::min_f64(&*comm, l[a]);
-            h[a] = comm::max_f64(&*comm, h[a]);
-        }
+        // Every rank's extent in one gather (finite values: min and max are exact).
+        let extents = comm::gather_all(&*comm, &[self.cells.extent(&self.state.particles.pos)]);
+        let (l, h) =
+            extents.into_iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(mut l, mut h), (a, b)| {
+                for k in 0..3 {
+                    (l[k], h[k]) = (l[k].min(a[k]), h[k].max(b[k]));
+                }
+                (l, h)
+            });
         let bounds = self.cells.bounds(radius, min, max, l, h);
         self.cells.fit(radius, bounds);
         let planes = self.cells.planes();
@@ -360,15 +354,18 @@ impl<V: Vector> Simulation<V> {
         let mut send_slots = vec![Vec::new(); size];
         let mut recv_slots = vec![Vec::new(); size];
         if size > 1 {
+            // Per plane, the other ranks whose halo it is.
             let periodic = self.cells.slowest_periodic();
-            let halos: Vec<Vec<usize>> = (0..size as u32).map(|r| halo_planes(&owner, r, planes, periodic)).collect();
+            let mut to: Vec<Vec<usize>> = vec![Vec::new(); planes];
+            for r in (0..size).filter(|&r| r as u32 != me) {
+                for q in halo_planes(&owner, r as u32, planes, periodic) {
+                    to[q].push(r);
+                }
+            }
             let cells = &self.cells;
             for (i, &p) in self.state.particles.pos.iter().enumerate() {
-                let plane = cells.plane_of(p);
-                for r in (0..size).filter(|&r| r as u32 != me) {
-                    if halos[r].contains(&plane) {
-                        send_slots[r].push(i as u32);
-                    }
+                for &r in &to[cells.plane_of(p)] {
+                    send_slots[r].push(i as u32);
                 }
             }
             let send: Vec<Vec<u8>> = send_slots.iter().map(|s| pack(&mut self.state, &allocated, s)).collect();
@@ -409,8 +406,6 @@ impl<V: Vector> Simulation<V> {
         self.layout.blocks = (0..nblocks).filter(|&b| owner[b] == me).map(|b| self.list.blocks[b].clone()).collect();
         self.layout.send = send_slots;
         self.layout.recv = recv_slots;
-        self.layout.owner = owner;
-        self.layout.bounds = bounds;
         self.layout.replicated = false;
     }
 
@@ -451,39 +446,47 @@ impl<V: Vector> Simulation<V> {
             return None;
         }
         let mut sim = self.clone();
-        let allocated = self.layout.allocated.clone();
-        let per = self.layout.record_bytes(&mut self.state);
+        let (allocated, per) = (&self.layout.allocated, self.layout.record);
+        // Its particles come from every rank.
         let keep = vec![false; sim.state.len()];
-        sim.state.each_field(&mut Retain { keep: &keep, allocated: &allocated, k: 0 });
+        sim.state.each_field(&mut Retain { keep: &keep, allocated, k: 0 });
         let mut built: Vec<V> = Vec::new();
         for bytes in &got {
-            let count = append(&mut sim.state, &allocated, bytes);
+            let count = append(&mut sim.state, allocated, bytes);
             // The built positions follow the records.
             let mut at = 8 + count * per;
             for _ in 0..count {
                 built.push(take(bytes, &mut at));
             }
         }
-        // The lists as they were built, from the positions they were built at.
         sim.comm = comm::serial();
-        let ids = sim.state.particles.id.clone();
-        let pos = std::mem::replace(&mut sim.state.particles.pos, built);
-        sim.layout = Layout::replicated(&mut sim.state);
+        let (ids, pos) = (sim.state.particles.id.clone(), std::mem::take(&mut sim.state.particles.pos));
+        let rebuilds = sim.list.rebuilds;
+        sim.relist(built, &ids, &pos);
+        sim.list.rebuilds = rebuilds;
         // Rank 0's own exchange figures, for the report.
         sim.layout.figures = Some(self.layout.stats());
-        let (radius, rebuilds) = (sim.kernel.support() + sim.list.skin, sim.list.rebuilds);
-        sim.decomposed_search(radius);
-        sim.list.rebuilds = rebuilds;
-        if sim.state.particles.id == ids {
-            sim.state.particles.pos = pos;
+        Some(sim)
+    }
+
+    /// Rebuilds the decomposition and the pair lists as they were built, from the positions
+    /// `built` they were built at (in any order: every rank sorts by cell and id), with every rank
+    /// holding the whole state; then puts back the current positions `pos` of the particles `ids`.
+    pub(super) fn relist(&mut self, built: Vec<V>, ids: &[u32], pos: &[V]) {
+        self.state.particles.pos = built;
+        self.layout = Layout::replicated(&mut self.state);
+        self.decomposed_search(self.kernel.support() + self.list.skin);
+        self.stale = false;
+        let now = &self.state.particles.id;
+        self.state.particles.pos = if now == ids {
+            pos.to_vec()
         } else {
-            let mut at = vec![0usize; ids.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
+            let mut at = vec![usize::MAX; ids.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
             for (k, &i) in ids.iter().enumerate() {
                 at[i as usize] = k;
             }
-            sim.state.particles.pos = sim.state.particles.id.iter().map(|&i| pos[at[i as usize]]).collect();
-        }
-        Some(sim)
+            now.iter().map(|&i| pos[at[i as usize]]).collect()
+        };
     }
 
     /// This rank's part as a simulation of its own (no collective operations: for what one
@@ -501,11 +504,6 @@ impl<V: Vector> Simulation<V> {
         } else {
             self.layout.owned.clone()
         }
-    }
-
-    /// This rank and the number of ranks.
-    pub fn rank(&self) -> (usize, usize) {
-        (self.comm.rank(), self.comm.size())
     }
 
     /// The ranks' communicator.

@@ -286,66 +286,40 @@ pub fn agree<V: Vector>(sim: &Simulation<V>, verdict: Result<(), Diagnostic>) ->
     }
 }
 
-fn put_str(b: &mut Vec<u8>, s: &str) {
-    b.extend_from_slice(&(s.len() as u32).to_le_bytes());
-    b.extend_from_slice(s.as_bytes());
+/// A diagnostic as another rank receives it (the same scene's spans mean the same text there).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Sent {
+    code: usize,
+    warning: bool,
+    message: String,
+    labels: Vec<(u32, u32, u32, String)>,
+    help: Option<String>,
 }
 
-fn get_u32(b: &[u8], at: &mut usize) -> Option<u32> {
-    let v = u32::from_le_bytes(b.get(*at..*at + 4)?.try_into().ok()?);
-    *at += 4;
-    Some(v)
-}
-
-fn get_str(b: &[u8], at: &mut usize) -> Option<String> {
-    let n = get_u32(b, at)? as usize;
-    let s = String::from_utf8(b.get(*at..*at + n)?.to_vec()).ok()?;
-    *at += n;
-    Some(s)
-}
-
-/// A diagnostic as bytes, for another rank (the same scene's spans mean the same text there).
 fn encode(d: &Diagnostic) -> Vec<u8> {
-    let mut b = Vec::new();
-    let code = Code::ALL.iter().position(|c| *c == d.code).unwrap_or(0) as u32;
-    b.extend_from_slice(&code.to_le_bytes());
-    b.push(matches!(d.severity, crate::lang::diagnostics::Severity::Warning) as u8);
-    put_str(&mut b, &d.message);
-    b.extend_from_slice(&(d.labels.len() as u32).to_le_bytes());
-    for l in &d.labels {
-        for x in [l.span.file, l.span.start, l.span.end] {
-            b.extend_from_slice(&x.to_le_bytes());
-        }
-        put_str(&mut b, &l.text);
-    }
-    match &d.help {
-        Some(h) => {
-            b.push(1);
-            put_str(&mut b, h);
-        }
-        None => b.push(0),
-    }
-    b
+    let sent = Sent {
+        code: Code::ALL.iter().position(|c| *c == d.code).unwrap_or(0),
+        warning: matches!(d.severity, crate::lang::diagnostics::Severity::Warning),
+        message: d.message.clone(),
+        labels: d.labels.iter().map(|l| (l.span.file, l.span.start, l.span.end, l.text.clone())).collect(),
+        help: d.help.clone(),
+    };
+    bincode::serialize(&sent).expect("a diagnostic serialises")
 }
 
 fn decode(b: &[u8]) -> Option<Diagnostic> {
     use crate::lang::diagnostics::{Label, Severity};
     use crate::lang::source::Span;
-    let mut at = 0;
-    let code = *Code::ALL.get(get_u32(b, &mut at)? as usize)?;
-    let severity = if *b.get(at)? == 1 { Severity::Warning } else { Severity::Error };
-    at += 1;
-    let message = get_str(b, &mut at)?;
-    let mut labels = Vec::new();
-    for _ in 0..get_u32(b, &mut at)? {
-        let (file, start, end) = (get_u32(b, &mut at)?, get_u32(b, &mut at)?, get_u32(b, &mut at)?);
-        labels.push(Label { span: Span { file, start, end }, text: get_str(b, &mut at)? });
-    }
-    let help = if *b.get(at)? == 1 {
-        at += 1;
-        Some(get_str(b, &mut at)?)
-    } else {
-        None
-    };
-    Some(Diagnostic { code, severity, message, labels, help })
+    let s: Sent = bincode::deserialize(b).ok()?;
+    Some(Diagnostic {
+        code: *Code::ALL.get(s.code)?,
+        severity: if s.warning { Severity::Warning } else { Severity::Error },
+        message: s.message,
+        labels: s
+            .labels
+            .into_iter()
+            .map(|(file, start, end, text)| Label { span: Span { file, start, end }, text })
+            .collect(),
+        help: s.help,
+    })
 }

@@ -182,26 +182,12 @@ impl<V: Vector> Simulation<V> {
         s.surface_acc = unflat(&r.surface_acc);
         s.shift = unflat(&r.shift);
         // The lists as they were built: the stored order is already sorted by those positions'
-        // cells, so the rebuild keeps it.
-        s.particles.pos = unflat(&r.built);
-        self.stale = true;
-        // Every rank holds the whole state now; the search keeps each rank's part (any number
-        // of ranks continues any other's checkpoint: the order is by cell and id either way).
-        self.layout = super::decompose::Layout::replicated(&mut self.state);
-        let before = self.state.particles.id.clone();
-        self.neighbour_search();
-        if self.comm().size() == 1 {
-            if self.state.particles.id != before {
-                return Err("the checkpoint's particle order does not match its pair lists".into());
-            }
-            self.state.particles.pos = unflat(&r.pos);
-        } else {
-            let pos: Vec<V> = unflat(&r.pos);
-            let mut at = vec![usize::MAX; r.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
-            for (k, &i) in r.id.iter().enumerate() {
-                at[i as usize] = k;
-            }
-            self.state.particles.pos = self.state.particles.id.iter().map(|&i| pos[at[i as usize]]).collect();
+        // cells, so on one process the rebuild keeps it. Every rank holds the whole state here;
+        // the search keeps each rank's part (any number of ranks continues any other's
+        // checkpoint: the order is by cell and id either way).
+        self.relist(unflat(&r.built), &r.id, &unflat::<V>(&r.pos));
+        if self.comm().size() == 1 && self.state.particles.id != r.id {
+            return Err("the checkpoint's particle order does not match its pair lists".into());
         }
         self.time = r.time;
         self.steps = r.steps;
