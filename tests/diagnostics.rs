@@ -42,7 +42,7 @@ fn every_code_in_the_catalogue_has_a_test() {
     }
     // Tested from code: here (not_utf8, too_large, unknown_set, out_of_memory), in tests/solver.rs
     // (the run guard), in tests/stiff.rs (implicit_unconverged), in tests/golden.rs (output_failed)
-    // in tests/expect.rs (expectation_failed) and in tests/mpi.rs (not_decomposed, feature `mpi`).
+    // and in tests/expect.rs (expectation_failed).
     for c in [
         "sdpd::parse::not_utf8",
         "sdpd::parse::too_large",
@@ -55,7 +55,6 @@ fn every_code_in_the_catalogue_has_a_test() {
         "sdpd::run::implicit_unconverged",
         "sdpd::run::output_failed",
         "sdpd::run::expectation_failed",
-        "sdpd::run::not_decomposed",
     ] {
         covered.insert(c.to_string());
     }

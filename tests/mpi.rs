@@ -5,9 +5,9 @@
 //! change rank), a thermal box (the implicit step's conjugate gradients, the noise) and a Stokes
 //! layer under the splitting integrator (BiCGSTAB with the walls inside); two ranks of two threads
 //! give the bits of one thread; a run with one of its two ranks killed mid-way resumes on one rank
-//! and still matches; a fault on either of two ranks stops both with one process's diagnostic; a
-//! scene with open boundaries is refused with a diagnostic. Three ranks oversubscribe two cores,
-//! and MPICH's ranks poll while they wait: the runs are short.
+//! and still matches; a fault on either of two ranks stops both with one process's diagnostic; an
+//! open channel whose flow crosses the ranks' slabs, and the T-junction (2D and 3D), match too.
+//! Three ranks oversubscribe two cores, and MPICH's ranks poll while they wait: the runs are short.
 #![cfg(all(feature = "mpi", feature = "hdf5"))]
 
 mod common;
@@ -142,13 +142,32 @@ fn a_fault_on_any_rank_stops_every_rank_with_the_diagnostic_of_one_process() {
     let _ = std::fs::remove_dir_all(&one);
 }
 
+/// The last `open_boundaries` entry of `opening` in a report: (mass in, mass out).
+fn through(report: &serde_json::Value, opening: &str) -> (f64, f64) {
+    let last = report["open_boundaries"].as_array().unwrap().iter().rev().find(|p| p["opening"] == opening).unwrap();
+    (last["mass_in"].as_f64().unwrap(), last["mass_out"].as_f64().unwrap())
+}
+
 #[test]
-fn open_boundaries_are_refused_on_several_ranks() {
-    let dir = scratch("open");
-    let (code, out) = run(Some(2), &["run", "scenarios/open_channel.sdpd", "--until", "1e-4"], &dir);
-    assert_eq!(code, 1, "{out}");
-    assert!(out.contains("sdpd::run::not_decomposed") && out.contains("open boundaries"), "{out}");
-    let _ = std::fs::remove_dir_all(&dir);
+fn an_open_channel_across_the_slabs_is_the_same_on_two_and_three_ranks() {
+    // Upright, the channel's flow crosses the slabs' boundaries: particles enter through the
+    // inlet and leave through the outlet, the buffers make new particles (with new ids) and
+    // remove the ones that left, and particles change rank.
+    let check = |n: usize, report: &serde_json::Value| {
+        assert!(through(report, "feed").0 > 0.0 && through(report, "drain").1 > 0.0, "{n} ranks: {report}");
+        assert!(report["halo"]["migrated"].as_u64().unwrap() > 0, "{}", report["halo"]);
+    };
+    bit_for_bit_with("open", &["run", "tests/mpi/open_channel.sdpd"], &[(2, 1)], check);
+    // Three ranks oversubscribe the two cores: a shorter run, past the first outflow.
+    bit_for_bit_with("open-3", &["run", "tests/mpi/open_channel.sdpd", "--until", "8e-3"], &[(3, 1)], check);
+}
+
+#[test]
+fn the_t_junction_is_the_same_on_two_ranks() {
+    // Inlets along both axes and an outlet, with surface tension: the buffers' values and the
+    // outlet's colour continued from the first fluid row across the whole opening, in 2D and 3D.
+    bit_for_bit("t-junction", &["run", "scenarios/t_junction.sdpd", "--until", "20e-6"], &[2]);
+    bit_for_bit("t-junction-3d", &["run", "scenarios/t_junction_3d.sdpd", "--until", "5e-6"], &[2]);
 }
 
 #[test]

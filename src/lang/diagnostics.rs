@@ -104,7 +104,6 @@ catalogue! {
     MomentumDrift => "sdpd::run::momentum_drift", "Total momentum drifted in a closed periodic scene.";
     ImplicitUnconverged => "sdpd::run::implicit_unconverged", "The implicit viscous step's iteration stopped short of its tolerance.";
     OutputFailed => "sdpd::run::output_failed", "An output file could not be written.";
-    NotDecomposed => "sdpd::run::not_decomposed", "The scene needs something a run over several MPI ranks does not do yet.";
     ExpectationFailed => "sdpd::run::expectation_failed", "The run does not show what its `expect` block states.";
 }
 

@@ -315,24 +315,78 @@ impl Stage {
         !matches!(self, Stage::KickDrift(_) | Stage::OpenBoundaries | Stage::Kick(_) | Stage::Dissipation(_))
     }
 
-    /// True for the passes that read their particles' neighbours: on a decomposed run the halo
-    /// copies are refreshed from their owners after each (the others compute each particle from
-    /// its own fields, which a halo copy holds as its owner does).
-    pub fn reads_neighbours(&self) -> bool {
-        matches!(
-            self,
-            Stage::DensitySummation
-                | Stage::Continuity
-                | Stage::WallExtrapolation(_)
-                | Stage::ColourGradient { .. }
-                | Stage::Curvature
-                | Stage::Forces(_)
-                | Stage::TransportVelocity
-                | Stage::ViscousRenormalisation
-                | Stage::Dissipation(_)
-                | Stage::BufferValues
-        )
+    /// The particle arrays a pass leaves wrong on a decomposed run's halo copies: those it
+    /// computes from its neighbours (a halo copy's are partly outside the rank). They are
+    /// refreshed from their owners after the pass, and nothing else: every other array of a halo
+    /// copy is its owner's, because the passes that compute a particle from its own arrays alone
+    /// (the kicks, the drift, the equation of state, the buffer transfers) run on halo copies too,
+    /// on the same inputs. The buffers' values need no refresh: they are computed from what every
+    /// rank gathers of the openings' first rows, the same on halo copies as on owners.
+    pub fn halo_writes(&self) -> &'static [Array] {
+        use Array::*;
+        match self {
+            Stage::DensitySummation => &[NumberDensity, Density, Pressure, Volume2, PressureVolume2],
+            Stage::Continuity => &[NumberDensity, Density, DensityRate],
+            Stage::PressureEvolution => &[Pressure, PressureRate, Volume2, PressureVolume2],
+            Stage::WallExtrapolation(_) => {
+                &[NumberDensity, Density, Pressure, Volume2, PressureVolume2, NoSlipScale, WallVelocity]
+            }
+            Stage::ColourGradient { .. } => &[InterfaceStress, Colour, SurfaceNormal],
+            Stage::Curvature => &[SurfaceForce],
+            // With the transport velocity's shift, which the force loop computes.
+            Stage::Forces(_) => &[Acceleration, TransportShift],
+            Stage::ViscousRenormalisation => &[ViscousRenormalisation],
+            Stage::Dissipation(_) => &[Velocity],
+            Stage::KickDrift(_)
+            | Stage::OpenBoundaries
+            | Stage::NeighbourSearch
+            | Stage::EquationOfState
+            | Stage::BufferValues
+            | Stage::TransportVelocity
+            | Stage::Kick(_) => &[],
+        }
     }
+}
+
+/// The solver's per-particle arrays, by what they hold, for [`Stage::halo_writes`]. Those the
+/// passes do not compute from neighbours (id, kind, group, phase, position, mass, viscosity) are
+/// never refreshed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Array {
+    /// The velocity.
+    Velocity,
+    /// σ.
+    NumberDensity,
+    /// ρ.
+    Density,
+    /// p.
+    Pressure,
+    /// V².
+    Volume2,
+    /// (p - p_g) V².
+    PressureVolume2,
+    /// dρ/dt.
+    DensityRate,
+    /// dp/dt.
+    PressureRate,
+    /// The walls' linear no-slip scales.
+    NoSlipScale,
+    /// The acceleration.
+    Acceleration,
+    /// ṽ: the fluid's velocity the pair terms read, the walls' extrapolated no-slip velocity.
+    WallVelocity,
+    /// The colour gradients.
+    Colour,
+    /// The free-surface normal.
+    SurfaceNormal,
+    /// The free-surface curvature force.
+    SurfaceForce,
+    /// The transport velocity's shift.
+    TransportShift,
+    /// The interface stress Π V².
+    InterfaceStress,
+    /// The viscous renormalisation tensors.
+    ViscousRenormalisation,
 }
 
 /// The ordered stages of one step.

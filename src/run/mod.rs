@@ -87,30 +87,6 @@ pub fn run_in(
     })
 }
 
-/// What a decomposed run does not spread over ranks yet: a diagnostic where the scene needs it.
-fn refuse_decomposed<V: Vector>(l: &Lowered<V>, ranks: usize) -> Result<(), Diagnostic> {
-    if ranks == 1 {
-        return Ok(());
-    }
-    let what = if !l.openings.is_empty() {
-        Some("open boundaries (inlets and outlets)")
-    } else if l.output.plots.contains(&crate::lower::Plot::Energy) {
-        Some("the energy budget (`plot energy`)")
-    } else {
-        None
-    };
-    match what {
-        Some(what) => Err(Diagnostic::error(
-            Code::NotDecomposed,
-            l.run.origin,
-            format!("this scene has {what}, which a run over {ranks} MPI ranks does not support yet"),
-            "this run",
-        )
-        .with_help("run it on one process (without `mpiexec`), with threads: `sdpd run FILE --threads N`")),
-        None => Ok(()),
-    }
-}
-
 fn run_dim<V: Vector>(
     l: &Lowered<V>,
     opts: &RunOptions,
@@ -121,7 +97,6 @@ fn run_dim<V: Vector>(
     let out = &opts.out;
     let origin = l.run.origin;
     let (root, ranks) = (comm.rank() == 0, comm.size());
-    refuse_decomposed(l, ranks)?;
     if root {
         std::fs::create_dir_all(out).map_err(|e| output_error(out, e, origin))?;
     }

@@ -9,15 +9,16 @@
 //! cell and then by persistent id on every rank, so a rank's particles are a subsequence of the
 //! single-process order, its blocks are the global blocks restricted to them, and each owned
 //! particle's sums visit the same terms in the same order as on one process: the result is the
-//! same bits for any number of ranks. Halo copies are refreshed from their owners after each pass
-//! that reads neighbours (every field the state holds); the per-particle passes run on halo copies
-//! too, on the same inputs, and give the owner's bits. Global sums are per block partial sums,
-//! combined in block order.
+//! same bits for any number of ranks. After each pass that computes from neighbours, the halo
+//! copies' arrays it wrote are refreshed from their owners, and only those (the schedule says which:
+//! `Stage::halo_writes`); the per-particle passes run on halo copies too, on the same inputs, and
+//! give the owner's bits. Global sums are per block partial sums, combined in block order.
 
 use super::comm::{self, put, take, Comm};
 use super::neighbours::{block_count, block_of_plane};
 use super::{EachField, Simulation, State};
 use crate::lower::particles::Kind;
+use crate::lower::schedule::Array;
 use crate::math::Vector;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -159,24 +160,37 @@ impl EachField for Pack<'_> {
     }
 }
 
-/// Writes records packed by [`Pack`] into `slots`.
-struct Scatter<'a> {
+/// Packs one array at `slots` (nothing where it is not in use: the same on every rank).
+struct PackOne<'a> {
     slots: &'a [u32],
-    allocated: &'a [bool],
-    k: usize,
-    bytes: &'a [u8],
-    at: usize,
+    buf: &'a mut Vec<u8>,
 }
 
-impl EachField for Scatter<'_> {
+impl EachField for PackOne<'_> {
     fn apply<T: Copy>(&mut self, v: &mut Vec<T>) {
-        let on = self.allocated[self.k];
-        self.k += 1;
-        if !on {
+        if v.is_empty() {
             return;
         }
         for &s in self.slots {
-            v[s as usize] = take(self.bytes, &mut self.at);
+            put(self.buf, &v[s as usize]);
+        }
+    }
+}
+
+/// Writes one array packed by [`PackOne`] into `slots`.
+struct ScatterOne<'a> {
+    slots: &'a [u32],
+    bytes: &'a [u8],
+    at: &'a mut usize,
+}
+
+impl EachField for ScatterOne<'_> {
+    fn apply<T: Copy>(&mut self, v: &mut Vec<T>) {
+        if v.is_empty() {
+            return;
+        }
+        for &s in self.slots {
+            v[s as usize] = take(self.bytes, self.at);
         }
     }
 }
@@ -409,21 +423,32 @@ impl<V: Vector> Simulation<V> {
         self.layout.replicated = false;
     }
 
-    /// Refreshes the halo copies from their owners (every array in use).
-    pub(super) fn sync_halo(&mut self) {
-        if self.comm.size() == 1 {
+    /// Refreshes the arrays `arrays` of the halo copies from their owners (those in use; see
+    /// [`Stage::halo_writes`](crate::lower::schedule::Stage::halo_writes)).
+    pub(super) fn sync_halo(&mut self, arrays: &[Array]) {
+        if self.comm.size() == 1 || arrays.is_empty() {
             return;
         }
         let t0 = std::time::Instant::now();
         let lay = &self.layout;
-        let send: Vec<Vec<u8>> = lay.send.iter().map(|s| pack(&mut self.state, &lay.allocated, s)).collect();
+        let send: Vec<Vec<u8>> = lay
+            .send
+            .iter()
+            .map(|slots| {
+                let mut buf = Vec::new();
+                for &a in arrays {
+                    self.state.each_array(a, &mut PackOne { slots, buf: &mut buf });
+                }
+                buf
+            })
+            .collect();
         self.layout.halo_bytes += send.iter().map(|b| b.len() as u64).sum::<u64>();
         let got = self.comm.exchange(send);
         let lay = &self.layout;
         for (r, bytes) in got.iter().enumerate() {
-            if !lay.recv[r].is_empty() {
-                let mut s = Scatter { slots: &lay.recv[r], allocated: &lay.allocated, k: 0, bytes, at: 8 };
-                self.state.each_field(&mut s);
+            let mut at = 0;
+            for &a in arrays {
+                self.state.each_array(a, &mut ScatterOne { slots: &lay.recv[r], bytes, at: &mut at });
             }
         }
         self.layout.refreshes += 1;

@@ -77,8 +77,9 @@ impl<V: Vector> Simulation<V> {
         let explicit_viscous = !self.has_implicit_step();
         let renorm = &s.renormalisation;
         // Per fluid particle in parallel (each fluid pair once, from its lower slot; each wall
-        // pair from its fluid side), then summed in slot order: the same total for any thread
-        // count.
+        // pair from its fluid side), then summed in a fixed order over the owned particles: the
+        // same total for any thread and rank count (a rank's slots order its particles as one
+        // process does, so a pair with a halo particle is counted by one rank only).
         let per_particle: Vec<(f64, f64)> = (0..s.len())
             .into_par_iter()
             .map(|i| {
@@ -108,7 +109,7 @@ impl<V: Vector> Simulation<V> {
                 out
             })
             .collect();
-        per_particle.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+        (self.sum(|i| per_particle[i].0), self.sum(|i| per_particle[i].1))
     }
 
     /// Adds the last step's dissipation and wall work (trapezoidal in time).

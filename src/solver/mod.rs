@@ -27,7 +27,7 @@ use crate::lang::diagnostics::{Code, Diagnostic};
 use crate::lang::source::Span;
 use crate::lower::particles::Kind;
 use crate::lower::particles::{permute, ParticleSet};
-use crate::lower::schedule::{ForceTerm, NoSlip, Schedule, Stage};
+use crate::lower::schedule::{Array, ForceTerm, NoSlip, Schedule, Stage};
 use crate::lower::timestep::{Limit, K_B};
 use crate::lower::Lowered;
 use crate::math::Vector;
@@ -177,6 +177,29 @@ impl<V: Vector> State<V> {
         }
         op.apply(&mut self.stress_v2);
         op.apply(&mut self.renormalisation);
+    }
+
+    /// Applies `op` to the array `a` names.
+    pub(crate) fn each_array(&mut self, a: Array, op: &mut impl EachField) {
+        match a {
+            Array::Velocity => op.apply(&mut self.particles.vel),
+            Array::NumberDensity => op.apply(&mut self.sigma),
+            Array::Density => op.apply(&mut self.rho),
+            Array::Pressure => op.apply(&mut self.p),
+            Array::Volume2 => op.apply(&mut self.v2),
+            Array::PressureVolume2 => op.apply(&mut self.pv2),
+            Array::DensityRate => op.apply(&mut self.drho),
+            Array::PressureRate => op.apply(&mut self.dp),
+            Array::NoSlipScale => op.apply(&mut self.no_slip_scale),
+            Array::Acceleration => op.apply(&mut self.acc),
+            Array::WallVelocity => op.apply(&mut self.vdis),
+            Array::Colour => op.apply(&mut self.colour),
+            Array::SurfaceNormal => op.apply(&mut self.surface_normal),
+            Array::SurfaceForce => op.apply(&mut self.surface_acc),
+            Array::TransportShift => op.apply(&mut self.shift),
+            Array::InterfaceStress => op.apply(&mut self.stress_v2),
+            Array::ViscousRenormalisation => op.apply(&mut self.renormalisation),
+        }
     }
 
     fn permute(&mut self, perm: &[u32]) {
@@ -696,9 +719,7 @@ impl<V: Vector> Simulation<V> {
                 Stage::Kick(_) => self.kick(0.5 * dt),
                 Stage::Dissipation(_) => self.dissipation(dt),
             }
-            if stage.reads_neighbours() {
-                self.sync_halo();
-            }
+            self.sync_halo(stage.halo_writes());
             self.stage_seconds[k] += t0.elapsed().as_secs_f64();
         }
         self.schedule.stages = stages;

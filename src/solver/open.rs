@@ -51,8 +51,14 @@ impl<V: Vector> super::State<V> {
 
 /// A buffer particle of the first row (within a spacing of its face) and its fluid neighbours'
 /// Shepard averages.
+#[derive(Copy, Clone)]
 struct First<V> {
-    i: usize,
+    /// Its opening.
+    b: u16,
+    /// Its phase.
+    phase: u16,
+    /// Where it is.
+    pos: V,
     /// The fluid's kernel weight.
     w: f64,
     /// That of the fluid of the particle's own phase.
@@ -65,17 +71,51 @@ struct First<V> {
     v: V,
 }
 
+impl<V: Vector> First<V> {
+    /// As plain numbers, for the ranks' gather.
+    fn record(&self) -> [f64; 12] {
+        let (a, v) = (self.pos.to_dvec3(), self.v.to_dvec3());
+        [self.b as f64, self.phase as f64, a.x, a.y, a.z, self.w, self.ws, self.p, self.x, v.x, v.y, v.z]
+    }
+
+    fn from_record(r: &[f64; 12]) -> Self {
+        First {
+            b: r[0] as u16,
+            phase: r[1] as u16,
+            pos: V::from_dvec3(DVec3::new(r[2], r[3], r[4])),
+            w: r[5],
+            ws: r[6],
+            p: r[7],
+            x: r[8],
+            v: V::from_dvec3(DVec3::new(r[9], r[10], r[11])),
+        }
+    }
+}
+
 impl<V: Vector> Simulation<V> {
     /// The buffer transfers (the schedule's `open_boundaries`).
+    ///
+    /// On a decomposed run the kind changes, which depend on a particle's position alone, are
+    /// made on halo copies too, so they hold their owners' kinds without a refresh. Everything
+    /// that depends on more than one particle is decided from what every rank gathers, in the
+    /// single-process slot order (the ranks' owned runs one after another): the fluxes summed in
+    /// that order, and the copies made in it with the ids it gives them, each refused where a
+    /// buffer particle on any rank, or an earlier copy, is already there.
     pub(super) fn open_boundaries(&mut self) {
         self.ran("open_boundaries");
+        let owned = self.owned();
         let n = self.state.len();
         let mut keep = vec![true; n];
-        let mut spawn: Vec<(usize, V, u16)> = Vec::new();
-        let mut removed = false;
+        // Per owned particle that changed, in slot order: a flux record (`[0, b, mass]` in,
+        // `[1, b, mass]` out), a removal (`[2]`) or a copy to be made (`[3, b, x, y, z, rank]`,
+        // after its `in` record), with the slot of its original kept beside it.
+        let me = self.comm.rank() as f64;
+        let mut mine: Vec<[f64; 6]> = Vec::new();
+        let mut originals: Vec<usize> = Vec::new();
         for (i, kept) in keep.iter_mut().enumerate() {
             let st = &mut self.state;
             let at = st.particles.pos[i].to_dvec3();
+            let own = owned.contains(&i);
             match st.particles.kind[i] {
                 Kind::Open => {
                     let b = st.particles.group[i] as usize;
@@ -87,23 +127,47 @@ impl<V: Vector> Simulation<V> {
                         st.particles.kind[i] = Kind::Fluid;
                         st.particles.group[i] = phase;
                         st.eta[i] = self.phases[phase as usize].eta;
-                        self.flux[b].mass_in += st.particles.mass[i];
-                        let mut copy = st.particles.pos[i];
-                        copy.set(o.axis, copy.get(o.axis) - o.inward * o.depth);
-                        spawn.push((i, copy, b as u16));
+                        if own {
+                            let mut copy = st.particles.pos[i];
+                            copy.set(o.axis, copy.get(o.axis) - o.inward * o.depth);
+                            let c = copy.to_dvec3();
+                            mine.push([0.0, b as f64, st.particles.mass[i], 0.0, 0.0, me]);
+                            mine.push([3.0, b as f64, c.x, c.y, c.z, me]);
+                            originals.push(i);
+                        }
                     } else if inside < -o.depth {
                         *kept = false;
-                        removed = true;
+                        if own {
+                            mine.push([2.0, 0.0, 0.0, 0.0, 0.0, me]);
+                        }
                     }
                 }
                 Kind::Fluid => {
                     if let Some(b) = self.openings.iter().position(|o| o.inside(at) < 0.0) {
                         st.particles.kind[i] = Kind::Open;
                         st.particles.group[i] = b as u16;
-                        self.flux[b].mass_out += st.particles.mass[i];
+                        if own {
+                            mine.push([1.0, b as f64, st.particles.mass[i], 0.0, 0.0, me]);
+                        }
                     }
                 }
                 Kind::Wall => {}
+            }
+        }
+        let comm = self.comm.clone();
+        let all = super::comm::gather_all(&*comm, &mine);
+        // The copies to be made, in order, and where this rank's begin.
+        let (mut removed, mut first_mine) = (false, 0);
+        let mut spawn: Vec<(V, u16)> = Vec::new();
+        for r in &all {
+            match r[0] as u8 {
+                0 => self.flux[r[1] as usize].mass_in += r[2],
+                1 => self.flux[r[1] as usize].mass_out += r[2],
+                2 => removed = true,
+                _ => {
+                    first_mine += (r[5] < me) as usize;
+                    spawn.push((V::from_dvec3(DVec3::new(r[2], r[3], r[4])), r[1] as u16));
+                }
             }
         }
         if spawn.is_empty() && !removed {
@@ -112,36 +176,49 @@ impl<V: Vector> Simulation<V> {
         // The copies are buffer particles of the opening their original came through, where its
         // lane has room: a particle that crossed in after crossing out (fluid jittering across the
         // face beside a wall, or a flow turning back) found its lane full, and a copy would crowd
-        // it by one particle each time.
-        let mut added = false;
+        // it by one particle each time. Each rank looks among the buffer particles it owns that
+        // stay; a copy has room where no rank found one.
         let cells = &self.cells;
         let room2 = 0.25 * self.spacing * self.spacing;
-        // The buffer particles that stay, the copies joining them as they are made.
-        let mut buffer: Vec<usize> =
-            (0..n).filter(|&j| keep[j] && self.state.particles.kind[j] == Kind::Open).collect();
-        for (i, pos, b) in spawn {
-            let p = &self.state.particles;
-            let crowded =
-                buffer.iter().any(|&j| p.group[j] == b && cells.delta(p.pos[j], pos).length_squared() < room2);
-            if crowded {
+        let p = &self.state.particles;
+        let staying: Vec<usize> = owned.clone().filter(|&j| keep[j] && p.kind[j] == Kind::Open).collect();
+        let crowded: Vec<u8> = spawn
+            .par_iter()
+            .map(|&(pos, b)| {
+                staying.iter().any(|&j| p.group[j] == b && cells.delta(p.pos[j], pos).length_squared() < room2) as u8
+            })
+            .collect();
+        let crowded = if spawn.is_empty() { Vec::new() } else { super::comm::gather_all(&*comm, &crowded) };
+        let mut made: Vec<(V, u16)> = Vec::new();
+        let mut added = false;
+        for (k, &(pos, b)) in spawn.iter().enumerate() {
+            let by_stayer = crowded.chunks(spawn.len()).any(|c| c[k] != 0);
+            if by_stayer || made.iter().any(|&(q, c)| c == b && cells.delta(q, pos).length_squared() < room2) {
                 continue;
             }
+            made.push((pos, b));
             let id = self.next_id;
             self.next_id += 1;
-            self.state.push_copy(i, id, pos);
-            let k = self.state.len() - 1;
-            self.state.particles.kind[k] = Kind::Open;
-            self.state.particles.group[k] = b;
-            keep.push(true);
-            buffer.push(k);
+            if let Some(&i) = k.checked_sub(first_mine).and_then(|m| originals.get(m)) {
+                self.state.push_copy(i, id, pos);
+                let k = self.state.len() - 1;
+                self.state.particles.kind[k] = Kind::Open;
+                self.state.particles.group[k] = b;
+                keep.push(true);
+            }
             added = true;
         }
         if !added && !removed {
             return;
         }
-        if removed {
-            self.state.retain(&keep);
+        // The halo copies go: the neighbour search that follows sends them again.
+        if comm.size() > 1 {
+            for (i, k) in keep.iter_mut().enumerate().take(n) {
+                *k &= owned.contains(&i);
+            }
         }
+        self.state.retain(&keep);
+        self.layout.owned = 0..self.state.len();
         self.stale = true;
     }
 
@@ -161,15 +238,20 @@ impl<V: Vector> Simulation<V> {
         let phase = &st.particles.eos_phase;
         let openings = &self.openings;
         let buffer: Vec<usize> = (0..st.len()).filter(|&i| kind[i] == Kind::Open).collect();
+        let owned = self.owned();
         // The first row's Shepard averages ([`First`]). Where the pressure is prescribed, the
         // buffer continues the fluid's pressure linearly through the prescribed value at the face,
         // `p = p_set - g d` at depth `d`, with the gradient `g = (p̄ - p_set) / x̄` from the
         // fluid's mean pressure `p̄` at its mean distance `x̄` inside: a constant buffer pressure
         // flattens the gradient the fluid next to the face sees, and the pressure-driven channel
         // 10 widths long ran 2% slow.
-        let first: Vec<First<V>> = buffer
+        //
+        // On a decomposed run each rank averages at the first-row particles it owns, and every rank
+        // gathers them all in the single-process order: a buffer particle reads the first row
+        // across the whole opening, and its depth can reach past the halo.
+        let first: Vec<[f64; 12]> = buffer
             .par_iter()
-            .filter(|&&i| -openings[group[i] as usize].inside(pos[i].to_dvec3()) < dx)
+            .filter(|&&i| owned.contains(&i) && -openings[group[i] as usize].inside(pos[i].to_dvec3()) < dx)
             .map(|&i| {
                 let o = &openings[group[i] as usize];
                 let (mut w, mut ws, mut wp, mut wx, mut wv, mut wv_all) = (0.0, 0.0, 0.0, 0.0, V::ZERO, 0.0);
@@ -192,13 +274,16 @@ impl<V: Vector> Simulation<V> {
                     }
                     Kind::Open => {}
                 });
+                let (b, phase, pos) = (group[i], phase[i], pos[i]);
                 if w <= 0.0 {
-                    return First { i, w, ws, p: 0.0, x: 0.0, v: st.vdis[i] };
+                    return First { b, phase, pos, w, ws, p: 0.0, x: 0.0, v: st.vdis[i] }.record();
                 }
                 let (p, x) = if ws > 0.0 { (wp / ws, (wx / ws).max(0.25 * dx)) } else { (0.0, 0.0) };
-                First { i, w, ws, p, x, v: wv / wv_all }
+                First { b, phase, pos, w, ws, p, x, v: wv / wv_all }.record()
             })
             .collect();
+        let first: Vec<First<V>> =
+            super::comm::gather_all(&*self.comm, &first).iter().map(First::from_record).collect();
         // A non-reflecting outlet adds the outgoing plane wave's pressure to the prescribed one,
         // `ρ0 c (ū_n - <ū_n>)`: `ū_n` the first row's mean outflow speed, `<ū_n>` its running mean
         // (`OpeningInfo::relaxation`). An outgoing wave `p' = ρ0 c u'` then meets its own
@@ -207,7 +292,7 @@ impl<V: Vector> Simulation<V> {
         for (b, o) in openings.iter().enumerate().filter(|(_, o)| o.non_reflecting) {
             let (mut n, mut sum) = (0usize, 0.0);
             for f in &first {
-                if group[f.i] as usize == b && f.w > 0.0 {
+                if f.b as usize == b && f.w > 0.0 {
                     n += 1;
                     sum -= o.inward * f.v.get(o.axis);
                 }
@@ -227,13 +312,12 @@ impl<V: Vector> Simulation<V> {
         }
         let st = &self.state;
         let (group, pos) = (&st.particles.group, &st.particles.pos);
-        // The prescribed pressure at a buffer particle (with the background's, and the outgoing
-        // wave's where non-reflecting).
-        let prescribed = |i: usize, o: &OpeningInfo| {
-            let ph = &self.phases[st.particles.eos_phase[i] as usize];
-            o.pressure
-                .as_ref()
-                .map(|f| ph.eos.background_pressure + f.at(pos[i].to_dvec3(), t) + wave[group[i] as usize])
+        // The prescribed pressure at a buffer particle of phase `phase` at `at` in opening `b`
+        // (with the background's, and the outgoing wave's where non-reflecting).
+        let prescribed = |phase: u16, at: V, b: u16| {
+            let ph = &self.phases[phase as usize];
+            let o = &openings[b as usize];
+            o.pressure.as_ref().map(|f| ph.eos.background_pressure + f.at(at.to_dvec3(), t) + wave[b as usize])
         };
         // Where the pressure is prescribed, the gradient through the face is the section's mean
         // (in a fixed order): one crowded corner particle's pressure, carried locally, sent a
@@ -245,9 +329,9 @@ impl<V: Vector> Simulation<V> {
         // filling it) the gradient relaxes towards zero.
         let mut section = vec![(0.0, 0usize); openings.len()];
         for f in &first {
-            let b = group[f.i] as usize;
-            let counted = f.w > 0.0 && f.ws == f.w && phase[f.i] == self.continuous_phase;
-            if let (Some(p_set), true) = (prescribed(f.i, &openings[b]), counted) {
+            let b = f.b as usize;
+            let counted = f.w > 0.0 && f.ws == f.w && f.phase == self.continuous_phase;
+            if let (Some(p_set), true) = (prescribed(f.phase, f.pos, f.b), counted) {
                 section[b].0 += (f.p - p_set) / f.x;
                 section[b].1 += 1;
             }
@@ -288,8 +372,8 @@ impl<V: Vector> Simulation<V> {
             .map(|&i| {
                 let o: &OpeningInfo = &openings[group[i] as usize];
                 let at = pos[i].to_dvec3();
-                let across = |j: usize| {
-                    let mut d = pos[j].to_dvec3() - at;
+                let across = |q: V| {
+                    let mut d = q.to_dvec3() - at;
                     d[o.axis] = 0.0;
                     d.length()
                 };
@@ -298,18 +382,18 @@ impl<V: Vector> Simulation<V> {
                 // those with fluid of this particle's phase.
                 let (mut w, mut wv, mut wp, mut wq) = (0.0, V::ZERO, 0.0, 0.0);
                 for f in &first {
-                    if group[f.i] != group[i] || f.w <= 0.0 {
+                    if f.b != group[i] || f.w <= 0.0 {
                         continue;
                     }
-                    let k = kernel.w(across(f.i));
+                    let k = kernel.w(across(f.pos));
                     w += k;
                     wv += f.v * k;
-                    if f.ws > 0.0 && phase[f.i] == phase[i] {
+                    if f.ws > 0.0 && f.phase == phase[i] {
                         wp += k;
                         wq += k * f.p;
                     }
                 }
-                let p = match prescribed(i, o) {
+                let p = match prescribed(phase[i], pos[i], group[i]) {
                     Some(p_set) => {
                         p_set + if w > 0.0 { section[group[i] as usize].unwrap_or(0.0) * o.inside(at) } else { 0.0 }
                     }
@@ -369,47 +453,54 @@ impl<V: Vector> Simulation<V> {
             key
         };
         let reach = if dim == 3 { -1..=1 } else { 0..=0 };
+        // Each outlet's first fluid row, `[outlet, x, y, z, id, phase]`, from every rank (a buffer
+        // particle's nearest may be further along the normal than the halo reaches).
+        let owned = self.owned();
+        let row: Vec<[f64; 6]> = owned
+            .filter(|&j| p.kind[j] == Kind::Fluid)
+            .flat_map(|j| {
+                let at = p.pos[j].to_dvec3();
+                outlets
+                    .iter()
+                    .filter(move |&&b| (0.0..dx).contains(&self.openings[b].inside(at)))
+                    .map(move |&b| [b as f64, at.x, at.y, at.z, p.id[j] as f64, p.eos_phase[j] as f64])
+            })
+            .collect();
+        let row = super::comm::gather_all(&*self.comm, &row);
         let mut colour: Option<Vec<u16>> = None;
         for b in outlets {
             let o = &self.openings[b];
-            // One sweep: the outlet's buffer, and its first fluid row by cell across the face.
-            let mut buffer: Vec<usize> = Vec::new();
-            let mut row: HashMap<[i64; 2], Vec<usize>> = HashMap::new();
-            for j in 0..p.len() {
-                match p.kind[j] {
-                    Kind::Open if p.group[j] as usize == b => buffer.push(j),
-                    Kind::Fluid => {
-                        let at = p.pos[j].to_dvec3();
-                        if (0.0..dx).contains(&o.inside(at)) {
-                            row.entry(cell(o.axis, at)).or_default().push(j);
-                        }
-                    }
-                    _ => {}
-                }
-            }
+            let buffer: Vec<usize> =
+                (0..p.len()).filter(|&j| p.kind[j] == Kind::Open && p.group[j] as usize == b).collect();
             if buffer.is_empty() {
                 continue;
+            }
+            // The row by cell across the face.
+            let mut cells: HashMap<[i64; 2], Vec<(DVec3, u32, u16)>> = HashMap::new();
+            for r in row.iter().filter(|r| r[0] as usize == b) {
+                let at = DVec3::new(r[1], r[2], r[3]);
+                cells.entry(cell(o.axis, at)).or_default().push((at, r[4] as u32, r[5] as u16));
             }
             let colour = colour.get_or_insert_with(|| p.eos_phase.clone());
             for i in buffer {
                 let at = p.pos[i].to_dvec3();
                 let [c0, c1] = cell(o.axis, at);
-                let mut nearest: Option<(f64, u32, usize)> = None;
+                let mut nearest: Option<(f64, u32, u16)> = None;
                 for d0 in -1..=1 {
                     for d1 in reach.clone() {
-                        for &j in row.get(&[c0 + d0, c1 + d1]).into_iter().flatten() {
-                            let mut d = p.pos[j].to_dvec3() - at;
+                        for &(q, id, phase) in cells.get(&[c0 + d0, c1 + d1]).into_iter().flatten() {
+                            let mut d = q - at;
                             d[o.axis] = 0.0;
                             // Nearest, then the lower id: the same choice in any particle order.
-                            let key = (d.length_squared(), p.id[j], j);
+                            let key = (d.length_squared(), id, phase);
                             if nearest.is_none_or(|n| (key.0, key.1) < (n.0, n.1)) {
                                 nearest = Some(key);
                             }
                         }
                     }
                 }
-                if let Some((_, _, j)) = nearest {
-                    colour[i] = p.eos_phase[j];
+                if let Some((_, _, phase)) = nearest {
+                    colour[i] = phase;
                 }
             }
         }

@@ -381,11 +381,14 @@ impl<V: Vector> Simulation<V> {
         // The diffusion's share of the compression energy's rate, Σ m p/ρ² D: numerical
         // dissipation that the energy budget reports on its own.
         if let Some(e) = self.energy.as_mut() {
-            let p = &st.p;
-            let rate: f64 = (0..st.len())
-                .filter(|&i| kind[i] == Kind::Fluid)
-                .map(|i| mass[i] * p[i] / (rho[i] * rho[i]) * self.rates[i].1)
-                .sum();
+            let (p, rates) = (&st.p, &self.rates);
+            let rate = super::decompose::ordered_sum(&self.layout, &*self.comm, |i| {
+                if kind[i] == Kind::Fluid {
+                    mass[i] * p[i] / (rho[i] * rho[i]) * rates[i].1
+                } else {
+                    0.0
+                }
+            });
             e.add_diffusion(-rate * dt);
         }
         let st = &mut self.state;
