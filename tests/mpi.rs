@@ -6,7 +6,8 @@
 //! layer under the splitting integrator (BiCGSTAB with the walls inside); two ranks of two threads
 //! give the bits of one thread; a run with one of its two ranks killed mid-way resumes on one rank
 //! and still matches; a fault on either of two ranks stops both with one process's diagnostic; an
-//! open channel whose flow crosses the ranks' slabs, and the T-junction (2D and 3D), match too.
+//! open channel whose flow crosses the ranks' slabs, and the T-junction (2D and 3D), match too, and
+//! the open channel stopped on two ranks resumes on one (and the reverse) to the same snapshots.
 //! Three ranks oversubscribe two cores, and MPICH's ranks poll while they wait: the runs are short.
 #![cfg(all(feature = "mpi", feature = "hdf5"))]
 
@@ -160,6 +161,30 @@ fn an_open_channel_across_the_slabs_is_the_same_on_two_and_three_ranks() {
     bit_for_bit_with("open", &["run", "tests/mpi/open_channel.sdpd"], &[(2, 1)], check);
     // Three ranks oversubscribe the two cores: a shorter run, past the first outflow.
     bit_for_bit_with("open-3", &["run", "tests/mpi/open_channel.sdpd", "--until", "8e-3"], &[(3, 1)], check);
+}
+
+#[test]
+fn an_open_channel_stopped_on_two_ranks_resumes_on_one_and_the_reverse() {
+    // The checkpoint carries the openings' state (the fluxes, the next id, the outlets' running
+    // means) from the ranks to one process and back: the resumed runs are the uninterrupted one.
+    let scene = "tests/mpi/open_channel.sdpd";
+    let report = |d: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap()
+    };
+    let one = scratch("open-resume-serial");
+    let (code, out) = run(None, &["run", scene], &one);
+    assert_eq!(code, 0, "{out}");
+    for (first, then) in [(Some(2), None), (None, Some(2))] {
+        let dir = scratch("open-resume");
+        let (code, out) = run(first, &["run", scene, "--until", "10e-3"], &dir);
+        assert_eq!(code, 0, "{out}");
+        let (code, out) = run(then, &["run", scene, "--resume"], &dir);
+        assert_eq!(code, 0, "{out}");
+        same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+        assert_eq!(report(&one)["open_boundaries"], report(&dir)["open_boundaries"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let _ = std::fs::remove_dir_all(&one);
 }
 
 #[test]
