@@ -188,12 +188,13 @@ impl<V: Vector> Simulation<V> {
                 staying.iter().any(|&j| p.group[j] == b && cells.delta(p.pos[j], pos).length_squared() < room2) as u8
             })
             .collect();
-        let crowded = if spawn.is_empty() { Vec::new() } else { super::comm::gather_all(&*comm, &crowded) };
+        // Every rank's verdicts, rank after rank: crowded where any rank found a buffer particle.
+        let verdicts = if spawn.is_empty() { Vec::new() } else { super::comm::gather_all(&*comm, &crowded) };
+        let crowded: Vec<bool> = (0..spawn.len()).map(|k| verdicts.chunks(spawn.len()).any(|c| c[k] != 0)).collect();
         let mut made: Vec<(V, u16)> = Vec::new();
         let mut added = false;
         for (k, &(pos, b)) in spawn.iter().enumerate() {
-            let by_stayer = crowded.chunks(spawn.len()).any(|c| c[k] != 0);
-            if by_stayer || made.iter().any(|&(q, c)| c == b && cells.delta(q, pos).length_squared() < room2) {
+            if crowded[k] || made.iter().any(|&(q, c)| c == b && cells.delta(q, pos).length_squared() < room2) {
                 continue;
             }
             made.push((pos, b));
@@ -217,7 +218,9 @@ impl<V: Vector> Simulation<V> {
                 *k &= owned.contains(&i);
             }
         }
-        self.state.retain(&keep);
+        if keep.iter().any(|k| !k) {
+            self.state.retain(&keep);
+        }
         self.layout.owned = 0..self.state.len();
         self.stale = true;
     }

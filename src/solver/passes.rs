@@ -380,16 +380,15 @@ impl<V: Vector> Simulation<V> {
             .collect_into_vec(&mut self.rates);
         // The diffusion's share of the compression energy's rate, Σ m p/ρ² D: numerical
         // dissipation that the energy budget reports on its own.
-        if let Some(e) = self.energy.as_mut() {
+        if self.energy.is_some() {
             let (p, rates) = (&st.p, &self.rates);
-            let rate = super::decompose::ordered_sum(&self.layout, &*self.comm, |i| {
-                if kind[i] == Kind::Fluid {
-                    mass[i] * p[i] / (rho[i] * rho[i]) * rates[i].1
-                } else {
-                    0.0
-                }
-            });
-            e.add_diffusion(-rate * dt);
+            let rate =
+                self.sum(
+                    |i| if kind[i] == Kind::Fluid { mass[i] * p[i] / (rho[i] * rho[i]) * rates[i].1 } else { 0.0 },
+                );
+            if let Some(e) = self.energy.as_mut() {
+                e.add_diffusion(-rate * dt);
+            }
         }
         let st = &mut self.state;
         let (kind, mass, rates) = (&st.particles.kind, &st.particles.mass, &self.rates);
