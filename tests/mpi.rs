@@ -91,7 +91,59 @@ fn bit_for_bit_with(name: &str, args: &[&str], runs: &[(usize, usize)], check: i
 
 #[test]
 fn poiseuille_is_the_same_on_one_two_and_three_ranks() {
-    bit_for_bit("poiseuille", &["run", "scenarios/poiseuille.sdpd", "--until", "0.012"], &[1, 2, 3]);
+    let args = ["run", "scenarios/poiseuille.sdpd", "--until", "0.012"];
+    bit_for_bit_with("poiseuille", &args, &[(1, 1), (2, 1), (3, 1)], |n, report| {
+        // Its profiles and error read every particle: rank 0 holds them at each output.
+        if n > 1 {
+            assert!(report["halo"]["gathers"].as_u64().unwrap() >= 2, "{}", report["halo"]);
+        }
+    });
+}
+
+/// The particle arrays of a `checkpoint.bin`: what follows its magic line, header length and header.
+fn checkpoint_arrays(dir: &Path) -> Vec<u8> {
+    let b = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    let m = b"sdpd checkpoint 5\n".len();
+    assert!(b.starts_with(b"sdpd checkpoint 5\n"), "{}", dir.display());
+    let head = u64::from_le_bytes(b[m..m + 8].try_into().unwrap()) as usize;
+    b[m + 8 + head..].to_vec()
+}
+
+#[test]
+fn rank_0_holds_the_whole_particle_set_only_for_the_outputs_that_read_it() {
+    // Snapshots and the report only: every rank writes its part of `snapshots.h5` and of
+    // `checkpoint.bin`, and sums its part of the report's totals; rank 0 never gathers every
+    // particle. The files are the single-process ones.
+    // The vortex moves particles across the slabs; the channel's walls are loaded.
+    let report = |d: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap()
+    };
+    for (name, scene, until) in [
+        ("vortex", "tests/mpi/vortex_snapshots.sdpd", "1.3e-3"),
+        ("channel", "tests/mpi/channel_snapshots.sdpd", "0.1"),
+    ] {
+        let args = ["run", scene, "--until", until];
+        let one = scratch(&format!("{name}-serial"));
+        let (code, out) = run(None, &args, &one);
+        assert_eq!(code, 0, "{out}");
+        for n in [2, 3] {
+            let dir = scratch(&format!("{name}-{n}"));
+            let (code, out) = run(Some(n), &args, &dir);
+            assert_eq!(code, 0, "{name}, {n} ranks: {out}");
+            let r = report(&dir);
+            assert_eq!(r["halo"]["gathers"].as_u64(), Some(0), "{name}: {}", r["halo"]);
+            same(&one.join("snapshots.h5"), &dir.join("snapshots.h5"));
+            assert!(
+                checkpoint_arrays(&one) == checkpoint_arrays(&dir),
+                "{name}, {n} ranks: the checkpoint's arrays differ"
+            );
+            for key in ["invariants", "particles", "wall_loads"] {
+                assert_eq!(report(&one)[key], r[key], "{name}, {n} ranks: {key}");
+            }
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        let _ = std::fs::remove_dir_all(&one);
+    }
 }
 
 #[test]

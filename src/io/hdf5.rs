@@ -5,7 +5,13 @@
 //! step's flush, so a run killed while writing leaves a file whose last step reads as absent, not
 //! as complete (readers here skip it; a resumed run removes it).
 
-use super::Snapshot;
+//!
+//! A decomposed run writes the one file from every rank together, through HDF5's MPI-IO driver
+//! (feature `mpi`): each rank writes its rows of each dataset ([`SnapshotPart`]), and the layout is
+//! the single-process file's.
+
+use super::SnapshotPart;
+use crate::solver::comm::Comm;
 use hdf5::types::VarLenUnicode;
 use std::path::Path;
 
@@ -19,10 +25,22 @@ fn err(e: hdf5::Error) -> String {
     e.to_string()
 }
 
+/// A file opened by one process, or by every rank of `comm` together (collectively: every rank
+/// makes the same calls on the file, each with its own rows).
+fn options(#[cfg_attr(not(feature = "mpi"), allow(unused_variables))] comm: &dyn Comm) -> hdf5::FileBuilder {
+    #[cfg_attr(not(feature = "mpi"), allow(unused_mut))]
+    let mut b = hdf5::File::with_options();
+    #[cfg(feature = "mpi")]
+    if let Some(raw) = comm.raw() {
+        b.with_fapl(|p| p.mpio(raw, None));
+    }
+    b
+}
+
 impl H5Writer {
-    /// Creates (truncates) the file and writes the phase names.
-    pub fn create(path: &Path, phase_names: &[String]) -> Result<Self, String> {
-        let file = hdf5::File::create(path).map_err(err)?;
+    /// Creates (truncates) the file and writes the phase names (every rank of `comm` calls it).
+    pub fn create(path: &Path, phase_names: &[String], comm: &dyn Comm) -> Result<Self, String> {
+        let file = options(comm).create(path).map_err(err)?;
         let names: Vec<VarLenUnicode> = phase_names.iter().filter_map(|n| n.parse().ok()).collect();
         file.new_attr::<VarLenUnicode>()
             .shape(names.len())
@@ -33,9 +51,10 @@ impl H5Writer {
         Ok(H5Writer { file, steps: 0 })
     }
 
-    /// Reopens a resumed run's file with its first `steps` steps, removing any written after them.
-    pub fn reopen(path: &Path, steps: usize) -> Result<Self, String> {
-        let file = hdf5::File::open_rw(path).map_err(err)?;
+    /// Reopens a resumed run's file with its first `steps` steps, removing any written after them
+    /// (every rank of `comm` calls it).
+    pub fn reopen(path: &Path, steps: usize, comm: &dyn Comm) -> Result<Self, String> {
+        let file = options(comm).open_rw(path).map_err(err)?;
         let complete = complete_steps(&file)?;
         if complete < steps {
             return Err(format!("it holds {complete} complete steps, the checkpoint {steps}"));
@@ -52,16 +71,25 @@ impl H5Writer {
         Ok(H5Writer { file, steps })
     }
 
-    /// Appends one snapshot as `Step#N` and flushes, so the file is valid after every output.
-    pub fn write(&mut self, s: &Snapshot) -> Result<(), String> {
+    /// Appends one snapshot as `Step#N` and flushes, so the file is valid after every output: the
+    /// whole of it, or on each rank of a shared file that rank's rows.
+    pub fn write(&mut self, part: &SnapshotPart) -> Result<(), String> {
+        let (s, at, total) = (&part.snap, part.offset, part.total);
         let g = self.file.create_group(&format!("Step#{}", self.steps)).map_err(err)?;
         g.new_attr::<f64>().create("TimeValue").and_then(|a| a.write_scalar(&s.time)).map_err(err)?;
         let n = s.len();
+        let rows = at..at + n;
         for (name, data) in s.float_fields() {
-            g.new_dataset::<f64>().shape(n).create(name).and_then(|d| d.write_raw(data)).map_err(err)?;
+            let d = g.new_dataset::<f64>().shape(total).create(name).map_err(err)?;
+            if n > 0 {
+                d.write_slice(data, rows.clone()).map_err(err)?;
+            }
         }
         for (name, data) in s.int_fields() {
-            g.new_dataset::<i32>().shape(n).create(name).and_then(|d| d.write_raw(data)).map_err(err)?;
+            let d = g.new_dataset::<i32>().shape(total).create(name).map_err(err)?;
+            if n > 0 {
+                d.write_slice(data, rows.clone()).map_err(err)?;
+            }
         }
         let interleave = |cols: &[Vec<f64>]| -> Vec<f64> {
             let mut v = Vec::with_capacity(n * s.dim);
@@ -72,16 +100,14 @@ impl H5Writer {
             }
             v
         };
-        g.new_dataset::<f64>()
-            .shape((n, s.dim))
-            .create("position")
-            .and_then(|d| d.write_raw(&interleave(&s.pos)))
-            .map_err(err)?;
-        g.new_dataset::<f64>()
-            .shape((n, s.dim))
-            .create("velocity")
-            .and_then(|d| d.write_raw(&interleave(&s.vel)))
-            .map_err(err)?;
+        for (name, cols) in [("position", &s.pos), ("velocity", &s.vel)] {
+            let d = g.new_dataset::<f64>().shape((total, s.dim)).create(name).map_err(err)?;
+            if n > 0 {
+                let v = interleave(cols);
+                let view = ndarray::ArrayView2::from_shape((n, s.dim), &v).map_err(|e| e.to_string())?;
+                d.write_slice(view, ndarray::s![rows.clone(), ..]).map_err(err)?;
+            }
+        }
         self.file.flush().map_err(err)?;
         self.steps += 1;
         self.file.attr("steps_complete").and_then(|a| a.write_scalar(&(self.steps as u64))).map_err(err)?;
@@ -138,6 +164,7 @@ pub fn read(path: &Path) -> Result<Steps, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::Snapshot;
 
     fn snap(t: f64) -> Snapshot {
         Snapshot {
@@ -162,18 +189,20 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sdpd-h5-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("s.h5");
-        let mut w = H5Writer::create(&path, &["water".into()]).unwrap();
+        let one = crate::solver::comm::Serial;
+        let whole = |s: Snapshot| SnapshotPart { total: s.len(), snap: s, offset: 0 };
+        let mut w = H5Writer::create(&path, &["water".into()], &one).unwrap();
         for t in [0.0, 1.0, 2.0] {
-            w.write(&snap(t)).unwrap();
+            w.write(&whole(snap(t))).unwrap();
         }
         // As if killed after writing Step#2's data but before raising the count.
         w.file.attr("steps_complete").unwrap().write_scalar(&2u64).unwrap();
         drop(w);
         let steps = read(&path).unwrap();
         assert_eq!(steps.iter().map(|s| s.1).collect::<Vec<_>>(), [0.0, 1.0]);
-        assert!(H5Writer::reopen(&path, 3).is_err(), "more steps than are complete");
-        let mut w = H5Writer::reopen(&path, 2).unwrap();
-        w.write(&snap(5.0)).unwrap();
+        assert!(H5Writer::reopen(&path, 3, &one).is_err(), "more steps than are complete");
+        let mut w = H5Writer::reopen(&path, 2, &one).unwrap();
+        w.write(&whole(snap(5.0))).unwrap();
         drop(w);
         let steps = read(&path).unwrap();
         assert_eq!(steps.iter().map(|s| s.1).collect::<Vec<_>>(), [0.0, 1.0, 5.0]);

@@ -41,6 +41,23 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    /// No particles, in `dim` dimensions.
+    pub fn empty(dim: usize) -> Snapshot {
+        Snapshot {
+            time: 0.0,
+            dim,
+            depth: 1.0,
+            pos: vec![Vec::new(); dim],
+            vel: vec![Vec::new(); dim],
+            rho: Vec::new(),
+            p: Vec::new(),
+            mass: Vec::new(),
+            id: Vec::new(),
+            kind: Vec::new(),
+            phase: Vec::new(),
+        }
+    }
+
     /// The state of a simulation, ordered by id.
     pub fn of<V: Vector>(sim: &Simulation<V>) -> Snapshot {
         let s = &sim.state;
@@ -63,6 +80,70 @@ impl Snapshot {
             kind: order.iter().map(|&i| s.particles.kind[i] as i32).collect(),
             phase: order.iter().map(|&i| s.particles.eos_phase[i] as i32).collect(),
         }
+    }
+
+    /// This rank's share of the snapshot of a decomposed run, for a writer that puts each rank's
+    /// rows into the one file (every rank calls it). The id range `0..id_bound` is cut into one
+    /// equal range per rank, each particle's row goes from its owner to the rank of its id's range,
+    /// and each rank sorts what it received by id: rank by rank, the rows are the single-process
+    /// snapshot's, and no rank holds more than its range. On one process, the whole snapshot.
+    pub fn part_of<V: Vector>(sim: &Simulation<V>) -> SnapshotPart {
+        use crate::solver::comm::{gather_all, put, take};
+        let comm = sim.comm();
+        let size = comm.size();
+        if size == 1 {
+            let snap = Snapshot::of(sim);
+            let total = snap.len();
+            return SnapshotPart { snap, offset: 0, total };
+        }
+        let s = &sim.state;
+        let d = V::DIM;
+        let bound = u64::from(sim.id_bound()).max(1);
+        let mut send = vec![Vec::new(); size];
+        for i in sim.owned() {
+            let id = s.particles.id[i];
+            let buf = &mut send[(u64::from(id) * size as u64 / bound).min(size as u64 - 1) as usize];
+            put(buf, &id);
+            put(buf, &(s.particles.kind[i] as i32));
+            put(buf, &(s.particles.eos_phase[i] as i32));
+            for a in 0..d {
+                put(buf, &s.particles.pos[i].get(a));
+            }
+            for a in 0..d {
+                put(buf, &s.particles.vel[i].get(a));
+            }
+            put(buf, &s.rho[i]);
+            put(buf, &s.p[i]);
+            put(buf, &s.particles.mass[i]);
+        }
+        let got = comm.exchange(send);
+        let row = 12 + 8 * (2 * d + 3);
+        // (id, message, offset of the row in it), sorted by id.
+        let mut rows: Vec<(u32, usize, usize)> = Vec::new();
+        for (m, bytes) in got.iter().enumerate() {
+            for at in (0..bytes.len() / row).map(|k| k * row) {
+                let mut a = at;
+                rows.push((take::<u32>(bytes, &mut a), m, at));
+            }
+        }
+        rows.sort_unstable_by_key(|r| r.0);
+        let n = rows.len();
+        let mut snap = Snapshot { time: sim.time, depth: sim.depth(), ..Snapshot::empty(d) };
+        for &(id, m, at) in &rows {
+            let (b, mut a) = (&got[m], at + 4);
+            snap.id.push(id as i32);
+            snap.kind.push(take(b, &mut a));
+            snap.phase.push(take(b, &mut a));
+            for c in snap.pos.iter_mut().chain(snap.vel.iter_mut()) {
+                c.push(take(b, &mut a));
+            }
+            snap.rho.push(take(b, &mut a));
+            snap.p.push(take(b, &mut a));
+            snap.mass.push(take(b, &mut a));
+        }
+        let counts = gather_all(comm, &[n as u64]);
+        let offset = counts[..comm.rank()].iter().sum::<u64>() as usize;
+        SnapshotPart { snap, offset, total: counts.iter().sum::<u64>() as usize }
     }
 
     /// Number of particles.
@@ -94,6 +175,17 @@ impl Snapshot {
     pub fn int_fields(&self) -> Vec<(&'static str, &[i32])> {
         vec![("id", &self.id), ("kind", &self.kind), ("phase", &self.phase)]
     }
+}
+
+/// One rank's rows of a snapshot: rows `offset..offset + snap.len()` of the whole one's `total`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapshotPart {
+    /// The rows, in id order.
+    pub snap: Snapshot,
+    /// Where they start in the whole snapshot.
+    pub offset: usize,
+    /// The whole snapshot's particle count.
+    pub total: usize,
 }
 
 /// Writes `text` to `path` through a temporary file and a rename, so a reader never sees half a file.

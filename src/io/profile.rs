@@ -259,19 +259,7 @@ mod tests {
         use crate::physics::kernels::{Kernel, KernelKind};
         for dim in [2usize, 3] {
             let (dx, n, u) = (1e-5, 16usize, 2e-3);
-            let mut s = Snapshot {
-                time: 0.0,
-                dim,
-                depth: 1.0,
-                pos: vec![Vec::new(); dim],
-                vel: vec![Vec::new(); dim],
-                rho: Vec::new(),
-                p: Vec::new(),
-                mass: Vec::new(),
-                id: Vec::new(),
-                kind: Vec::new(),
-                phase: Vec::new(),
-            };
+            let mut s = Snapshot::empty(dim);
             let cells = if dim == 2 { n * n } else { n * n * n };
             for c in 0..cells {
                 let idx = [c % n, (c / n) % n, c / (n * n)];

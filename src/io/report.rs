@@ -90,6 +90,11 @@ pub struct HaloStats {
     pub seconds: f64,
     /// Particles that changed rank at list rebuilds (rank 0's emigrants).
     pub migrated: u64,
+    /// Times rank 0 held the whole particle set: at the start, and at each output (or step) where
+    /// an output reads every particle (profiles, probes, measures); never for the snapshots, the
+    /// checkpoint or the report, which every rank writes or sums its part of.
+    #[serde(default)]
+    pub gathers: u64,
 }
 
 /// The implicit dissipative step over a run.

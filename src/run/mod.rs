@@ -124,15 +124,32 @@ fn run_dim<V: Vector>(
     }
     // The whole state on rank 0 (the simulation itself on one process): every rank calls it.
     let gather = |sim: &mut Simulation<V>| if ranks > 1 { sim.gathered() } else { None };
-    let g = gather(&mut sim);
-    let view = g.as_ref().unwrap_or(&sim);
-    // Rank 0's view is whole (a sum there is no collective): the others do not sum.
-    let fluid = |i: usize| view.state.particles.kind[i] == Kind::Fluid;
-    let fluid_mass = if root { view.sum(|i| if fluid(i) { view.state.particles.mass[i] } else { 0.0 }) } else { 0.0 };
-    let mut record = Record::new(threads, view.fluid_count(), fluid_mass);
+    // The start's totals, over every rank (fixed-order sums: the bits of one process).
+    let p = &sim.state.particles;
+    let fluid_mass = sim.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 });
+    let fluid_count = crate::solver::comm::sum_counts(
+        &*comm,
+        &[sim.owned().filter(|&i| sim.state.particles.kind[i] == Kind::Fluid).count() as u64],
+    )[0] as usize;
+    let mut record = Record::new(threads, fluid_count, fluid_mass);
     record.ranks = ranks;
-    let mut observers = if root { observers::build(l, view, opts, until, &mut record)? } else { Vec::new() };
-    drop(g);
+    // The outputs, from the decomposed state where none needs the whole one to start; otherwise
+    // rank 0 gathers it once, here.
+    let mut first = record.clone();
+    let trial = observers::build(l, (ranks == 1).then_some(&sim), opts, until, root, &mut first)?;
+    let mut observers = if crate::solver::comm::any(&*comm, trial.is_none()) {
+        let g = gather(&mut sim);
+        let view = g.as_ref().unwrap_or(&sim);
+        observers::build(l, Some(view), opts, until, root, &mut record)?.unwrap_or_default()
+    } else {
+        record = first;
+        trial.unwrap_or_default()
+    };
+    // The collective outputs come first; the rest run on rank 0.
+    let shared = observers.iter().take_while(|o| o.collective()).count();
+    // Rank 0 holds the whole state only for the outputs that read it.
+    let reads_whole = observers[shared..].iter().any(|o| o.whole_state());
+    let whole = crate::solver::comm::any(&*comm, root && (reads_whole || stop_reads_whole(l)));
     let per_step = crate::solver::comm::any(&*comm, observers.iter().any(|o| o.samples_steps()));
     let mut k = 0u64;
     // The wall time of the invocations a resumed run continues.
@@ -145,6 +162,7 @@ fn run_dim<V: Vector>(
         if root && c.observers.len() != observers.len() {
             return Err(bad("it holds other outputs than this scene's".into()));
         }
+        // Every rank continues its own outputs (on ranks other than 0, the collective ones).
         for (o, bytes) in observers.iter_mut().zip(&c.observers) {
             o.restore(bytes).map_err(bad)?;
         }
@@ -156,33 +174,52 @@ fn run_dim<V: Vector>(
         skip_output = true;
     }
     let mut failure: Option<Diagnostic> = None;
+    // What the outputs that read no particles are handed for a snapshot.
+    let no_snapshot = Snapshot::empty(V::DIM);
 
     loop {
-        let g = gather(&mut sim);
-        let view = g.as_ref().unwrap_or(&sim);
-        let mut stop = false;
-        if root {
-            if !std::mem::take(&mut skip_output) {
-                // Output at t = k · every (and at the end).
-                let snap = Snapshot::of(view);
-                record.current = None;
-                let mut cx = Ctx { l, out, record: &mut record };
-                for o in observers.iter_mut() {
+        if !std::mem::take(&mut skip_output) {
+            // Output at t = k · every (and at the end): first the collective outputs, every
+            // rank on its own part, then rank 0's.
+            record.current = None;
+            let mut cx = Ctx { l, out, record: &mut record };
+            for o in observers[..shared].iter_mut() {
+                o.on_output(&sim, &no_snapshot, &mut cx)?;
+            }
+            let g = if whole { gather(&mut sim) } else { None };
+            if root {
+                let view = g.as_ref().unwrap_or(&sim);
+                let snap = if reads_whole { Snapshot::of(view) } else { no_snapshot.clone() };
+                for o in observers[shared..].iter_mut() {
                     o.on_output(view, &snap, &mut cx)?;
                 }
-                record.waited = waited_before + began.elapsed().as_secs_f64();
-                record::write_report(out, &record.report(l, opts, view, "running", None), origin)?;
-                // After every other output of this time, so that a run resumed from it rewrites nothing.
-                if failure.is_none() {
-                    let saved = observers.iter().map(|o| o.save()).collect::<Result<Vec<_>, _>>();
-                    let saved = saved.map_err(|e| output_error(&checkpoint_path, e, origin))?;
-                    let c =
-                        Checkpoint { checksum, k, restart: view.restart_state(), record: &record, observers: saved };
-                    checkpoint::write(&checkpoint_path, &c).map_err(|e| output_error(&checkpoint_path, e, origin))?;
-                }
             }
-            stop = stop_condition(l, view);
+            drop(g);
+            record.waited = waited_before + began.elapsed().as_secs_f64();
+            let report = record.report(l, opts, &sim, "running", None);
+            if root {
+                record::write_report(out, &report, origin)?;
+            }
+            // After every other output of this time, so that a run resumed from it rewrites nothing.
+            if failure.is_none() {
+                let saved = if root { observers.iter().map(|o| o.save()).collect() } else { Ok(Vec::new()) };
+                let saved: Vec<Vec<u8>> = saved.map_err(|e| output_error(&checkpoint_path, e, origin))?;
+                let mut restart = sim.restart_state();
+                let mine = std::mem::take(&mut restart.columns);
+                let c = root.then(|| Checkpoint {
+                    checksum,
+                    k,
+                    restart,
+                    record: &record,
+                    observers: saved,
+                    lengths: Vec::new(),
+                });
+                checkpoint::write(&checkpoint_path, c, mine, &*comm)
+                    .map_err(|e| output_error(&checkpoint_path, e, origin))?;
+            }
         }
+        let g = if stop_reads_whole(l) { gather(&mut sim) } else { None };
+        let stop = stop_condition(l, &sim, g.as_ref());
         drop(g);
         let stop = crate::solver::comm::any(&*comm, stop);
         if failure.is_some() || sim.time >= until * (1.0 - 1e-12) || stop {
@@ -212,23 +249,32 @@ fn run_dim<V: Vector>(
         record.stepping += t0.elapsed().as_secs_f64();
     }
 
-    let g = gather(&mut sim);
-    let view = g.as_ref().unwrap_or(&sim);
     let status = if failure.is_some() { "failed" } else { "completed" };
-    if !root {
-        // Rank 0 reports; the others return the same verdict (with a report of their own part).
-        let report = record.report(l, opts, &sim.detached(), status, failure.as_ref());
-        return Ok(Outcome { report, failure });
+    {
+        let mut cx = Ctx { l, out, record: &mut record };
+        for o in observers[..shared].iter_mut() {
+            o.finish(&sim, &mut cx)?;
+        }
     }
-    let mut cx = Ctx { l, out, record: &mut record };
-    for o in observers.iter_mut() {
-        o.finish(view, &mut cx)?;
+    let g = if whole { gather(&mut sim) } else { None };
+    if root {
+        let view = g.as_ref().unwrap_or(&sim);
+        let mut cx = Ctx { l, out, record: &mut record };
+        for o in observers[shared..].iter_mut() {
+            o.finish(view, &mut cx)?;
+        }
     }
+    drop(g);
     drop(observers);
     record.outputs.push("checkpoint.bin".into());
     record.outputs.push("report.json".into());
     record.waited = waited_before + began.elapsed().as_secs_f64();
-    let mut report = record.report(l, opts, view, status, failure.as_ref());
+    // Every rank computes the report (its totals are collective); rank 0 writes it, and the
+    // others return the same verdict.
+    let mut report = record.report(l, opts, &sim, status, failure.as_ref());
+    if !root {
+        return Ok(Outcome { report, failure });
+    }
     record::write_report(out, &report, origin)?;
     if let Some(e) = &l.expect {
         // After the report is written: a `matches` expectation compares it.
@@ -238,27 +284,37 @@ fn run_dim<V: Vector>(
     Ok(Outcome { report, failure })
 }
 
-fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> bool {
-    l.run.stop_if.iter().any(|s| {
-        let v = match s.quantity.as_str() {
+/// True where a `stop if` reads what only the whole state gives (the error against a profile).
+fn stop_reads_whole<V: Vector>(l: &Lowered<V>) -> bool {
+    l.run.stop_if.iter().any(|s| s.quantity == "error")
+}
+
+/// Whether a `stop if` holds: every rank calls it with its own part (the totals are collective),
+/// and rank 0 with the whole state `whole` where [`stop_reads_whole`].
+fn stop_condition<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>, whole: Option<&Simulation<V>>) -> bool {
+    // Every quantity is computed, in order, before any is compared: each is a collective.
+    let values: Vec<f64> = l
+        .run
+        .stop_if
+        .iter()
+        .map(|s| match s.quantity.as_str() {
             "kinetic_energy" => sim.kinetic_energy(),
-            "max_speed" => (0..sim.state.len())
-                .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
-                .map(|i| sim.state.particles.vel[i].length())
-                .fold(0.0, f64::max),
+            "max_speed" => crate::solver::comm::max_f64(
+                sim.comm(),
+                sim.owned()
+                    .filter(|&i| sim.state.particles.kind[i] == Kind::Fluid)
+                    .map(|i| sim.state.particles.vel[i].length())
+                    .fold(0.0, f64::max),
+            ),
             "max_density_error" => record::max_density_error(sim),
-            "error" => l
-                .references
-                .iter()
-                .find_map(|r| measure::profile_error(sim, &r.kind))
-                .and_then(|e| e.l2_rel)
-                .unwrap_or(f64::NAN),
+            "error" => {
+                let view = if sim.comm().size() == 1 { Some(sim) } else { whole };
+                view.and_then(|v| l.references.iter().find_map(|r| measure::profile_error(v, &r.kind)))
+                    .and_then(|e| e.l2_rel)
+                    .unwrap_or(f64::NAN)
+            }
             _ => f64::NAN,
-        };
-        if s.above {
-            v > s.value
-        } else {
-            v < s.value
-        }
-    })
+        })
+        .collect();
+    l.run.stop_if.iter().zip(values).any(|(s, v)| if s.above { v > s.value } else { v < s.value })
 }

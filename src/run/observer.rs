@@ -33,6 +33,20 @@ pub(crate) trait Observer<V: Vector> {
         false
     }
 
+    /// True for an output every rank of a decomposed run takes part in: it is built on every rank
+    /// and called there with that rank's own part of the simulation (its collective operations
+    /// included), before the others. The others run on rank 0 alone.
+    fn collective(&self) -> bool {
+        false
+    }
+
+    /// True where the output reads the particles or the snapshot (the default): rank 0 then
+    /// holds the whole state at its calls. An output that reads only the clock, the counters and
+    /// the record says false, and sees rank 0's own part (with an empty snapshot).
+    fn whole_state(&self) -> bool {
+        true
+    }
+
     /// At every output time, in the order the run lists the observers (a measure that sets
     /// [`Record::current`] comes before the progress line that shows it).
     fn on_output(&mut self, sim: &Simulation<V>, snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic>;

@@ -10,7 +10,7 @@ use crate::math::Vector;
 use crate::solver::{measure, Simulation};
 
 /// What a run accumulates for its report.
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Record {
     pub(crate) threads: usize,
     /// MPI ranks (set by each invocation, not kept in the checkpoint).
@@ -97,7 +97,14 @@ impl Record {
         status: &str,
         failure: Option<&Diagnostic>,
     ) -> Report {
-        let total = sim.state.len();
+        // Every rank calls it on a decomposed run: the counts and sums are over every rank's
+        // owned particles.
+        let own = sim.owned();
+        let kinds = &sim.state.particles.kind[own.clone()];
+        let count = |k: Kind| kinds.iter().filter(|x| **x == k).count() as u64;
+        let counts =
+            crate::solver::comm::sum_counts(sim.comm(), &[own.len() as u64, count(Kind::Open), count(Kind::Wall)]);
+        let [total, buffer, wall] = [0, 1, 2].map(|k| counts[k] as usize);
         let fluid = self.fluid;
         // In the fixed order of the start's total (see `Simulation::sum`).
         let p = &sim.state.particles;
@@ -113,9 +120,6 @@ impl Record {
             dimension: V::DIM,
             particles: {
                 // With open boundaries the counts are the end's; without, the fluid's is the start's.
-                let kinds = &sim.state.particles.kind;
-                let buffer = kinds.iter().filter(|k| **k == Kind::Open).count();
-                let wall = kinds.iter().filter(|k| **k == Kind::Wall).count();
                 let fluid = if l.openings.is_empty() { fluid } else { total - wall - buffer };
                 Counts { fluid, wall, buffer, total }
             },
@@ -173,12 +177,15 @@ pub(crate) fn energy_drift(points: &[crate::solver::energy::EnergyPoint]) -> Opt
     Some(points.iter().map(|e| (e.total - first.total).abs()).fold(0.0, f64::max) / released.abs())
 }
 
+/// The largest relative density error of a fluid particle, over every rank (a collective).
 pub(crate) fn max_density_error<V: Vector>(sim: &Simulation<V>) -> f64 {
     let s = &sim.state;
-    (0..s.len())
+    let local = sim
+        .owned()
         .filter(|&i| s.particles.kind[i] == Kind::Fluid)
         .map(|i| (sim.compression_density(i) / sim.phases[s.particles.group[i] as usize].rho0 - 1.0).abs())
-        .fold(0.0, f64::max)
+        .fold(0.0, f64::max);
+    crate::solver::comm::max_f64(sim.comm(), local)
 }
 
 /// `report.json`, replaced atomically.

@@ -17,6 +17,12 @@ pub trait Comm: Send + Sync {
     fn all_gather(&self, bytes: &[u8]) -> Vec<Vec<u8>>;
     /// Sends `send[r]` to rank `r`; returns what each rank sent to this one, in rank order.
     fn exchange(&self, send: Vec<Vec<u8>>) -> Vec<Vec<u8>>;
+    /// The MPI communicator underneath, for a library that runs its own collectives on it (the
+    /// parallel HDF5 writer); `None` for one process.
+    #[cfg(feature = "mpi")]
+    fn raw(&self) -> Option<mpi::ffi::MPI_Comm> {
+        None
+    }
 }
 
 /// One process.
@@ -125,6 +131,10 @@ impl Mpi {
 
 #[cfg(feature = "mpi")]
 impl Comm for Mpi {
+    fn raw(&self) -> Option<mpi::ffi::MPI_Comm> {
+        use mpi::raw::AsRaw;
+        Some(self.world.as_raw())
+    }
     fn rank(&self) -> usize {
         use mpi::topology::Communicator;
         self.world.rank() as usize

@@ -50,6 +50,8 @@ pub struct Layout {
     pub halo_seconds: f64,
     /// Particles that changed rank at rebuilds so far.
     pub migrated: u64,
+    /// Times the whole state was gathered on rank 0 so far.
+    pub gathers: u64,
     /// Bytes of one particle's record.
     record: usize,
     /// On the gathered whole state, the figures of the rank 0 it was gathered from.
@@ -85,6 +87,7 @@ impl Layout {
             bytes_sent: self.halo_bytes,
             seconds: self.halo_seconds,
             migrated: self.migrated,
+            gathers: self.gathers,
         }
     }
 
@@ -458,6 +461,7 @@ impl<V: Vector> Simulation<V> {
     /// The run's state on rank 0, whole and in the single-process order, with its pair lists
     /// (for outputs, measures and checkpoints); `None` on the other ranks. Every rank must call it.
     pub fn gathered(&mut self) -> Option<Simulation<V>> {
+        self.layout.gathers += 1;
         let comm = self.comm.clone();
         let owned: Vec<u32> = (self.layout.owned.start as u32..self.layout.owned.end as u32).collect();
         let mut msg = pack(&mut self.state, &self.layout.allocated, &owned);
@@ -512,14 +516,6 @@ impl<V: Vector> Simulation<V> {
             }
             now.iter().map(|&i| pos[at[i as usize]]).collect()
         };
-    }
-
-    /// This rank's part as a simulation of its own (no collective operations: for what one
-    /// rank reports about itself).
-    pub fn detached(&self) -> Simulation<V> {
-        let mut sim = self.clone();
-        sim.comm = comm::serial();
-        sim
     }
 
     /// The slots of the particles this rank owns (all of them on one process).

@@ -7,6 +7,7 @@ use crate::lower::particles::Kind;
 use crate::math::Vector;
 use crate::physics::reference;
 use crate::physics::reference::ReferenceKind;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Error of the flow velocity against an exact profile at one time.
@@ -569,7 +570,10 @@ impl AveragedProfileError {
 /// component). `F_W = Σ_{w∈W} Σ_f F_{f→w}`, each pair's pressure term with the pressures the force
 /// pass read (with the evolved pressure, less the fluid particle's local mean, as the force pass
 /// takes it) and its viscous term in the standard form, with the fluid's velocity and the wall
-/// particle's no-slip `ṽ_w`: the force the step applies to the fluid, reversed.
+/// particle's no-slip `ṽ_w`: the force the step applies to the fluid, reversed. On a decomposed
+/// run every rank calls it (the sums are over every rank's wall particles); with the evolved
+/// pressure's local mean, only on the whole state (the mean at a halo copy would need neighbours
+/// beyond the halo).
 pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     use super::passes::Pairs;
     use crate::lower::schedule::ForceTerm;
@@ -590,39 +594,50 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     } else {
         Vec::new()
     };
-    let mut loads = vec![(V::ZERO, 0.0); sim.walls.len()];
     // Each round wall's circle and its centre now (the wall has moved by ∫ V dt).
     let rounds: Vec<Option<(crate::geometry::Round, glam::DVec3)>> =
         sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| (r, r.center + w.motion.integral(sim.time)))).collect();
-    // Fixed order (storage order, then each row's): the same sums for any thread count.
-    for w in (0..s.len()).filter(|&w| kind[w] == Kind::Wall) {
-        let g = group[w] as usize;
-        let mut f_on_wall = V::ZERO;
-        pairs.each(w, |f, d, _, dwr| {
-            if kind[f] != Kind::Fluid {
-                return;
+    // Each owned wall particle's load and torque, each from its own row (the same terms in the
+    // same order on any number of ranks).
+    let own = sim.owned();
+    let each: Vec<(V, f64)> = (0..s.len())
+        .into_par_iter()
+        .map(|w| {
+            if kind[w] != Kind::Wall || !own.contains(&w) {
+                return (V::ZERO, 0.0);
             }
-            // On the fluid particle from the wall particle, with `-d` = r_f - r_w.
-            let m = mean.get(f).copied().unwrap_or(0.0);
-            let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, -d);
-            let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
-            let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
-            f_on_wall -= pressure + friction;
-        });
-        loads[g].0 += f_on_wall;
-        if let Some((round, c)) = rounds[g] {
-            // The traction acts at the surface: the lever arm is the radius.
-            let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
-            let f = f_on_wall.to_dvec3();
-            loads[g].1 += r.x * f.y - r.y * f.x;
-        }
-    }
-    for (g, load) in loads.iter_mut().enumerate() {
-        if let Some((round, centre)) = rounds[g] {
-            load.1 += rotation_torque(sim, g, round, centre);
-        }
-    }
-    loads.into_iter().zip(rounds).map(|((f, t), r)| (f, r.map(|_| t))).collect()
+            let mut f_on_wall = V::ZERO;
+            pairs.each(w, |f, d, _, dwr| {
+                if kind[f] != Kind::Fluid {
+                    return;
+                }
+                // On the fluid particle from the wall particle, with `-d` = r_f - r_w.
+                let m = mean.get(f).copied().unwrap_or(0.0);
+                let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, -d);
+                let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
+                let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
+                f_on_wall -= pressure + friction;
+            });
+            let torque = rounds[group[w] as usize].map_or(0.0, |(round, c)| {
+                // The traction acts at the surface: the lever arm is the radius.
+                let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
+                let f = f_on_wall.to_dvec3();
+                r.x * f.y - r.y * f.x
+            });
+            (f_on_wall, torque)
+        })
+        .collect();
+    // Per wall, fixed-order sums over every rank (see `Simulation::sum`).
+    let of = |g: usize, w: usize| kind[w] == Kind::Wall && group[w] as usize == g;
+    (0..sim.walls.len())
+        .map(|g| {
+            let force = sim.sum(|w| if of(g, w) { each[w].0 } else { V::ZERO });
+            let torque = rounds[g].map(|(round, centre)| {
+                sim.sum(|w| if of(g, w) { each[w].1 } else { 0.0 }) + rotation_torque(sim, g, round, centre)
+            });
+            (force, torque)
+        })
+        .collect()
 }
 
 /// The torque the pair sum leaves out on a round wall turning at `Ω` (its surface velocity's mean
@@ -640,11 +655,13 @@ fn rotation_torque<V: Vector>(
 ) -> f64 {
     let wall = &sim.walls[g];
     let s = &sim.state;
-    let Some(w) = (0..s.len()).find(|&i| s.particles.kind[i] == Kind::Wall && s.particles.group[i] as usize == g)
-    else {
+    // The viscosity of the wall's first particle in the single-process order: the first rank's
+    // first that has one.
+    let first = sim.owned().find(|&i| s.particles.kind[i] == Kind::Wall && s.particles.group[i] as usize == g);
+    let mine = first.map_or(f64::NAN, |w| sim.phases[s.particles.eos_phase[w] as usize].eta);
+    let Some(eta) = super::comm::gather_all(sim.comm(), &[mine]).into_iter().find(|e| !e.is_nan()) else {
         return 0.0;
     };
-    let eta = sim.phases[s.particles.eos_phase[w] as usize].eta;
     let n = 64;
     let omega = (0..n)
         .map(|k| {

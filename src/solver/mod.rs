@@ -862,6 +862,11 @@ impl<V: Vector> Simulation<V> {
         eos::density(&ph.eos, ph.rho0, s.p[i])
     }
 
+    /// One more than the largest persistent id given so far (the same on every rank).
+    pub fn id_bound(&self) -> u32 {
+        self.next_id
+    }
+
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.state.particles.kind.iter().filter(|k| **k == Kind::Fluid).count()

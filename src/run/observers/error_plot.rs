@@ -13,6 +13,10 @@ pub(crate) struct ErrorPlot {
 }
 
 impl<V: Vector> Observer<V> for ErrorPlot {
+    fn whole_state(&self) -> bool {
+        false
+    }
+
     fn on_output(&mut self, _sim: &Simulation<V>, _snap: &Snapshot, _cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         Ok(())
     }

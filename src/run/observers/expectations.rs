@@ -29,6 +29,10 @@ impl Expectations {
 }
 
 impl<V: Vector> Observer<V> for Expectations {
+    fn whole_state(&self) -> bool {
+        false
+    }
+
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         let r = &cx.record;
         for (b, told) in self.bounds.iter_mut().filter(|(_, told)| !*told) {

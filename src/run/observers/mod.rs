@@ -25,25 +25,42 @@ use crate::math::Vector;
 use crate::physics::reference::{peak_speed, ReferenceKind};
 use crate::solver::Simulation;
 
+/// A run's outputs, in the order it calls them.
+pub(crate) type Observers<V> = Vec<Box<dyn Observer<V>>>;
+
 /// The observers a scene's `output` block, references and schedule ask for, in the order they
 /// run at each output: the files, then the measures (each may set the error shown), then the
-/// progress line, then what is drawn only at the end.
+/// progress line, then what is drawn only at the end. The collective ones come first; on a rank
+/// other than 0 (`root` false) they are the whole list. `sim` is the whole state at the start,
+/// where the caller has it: `None` where an observer needs it to start (the thermometer, an
+/// averaged error, the droplet count), for the caller to gather it and call again.
 pub(crate) fn build<V: Vector>(
     l: &Lowered<V>,
-    sim: &Simulation<V>,
+    sim: Option<&Simulation<V>>,
     opts: &RunOptions,
     until: f64,
+    root: bool,
     #[cfg_attr(not(feature = "hdf5"), allow(unused_variables))] record: &mut Record,
-) -> Result<Vec<Box<dyn Observer<V>>>, Diagnostic> {
+) -> Result<Option<Observers<V>>, Diagnostic> {
     let mut list: Vec<Box<dyn Observer<V>>> = Vec::new();
     #[cfg(not(feature = "hdf5"))]
-    if l.output.snapshot && opts.snapshots {
+    if root && l.output.snapshot && opts.snapshots {
         eprintln!("warning: this sdpd was built without the `hdf5` feature: `snapshot hdf5` writes nothing");
     }
     #[cfg(feature = "hdf5")]
     if l.output.snapshot && opts.snapshots {
         let names = l.phases.iter().map(|p| p.name.clone()).collect();
         list.push(Box::new(snapshots::Snapshots::new(names, &mut record.outputs)));
+    }
+    let mean_pressure = l.schedule.has_term(crate::lower::schedule::ForceTerm::MeanPressure);
+    if !l.walls.is_empty() && !mean_pressure {
+        list.push(Box::new(wall_loads::WallLoads { whole: false }));
+    }
+    if !root {
+        return Ok(Some(list));
+    }
+    if !l.walls.is_empty() && mean_pressure {
+        list.push(Box::new(wall_loads::WallLoads { whole: true }));
     }
     if let Some(by) = l.output.plots.iter().find_map(|p| match p {
         Plot::Particles(by) => Some(*by),
@@ -59,18 +76,22 @@ pub(crate) fn build<V: Vector>(
         ReferenceKind::Equipartition { temperature } => Some(temperature),
         _ => None,
     });
-    let thermometer = l.schedule.dissipative_step().and_then(|d| d.bath).map(|bath| {
-        thermometer::Thermometer::new(sim, equipartition.unwrap_or(bath.temperature), until, equipartition.is_some())
-    });
+    let thermometer = match (l.schedule.dissipative_step().and_then(|d| d.bath), sim) {
+        (Some(bath), Some(sim)) => Some(thermometer::Thermometer::new(
+            sim,
+            equipartition.unwrap_or(bath.temperature),
+            until,
+            equipartition.is_some(),
+        )),
+        (Some(_), None) => return Ok(None),
+        (None, _) => None,
+    };
     if let Some(kind) = flow.clone() {
         // A noisy flow is compared averaged over time, after the thermometer's warm-up.
         list.push(Box::new(reference_error::ReferenceError::new(sim, kind, thermometer.as_ref().map(|t| t.warmup()))));
     }
     if let Some(t) = thermometer {
         list.push(Box::new(t));
-    }
-    if !l.walls.is_empty() {
-        list.push(Box::new(wall_loads::WallLoads));
     }
     if !l.openings.is_empty() {
         list.push(Box::new(open_flux::OpenFluxes));
@@ -82,8 +103,9 @@ pub(crate) fn build<V: Vector>(
     if !l.surface_tension.is_empty() {
         list.push(Box::new(drop_shape::DropShape { laplace }));
     }
-    if let Some(d) = droplets(l, sim) {
-        list.push(Box::new(d));
+    if let Some((axis, a, b)) = droplet_pair(l) {
+        let Some(sim) = sim else { return Ok(None) };
+        list.push(Box::new(droplets(l, sim, axis, a, b)));
     }
     if !l.output.profiles.is_empty() {
         list.push(Box::new(profiles::Profiles::new(l, flow)));
@@ -96,15 +118,19 @@ pub(crate) fn build<V: Vector>(
     }
     list.push(Box::new(progress::Progress::new(until, !opts.progress)));
     list.push(Box::new(error_plot::ErrorPlot { laplace: laplace.is_some() }));
-    Ok(list)
+    Ok(Some(list))
 }
 
-/// Droplets are counted in scenes with an outlet and a surface tension between two phases: of the
-/// pair's phase with fewer particles at the start (the dispersed one), along the first outlet's axis.
-fn droplets<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> Option<droplets::DropletCount> {
+/// Droplets are counted in scenes with an outlet and a surface tension between two phases: the
+/// first outlet's axis and the pair.
+fn droplet_pair<V: Vector>(l: &Lowered<V>) -> Option<(usize, usize, usize)> {
     let axis = l.openings.iter().find(|o| o.outlet)?.axis;
     let &(a, b, _) = l.surface_tension.iter().find(|(_, b, _)| b.is_some())?;
-    let b = b?;
+    Some((axis, a, b?))
+}
+
+/// The count of the pair's phase with fewer particles at the start (the dispersed one).
+fn droplets<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>, axis: usize, a: usize, b: usize) -> droplets::DropletCount {
     let s = &sim.state.particles;
     let count = |ph: usize| {
         (0..s.len())
@@ -112,8 +138,8 @@ fn droplets<V: Vector>(l: &Lowered<V>, sim: &Simulation<V>) -> Option<droplets::
             .count()
     };
     let phase = if count(b) < count(a) { b } else { a };
-    Some(droplets::DropletCount {
+    droplets::DropletCount {
         droplets: crate::solver::droplets::Droplets::new(phase, axis),
         phase: l.phases[phase].name.clone(),
-    })
+    }
 }

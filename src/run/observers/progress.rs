@@ -55,6 +55,10 @@ fn error_text(e: f64, missing: &str) -> String {
 }
 
 impl<V: Vector> Observer<V> for Progress {
+    fn whole_state(&self) -> bool {
+        false
+    }
+
     fn on_step(&mut self, sim: &Simulation<V>, _record: &Record, stepping_s: f64) {
         if self.bar.is_some() && sim.steps.is_multiple_of(256) {
             self.update(sim.time, sim.steps, sim.steps as f64 / stepping_s.max(1e-9), None, false);

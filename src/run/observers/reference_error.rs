@@ -17,10 +17,12 @@ pub(crate) struct ReferenceError {
 
 impl ReferenceError {
     /// Against `kind`; averaged over time from `average_from` (s) where the flow is noisy.
-    pub(crate) fn new<V: Vector>(sim: &Simulation<V>, kind: ReferenceKind, average_from: Option<f64>) -> Self {
+    /// `sim`: the whole state at the start, which an averaged error needs (`average_from`).
+    pub(crate) fn new<V: Vector>(sim: Option<&Simulation<V>>, kind: ReferenceKind, average_from: Option<f64>) -> Self {
         // An exact field is compared particle by particle, noisy or not.
         let average_from = average_from.filter(|_| !matches!(kind, ReferenceKind::Exact { .. }));
-        ReferenceError { kind, averaged: average_from.map(|from| measure::AveragedProfileError::new(sim, from)) }
+        let averaged = average_from.and_then(|from| sim.map(|s| measure::AveragedProfileError::new(s, from)));
+        ReferenceError { kind, averaged }
     }
 }
 

@@ -1,4 +1,6 @@
 //! `snapshots.h5` (H5Part) and the `snapshots.xmf` that lets ParaView read it, one step per output.
+//! Every rank of a decomposed run writes its part of the file (see [`Snapshot::part_of`]); rank 0
+//! writes the XDMF.
 
 use crate::io::{xdmf, Snapshot};
 use crate::lang::diagnostics::Diagnostic;
@@ -25,21 +27,42 @@ impl Snapshots {
 }
 
 impl<V: Vector> Observer<V> for Snapshots {
-    fn on_output(&mut self, _sim: &Simulation<V>, snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
+    fn collective(&self) -> bool {
+        true
+    }
+
+    fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         let origin = cx.l.run.origin;
         let path = cx.out.join("snapshots.h5");
+        let comm = sim.comm();
+        // Every rank makes the same calls, so a failure on one must stop all before the next.
+        let agreed = |r: Result<(), String>| -> Result<(), String> {
+            let failed = crate::solver::comm::any(comm, r.is_err());
+            r.and_then(|()| if failed { Err("another rank could not write its part".into()) } else { Ok(()) })
+        };
         if self.writer.is_none() {
-            self.writer = Some(match self.resumed_steps {
-                Some(steps) => crate::io::hdf5::H5Writer::reopen(&path, steps)
-                    .map_err(|e| crate::run::checkpoint::error(&path, e, origin))?,
-                None => crate::io::hdf5::H5Writer::create(&path, &self.phase_names)
-                    .map_err(|e| output_error(&path, e, origin))?,
-            });
+            let opened = match self.resumed_steps {
+                Some(steps) => crate::io::hdf5::H5Writer::reopen(&path, steps, comm),
+                None => crate::io::hdf5::H5Writer::create(&path, &self.phase_names, comm),
+            };
+            let (w, r) = match opened {
+                Ok(w) => (Some(w), Ok(())),
+                Err(e) => (None, Err(e)),
+            };
+            agreed(r).map_err(|e| match self.resumed_steps {
+                Some(_) => crate::run::checkpoint::error(&path, e, origin),
+                None => output_error(&path, e, origin),
+            })?;
+            self.writer = w;
         }
         let Some(w) = self.writer.as_mut() else { return Ok(()) };
         let group = format!("Step#{}", w.steps());
-        w.write(snap).map_err(|e| output_error(&path, e, origin))?;
-        self.xmf_steps.push(xdmf::XdmfStep { group, time: snap.time, count: snap.len() });
+        let part = Snapshot::part_of(sim);
+        agreed(w.write(&part)).map_err(|e| output_error(&path, e, origin))?;
+        if comm.rank() != 0 {
+            return Ok(());
+        }
+        self.xmf_steps.push(xdmf::XdmfStep { group, time: part.snap.time, count: part.total });
         write_file(cx.out, "snapshots.xmf", &xdmf::render("snapshots.h5", V::DIM, &self.xmf_steps), origin)
     }
 

@@ -8,10 +8,21 @@ use crate::math::Vector;
 use crate::run::observer::{Ctx, Observer};
 use crate::solver::{measure, Simulation};
 
-/// The walls' loads.
-pub(crate) struct WallLoads;
+/// The walls' loads: every rank sums its part, except where the force pass takes the evolved
+/// pressure's local mean out (`whole`: it is then computed from the whole state on rank 0).
+pub(crate) struct WallLoads {
+    pub(crate) whole: bool,
+}
 
 impl<V: Vector> Observer<V> for WallLoads {
+    fn collective(&self) -> bool {
+        !self.whole
+    }
+
+    fn whole_state(&self) -> bool {
+        self.whole
+    }
+
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         for (w, (force, torque)) in sim.walls.iter().zip(measure::wall_loads(sim)) {
             cx.record.wall_loads.push(WallLoad {
