@@ -3,7 +3,7 @@
 # one process and on RANKS MPI ranks (default 2): the same snapshots.h5 (`sdpd compare`, zero
 # tolerance), every CSV byte for byte, and the same report.json but for its timings and halo
 # figures. One line a scene.
-#   cargo build --release --features mpi && benches/mpi_every_scene.sh
+#   HDF5_DIR=/usr/lib/x86_64-linux-gnu/hdf5/mpich cargo build --release --features mpi && benches/mpi_every_scene.sh
 set -uo pipefail
 cd "$(dirname "$0")/.."
 SDPD=${SDPD:-target/release/sdpd}

@@ -4,7 +4,7 @@
 # (benches/scenes/shear_wave_3d.sdpd, n³ particles), and the 3D channel with a profile, the error
 # against the exact solution and the walls' loads, which rank 0 reads whole
 # (benches/scenes/poiseuille_3d.sdpd). docs/performance.md, "MPI", has the figures.
-#   cargo build --release --features mpi && benches/mpi_memory.sh
+#   HDF5_DIR=/usr/lib/x86_64-linux-gnu/hdf5/mpich cargo build --release --features mpi && benches/mpi_memory.sh
 set -uo pipefail
 cd "$(dirname "$0")/.."
 SDPD=${SDPD:-target/release/sdpd}

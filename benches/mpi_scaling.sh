@@ -3,7 +3,7 @@
 # 2 ranks and 2 threads, the same scene at twice the particles on 2 ranks, and LAMMPS on 1 and 2
 # ranks where LMP names its binary (its own mpiexec beside it). Prints particle-steps per second
 # and rank 0's halo figures from each report.json.
-#   cargo build --release --features mpi && LMP=/path/to/lmp benches/mpi_scaling.sh
+#   HDF5_DIR=/usr/lib/x86_64-linux-gnu/hdf5/mpich cargo build --release --features mpi && LMP=/path/to/lmp benches/mpi_scaling.sh
 set -uo pipefail
 cd "$(dirname "$0")/.."
 SDPD=${SDPD:-target/release/sdpd}
