@@ -209,6 +209,8 @@ fn an_open_channel_across_the_slabs_is_the_same_on_two_and_three_ranks() {
     let check = |n: usize, report: &serde_json::Value| {
         assert!(through(report, "feed").0 > 0.0 && through(report, "drain").1 > 0.0, "{n} ranks: {report}");
         assert!(report["halo"]["migrated"].as_u64().unwrap() > 0, "{}", report["halo"]);
+        // Its outputs (snapshots, the report, the fluxes and the mass inside) read no whole state.
+        assert_eq!(report["halo"]["gathers"].as_u64(), Some(0), "{}", report["halo"]);
     };
     bit_for_bit_with("open", &["run", "tests/mpi/open_channel.sdpd"], &[(2, 1)], check);
     // Three ranks oversubscribe the two cores: a shorter run, past the first outflow.

@@ -567,13 +567,11 @@ impl AveragedProfileError {
 
 /// The load the fluid puts on each wall through the pair terms at this moment: the force (per
 /// unit depth in 2D), and about the centre of a round wall's circle the torque (2D: its z
-/// component). `F_W = Σ_{w∈W} Σ_f F_{f→w}`, each pair's pressure term with the pressures the force
+/// component). `F_W = Σ_f Σ_{w∈W} F_{f→w}`, each pair's pressure term with the pressures the force
 /// pass read (with the evolved pressure, less the fluid particle's local mean, as the force pass
 /// takes it) and its viscous term in the standard form, with the fluid's velocity and the wall
 /// particle's no-slip `ṽ_w`: the force the step applies to the fluid, reversed. On a decomposed
-/// run every rank calls it (the sums are over every rank's wall particles); with the evolved
-/// pressure's local mean, only on the whole state (the mean at a halo copy would need neighbours
-/// beyond the halo).
+/// run every rank calls it: each rank sums over its own fluid particles.
 pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     use super::passes::Pairs;
     use crate::lower::schedule::ForceTerm;
@@ -581,14 +579,18 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     let s = &sim.state;
     let pairs = Pairs::new(&sim.list, &sim.cells, &s.particles.pos, sim.kernel);
     let (kind, group, pos) = (&s.particles.kind, &s.particles.group, &s.particles.pos);
-    // Each fluid particle's local mean gauge pressure, where the force pass takes it out.
+    let own = sim.owned();
+    let mine = |f: usize| kind[f] == Kind::Fluid && own.contains(&f);
+    // Each owned fluid particle's local mean gauge pressure, where the force pass takes it out.
     let mean: Vec<f64> = if sim.schedule.has_term(ForceTerm::MeanPressure) {
         (0..s.len())
+            .into_par_iter()
             .map(|i| {
-                if kind[i] != Kind::Fluid {
-                    return 0.0;
+                if mine(i) {
+                    super::passes::local_mean_pressure(s, pairs, &sim.phases, sim.transport, i).0
+                } else {
+                    0.0
                 }
-                super::passes::local_mean_pressure(s, pairs, &sim.phases, sim.transport, i).0
             })
             .collect()
     } else {
@@ -597,44 +599,47 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     // Each round wall's circle and its centre now (the wall has moved by ∫ V dt).
     let rounds: Vec<Option<(crate::geometry::Round, glam::DVec3)>> =
         sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| (r, r.center + w.motion.integral(sim.time)))).collect();
-    // Each owned wall particle's load and torque, each from its own row (the same terms in the
-    // same order on any number of ranks).
-    let own = sim.owned();
-    let each: Vec<(V, f64)> = (0..s.len())
-        .into_par_iter()
-        .map(|w| {
-            if kind[w] != Kind::Wall || !own.contains(&w) {
-                return (V::ZERO, 0.0);
-            }
-            let mut f_on_wall = V::ZERO;
-            pairs.each(w, |f, d, _, dwr| {
-                if kind[f] != Kind::Fluid {
-                    return;
+    // Per wall, each owned fluid particle's load on it and torque about its centre, from the
+    // fluid particle's own row: its partners, its local mean pressure and its arrays are all on
+    // its rank, and the wall particles' arrays on halo copies are their owners' (the same terms
+    // in the same order on any number of ranks).
+    let on_wall = |g: usize| -> Vec<(V, f64)> {
+        (0..s.len())
+            .into_par_iter()
+            .map(|f| {
+                let (mut load, mut torque) = (V::ZERO, 0.0);
+                if !mine(f) {
+                    return (load, torque);
                 }
-                // On the fluid particle from the wall particle, with `-d` = r_f - r_w.
                 let m = mean.get(f).copied().unwrap_or(0.0);
-                let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, -d);
-                let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
-                let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
-                f_on_wall -= pressure + friction;
-            });
-            let torque = rounds[group[w] as usize].map_or(0.0, |(round, c)| {
-                // The traction acts at the surface: the lever arm is the radius.
-                let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
-                let f = f_on_wall.to_dvec3();
-                r.x * f.y - r.y * f.x
-            });
-            (f_on_wall, torque)
-        })
-        .collect();
+                pairs.each(f, |w, d, _, dwr| {
+                    if kind[w] != Kind::Wall || group[w] as usize != g {
+                        return;
+                    }
+                    // On the fluid particle from the wall particle, with `d` = r_f - r_w.
+                    let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, d);
+                    let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
+                    let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
+                    let on = -(pressure + friction);
+                    load += on;
+                    if let Some((round, c)) = rounds[g] {
+                        // The traction acts at the surface: the lever arm is the radius.
+                        let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
+                        let f = on.to_dvec3();
+                        torque += r.x * f.y - r.y * f.x;
+                    }
+                });
+                (load, torque)
+            })
+            .collect()
+    };
     // Per wall, fixed-order sums over every rank (see `Simulation::sum`).
-    let of = |g: usize, w: usize| kind[w] == Kind::Wall && group[w] as usize == g;
     (0..sim.walls.len())
         .map(|g| {
-            let force = sim.sum(|w| if of(g, w) { each[w].0 } else { V::ZERO });
-            let torque = rounds[g].map(|(round, centre)| {
-                sim.sum(|w| if of(g, w) { each[w].1 } else { 0.0 }) + rotation_torque(sim, g, round, centre)
-            });
+            let each = on_wall(g);
+            let force = sim.sum(|f| each[f].0);
+            let torque =
+                rounds[g].map(|(round, centre)| sim.sum(|f| each[f].1) + rotation_torque(sim, g, round, centre));
             (force, torque)
         })
         .collect()

@@ -520,10 +520,11 @@ impl<V: Vector> Simulation<V> {
         self.flux.iter().map(|f| f.mass_in - f.mass_out).sum()
     }
 
-    /// The fluid mass inside (per unit depth in 2D; fixed-order sum).
+    /// The fluid mass inside (per unit depth in 2D): a fixed-order sum over every rank (every
+    /// rank calls it; see [`Simulation::sum`]).
     pub fn fluid_mass(&self) -> f64 {
-        let s = &self.state;
-        (0..s.len()).filter(|&i| s.particles.kind[i] == Kind::Fluid).map(|i| s.particles.mass[i]).sum()
+        let p = &self.state.particles;
+        self.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 })
     }
 
     /// The openings.

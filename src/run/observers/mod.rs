@@ -52,15 +52,14 @@ pub(crate) fn build<V: Vector>(
         let names = l.phases.iter().map(|p| p.name.clone()).collect();
         list.push(Box::new(snapshots::Snapshots::new(names, &mut record.outputs)));
     }
-    let mean_pressure = l.schedule.has_term(crate::lower::schedule::ForceTerm::MeanPressure);
-    if !l.walls.is_empty() && !mean_pressure {
-        list.push(Box::new(wall_loads::WallLoads { whole: false }));
+    if !l.walls.is_empty() {
+        list.push(Box::new(wall_loads::WallLoads));
+    }
+    if !l.openings.is_empty() {
+        list.push(Box::new(open_flux::OpenFluxes));
     }
     if !root {
         return Ok(Some(list));
-    }
-    if !l.walls.is_empty() && mean_pressure {
-        list.push(Box::new(wall_loads::WallLoads { whole: true }));
     }
     if let Some(by) = l.output.plots.iter().find_map(|p| match p {
         Plot::Particles(by) => Some(*by),
@@ -92,9 +91,6 @@ pub(crate) fn build<V: Vector>(
     }
     if let Some(t) = thermometer {
         list.push(Box::new(t));
-    }
-    if !l.openings.is_empty() {
-        list.push(Box::new(open_flux::OpenFluxes));
     }
     let laplace = l.references.iter().find_map(|r| match r.kind {
         ReferenceKind::Laplace { radius, surface_tension } => Some((radius, surface_tension)),

@@ -8,10 +8,18 @@ use crate::math::Vector;
 use crate::run::observer::{Ctx, Observer};
 use crate::solver::Simulation;
 
-/// The openings' fluxes.
+/// The openings' fluxes: every rank holds the same fluxes and sums its part of the mass inside.
 pub(crate) struct OpenFluxes;
 
 impl<V: Vector> Observer<V> for OpenFluxes {
+    fn collective(&self) -> bool {
+        true
+    }
+
+    fn whole_state(&self) -> bool {
+        false
+    }
+
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
         let depth = sim.depth();
         let inside = sim.fluid_mass() * depth;

@@ -8,19 +8,16 @@ use crate::math::Vector;
 use crate::run::observer::{Ctx, Observer};
 use crate::solver::{measure, Simulation};
 
-/// The walls' loads: every rank sums its part, except where the force pass takes the evolved
-/// pressure's local mean out (`whole`: it is then computed from the whole state on rank 0).
-pub(crate) struct WallLoads {
-    pub(crate) whole: bool,
-}
+/// The walls' loads: every rank sums its part.
+pub(crate) struct WallLoads;
 
 impl<V: Vector> Observer<V> for WallLoads {
     fn collective(&self) -> bool {
-        !self.whole
+        true
     }
 
     fn whole_state(&self) -> bool {
-        self.whole
+        false
     }
 
     fn on_output(&mut self, sim: &Simulation<V>, _snap: &Snapshot, cx: &mut Ctx<V>) -> Result<(), Diagnostic> {
