@@ -79,17 +79,25 @@ impl H5Writer {
         g.new_attr::<f64>().create("TimeValue").and_then(|a| a.write_scalar(&s.time)).map_err(err)?;
         let n = s.len();
         let rows = at..at + n;
-        for (name, data) in s.float_fields() {
-            let d = g.new_dataset::<f64>().shape(total).create(name).map_err(err)?;
-            if n > 0 {
+        // One dataset of `total` rows, of which this writer's are `rows`.
+        fn column<T: hdf5::H5Type>(
+            g: &hdf5::Group,
+            name: &str,
+            total: usize,
+            rows: &std::ops::Range<usize>,
+            data: &[T],
+        ) -> Result<(), String> {
+            let d = g.new_dataset::<T>().shape(total).create(name).map_err(err)?;
+            if !rows.is_empty() {
                 d.write_slice(data, rows.clone()).map_err(err)?;
             }
+            Ok(())
+        }
+        for (name, data) in s.float_fields() {
+            column(&g, name, total, &rows, data)?;
         }
         for (name, data) in s.int_fields() {
-            let d = g.new_dataset::<i32>().shape(total).create(name).map_err(err)?;
-            if n > 0 {
-                d.write_slice(data, rows.clone()).map_err(err)?;
-            }
+            column(&g, name, total, &rows, data)?;
         }
         let interleave = |cols: &[Vec<f64>]| -> Vec<f64> {
             let mut v = Vec::with_capacity(n * s.dim);

@@ -136,8 +136,7 @@ pub(crate) fn write(
 
 /// `r` on every rank, turned into an error on all of them where any rank failed.
 fn agreed(comm: &dyn Comm, r: std::io::Result<()>) -> std::io::Result<()> {
-    let failed = comm::any(comm, r.is_err());
-    r.and_then(|()| if failed { Err(std::io::Error::other("another rank could not write its part")) } else { Ok(()) })
+    comm::agreed(comm, r, || std::io::Error::other("another rank could not write its part"))
 }
 
 /// Reads a checkpoint back, whole (every rank reads it all: a resumed run starts, as a new one

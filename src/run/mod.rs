@@ -125,13 +125,7 @@ fn run_dim<V: Vector>(
     // The whole state on rank 0 (the simulation itself on one process): every rank calls it.
     let gather = |sim: &mut Simulation<V>| if ranks > 1 { sim.gathered() } else { None };
     // The start's totals, over every rank (fixed-order sums: the bits of one process).
-    let p = &sim.state.particles;
-    let fluid_mass = sim.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 });
-    let fluid_count = crate::solver::comm::sum_counts(
-        &*comm,
-        &[sim.owned().filter(|&i| sim.state.particles.kind[i] == Kind::Fluid).count() as u64],
-    )[0] as usize;
-    let mut record = Record::new(threads, fluid_count, fluid_mass);
+    let mut record = Record::new(threads, sim.fluid_count(), sim.fluid_mass());
     record.ranks = ranks;
     // The outputs, from the decomposed state where none needs the whole one to start; otherwise
     // rank 0 gathers it once, here.

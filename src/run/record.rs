@@ -107,8 +107,7 @@ impl Record {
         let [total, buffer, wall] = [0, 1, 2].map(|k| counts[k] as usize);
         let fluid = self.fluid;
         // In the fixed order of the start's total (see `Simulation::sum`).
-        let p = &sim.state.particles;
-        let mass: f64 = sim.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 });
+        let mass = sim.fluid_mass();
         let m = sim.momentum();
         let stepping = self.stepping;
         Report {

@@ -79,6 +79,17 @@ pub fn any(c: &dyn Comm, b: bool) -> bool {
     gather_all(c, &[b as u8]).contains(&1)
 }
 
+/// `r` on every rank, and on a rank where it is `Ok`, `elsewhere()` where any other rank failed:
+/// for steps that every rank must take together (collective file writes), so that a failure on
+/// one stops all before the next collective call.
+pub fn agreed<T, E>(c: &dyn Comm, r: Result<T, E>, elsewhere: impl FnOnce() -> E) -> Result<T, E> {
+    let failed = any(c, r.is_err());
+    match r {
+        Ok(_) if failed => Err(elsewhere()),
+        r => r,
+    }
+}
+
 /// Element-wise sums of every rank's counts (all ranks pass the same length).
 pub fn sum_counts(c: &dyn Comm, counts: &[u64]) -> Vec<u64> {
     let all = gather_all(c, counts);

@@ -599,47 +599,45 @@ pub fn wall_loads<V: Vector>(sim: &Simulation<V>) -> Vec<(V, Option<f64>)> {
     // Each round wall's circle and its centre now (the wall has moved by ∫ V dt).
     let rounds: Vec<Option<(crate::geometry::Round, glam::DVec3)>> =
         sim.walls.iter().map(|w| w.shape.round(V::DIM).map(|r| (r, r.center + w.motion.integral(sim.time)))).collect();
-    // Per wall, each owned fluid particle's load on it and torque about its centre, from the
-    // fluid particle's own row: its partners, its local mean pressure and its arrays are all on
-    // its rank, and the wall particles' arrays on halo copies are their owners' (the same terms
-    // in the same order on any number of ranks).
-    let on_wall = |g: usize| -> Vec<(V, f64)> {
-        (0..s.len())
-            .into_par_iter()
-            .map(|f| {
-                let (mut load, mut torque) = (V::ZERO, 0.0);
-                if !mine(f) {
-                    return (load, torque);
-                }
-                let m = mean.get(f).copied().unwrap_or(0.0);
-                pairs.each(f, |w, d, _, dwr| {
-                    if kind[w] != Kind::Wall || group[w] as usize != g {
-                        return;
-                    }
-                    // On the fluid particle from the wall particle, with `d` = r_f - r_w.
-                    let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, d);
-                    let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
-                    let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
-                    let on = -(pressure + friction);
-                    load += on;
-                    if let Some((round, c)) = rounds[g] {
-                        // The traction acts at the surface: the lever arm is the radius.
-                        let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
-                        let f = on.to_dvec3();
-                        torque += r.x * f.y - r.y * f.x;
-                    }
-                });
-                (load, torque)
-            })
-            .collect()
-    };
+    // Each owned fluid particle's load on each wall and torque about its centre (`walls` of them
+    // a particle), from the fluid particle's own row in one pass: its partners, its local mean
+    // pressure and its arrays are all on its rank, and the wall particles' arrays on halo copies
+    // are their owners' (the same terms in the same order on any number of ranks).
+    let walls = sim.walls.len();
+    if walls == 0 {
+        return Vec::new();
+    }
+    let mut each = vec![(V::ZERO, 0.0); s.len() * walls];
+    each.par_chunks_mut(walls).enumerate().for_each(|(f, on)| {
+        if !mine(f) {
+            return;
+        }
+        let m = mean.get(f).copied().unwrap_or(0.0);
+        pairs.each(f, |w, d, _, dwr| {
+            if kind[w] != Kind::Wall {
+                return;
+            }
+            let g = group[w] as usize;
+            // On the fluid particle from the wall particle, with `d` = r_f - r_w.
+            let pressure = pressure_gradient::pair(s.pv2[f] - m * s.v2[f], s.pv2[w] - m * s.v2[w], dwr, d);
+            let eta = viscous::pair_viscosity(s.eta[f], s.eta[w]);
+            let friction = viscous::pair(eta, s.v2[f] + s.v2[w], dwr, s.particles.vel[f] - s.vdis[w]);
+            let load = -(pressure + friction);
+            on[g].0 += load;
+            if let Some((round, c)) = rounds[g] {
+                // The traction acts at the surface: the lever arm is the radius.
+                let r = (pos[w].to_dvec3() - c).normalize_or_zero() * round.radius;
+                let f = load.to_dvec3();
+                on[g].1 += r.x * f.y - r.y * f.x;
+            }
+        });
+    });
     // Per wall, fixed-order sums over every rank (see `Simulation::sum`).
-    (0..sim.walls.len())
+    (0..walls)
         .map(|g| {
-            let each = on_wall(g);
-            let force = sim.sum(|f| each[f].0);
-            let torque =
-                rounds[g].map(|(round, centre)| sim.sum(|f| each[f].1) + rotation_torque(sim, g, round, centre));
+            let force = sim.sum(|f| each[f * walls + g].0);
+            let torque = rounds[g]
+                .map(|(round, centre)| sim.sum(|f| each[f * walls + g].1) + rotation_torque(sim, g, round, centre));
             (force, torque)
         })
         .collect()

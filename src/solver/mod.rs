@@ -749,6 +749,12 @@ impl<V: Vector> Simulation<V> {
         self.schedule.stages.iter().zip(&self.stage_seconds).map(|(s, t)| (s.name(), *t)).collect()
     }
 
+    /// The fluid mass (per unit depth in 2D; a fixed-order sum over every rank).
+    pub fn fluid_mass(&self) -> f64 {
+        let p = &self.state.particles;
+        self.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 })
+    }
+
     /// Total fluid momentum (a sum in the fixed order of [`decompose::ordered_sum`], over every rank).
     pub fn momentum(&self) -> V {
         let p = &self.state.particles;
@@ -867,8 +873,10 @@ impl<V: Vector> Simulation<V> {
         self.next_id
     }
 
-    /// Number of fluid particles.
+    /// Number of fluid particles, over every rank (every rank calls it).
     pub fn fluid_count(&self) -> usize {
-        self.state.particles.kind.iter().filter(|k| **k == Kind::Fluid).count()
+        let kind = &self.state.particles.kind;
+        let mine = self.owned().filter(|&i| kind[i] == Kind::Fluid).count() as u64;
+        comm::sum_counts(&*self.comm, &[mine])[0] as usize
     }
 }

@@ -520,13 +520,6 @@ impl<V: Vector> Simulation<V> {
         self.flux.iter().map(|f| f.mass_in - f.mass_out).sum()
     }
 
-    /// The fluid mass inside (per unit depth in 2D): a fixed-order sum over every rank (every
-    /// rank calls it; see [`Simulation::sum`]).
-    pub fn fluid_mass(&self) -> f64 {
-        let p = &self.state.particles;
-        self.sum(|i| if p.kind[i] == Kind::Fluid { p.mass[i] } else { 0.0 })
-    }
-
     /// The openings.
     pub fn openings(&self) -> &[OpeningInfo] {
         &self.openings

@@ -36,29 +36,22 @@ impl<V: Vector> Observer<V> for Snapshots {
         let path = cx.out.join("snapshots.h5");
         let comm = sim.comm();
         // Every rank makes the same calls, so a failure on one must stop all before the next.
-        let agreed = |r: Result<(), String>| -> Result<(), String> {
-            let failed = crate::solver::comm::any(comm, r.is_err());
-            r.and_then(|()| if failed { Err("another rank could not write its part".into()) } else { Ok(()) })
-        };
+        let elsewhere = || "another rank could not write its part".to_string();
         if self.writer.is_none() {
             let opened = match self.resumed_steps {
                 Some(steps) => crate::io::hdf5::H5Writer::reopen(&path, steps, comm),
                 None => crate::io::hdf5::H5Writer::create(&path, &self.phase_names, comm),
             };
-            let (w, r) = match opened {
-                Ok(w) => (Some(w), Ok(())),
-                Err(e) => (None, Err(e)),
-            };
-            agreed(r).map_err(|e| match self.resumed_steps {
+            let w = crate::solver::comm::agreed(comm, opened, elsewhere).map_err(|e| match self.resumed_steps {
                 Some(_) => crate::run::checkpoint::error(&path, e, origin),
                 None => output_error(&path, e, origin),
             })?;
-            self.writer = w;
+            self.writer = Some(w);
         }
         let Some(w) = self.writer.as_mut() else { return Ok(()) };
         let group = format!("Step#{}", w.steps());
         let part = Snapshot::part_of(sim);
-        agreed(w.write(&part)).map_err(|e| output_error(&path, e, origin))?;
+        crate::solver::comm::agreed(comm, w.write(&part), elsewhere).map_err(|e| output_error(&path, e, origin))?;
         if comm.rank() != 0 {
             return Ok(());
         }
